@@ -45,7 +45,8 @@ def test_hanoi_plans_are_optimal_and_valid(n: int) -> None:
     domain, problem = _core.benchmark_task("hanoi", n)
     p = nsil.plan(domain, problem)
     assert p.length == len(p) == 2**n - 1
-    assert p.search == "ehc"
+    # Added-goal deletion gets stuck on Hanoi from 3 discs on; plain hill-climbing solves it.
+    assert p.search == ("ehc" if n >= 3 else "ehc+agd")
     assert nsil.validate(domain, problem, p) == 2**n - 1
     assert nsil.validate(domain, problem, p.to_ipc()) == 2**n - 1
     assert p.evaluated >= p.length and p.facts > 0 and p.operators > 0

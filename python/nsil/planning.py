@@ -38,7 +38,8 @@ class Plan:
 
     actions: tuple[Action, ...]
     search: str
-    """Which search found it: ``"ehc"`` (hill-climbing) or ``"gbfs"`` (best-first)."""
+    """Which search found it: ``"ehc+agd"`` (hill-climbing with FF's added-goal deletion),
+    ``"ehc"`` (plain hill-climbing) or ``"gbfs"`` (best-first)."""
     expanded: int
     """States expanded, by all searches run (a failed hill-climbing included)."""
     evaluated: int

@@ -1,5 +1,14 @@
-//! The planner's front door: parse, ground, search (FF's strategy by default: enforced
-//! hill-climbing with helpful actions, then complete greedy best-first search if it fails).
+//! The planner's front door: parse, ground, search. The default strategy is FF's, in three
+//! stages, each run only if the one before got stuck: enforced hill-climbing with helpful
+//! actions and added-goal deletion; the same without added-goal deletion; complete greedy
+//! best-first search.
+//!
+//! Why two hill-climbing stages: added-goal deletion is what carries FF through tasks with
+//! goals that must be built in order (blocksworld: without it a 20-block task sat on one
+//! plateau for over a minute; with it, 0.05 s), but on Towers of Hanoi every useful move
+//! temporarily undoes a goal, so it prunes everything and hill-climbing gets stuck in its
+//! first breadth-first search, after a few dozen evaluations. Plain hill-climbing then solves
+//! Hanoi with optimal plans. Trying the pruned search first costs Hanoi nothing measurable.
 
 use std::time::{Duration, Instant};
 
@@ -14,9 +23,10 @@ use crate::validate::Step;
 /// Which search to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SearchMode {
-    /// FF: enforced hill-climbing, and greedy best-first search from scratch if it fails.
+    /// FF: enforced hill-climbing (with, then without added-goal deletion), and greedy
+    /// best-first search from scratch if it fails.
     Ff,
-    /// Enforced hill-climbing only (incomplete).
+    /// Enforced hill-climbing only, both variants (incomplete).
     Ehc,
     /// Greedy best-first search only.
     Gbfs,
@@ -48,7 +58,8 @@ impl Default for Options {
 pub struct Plan {
     /// The steps in order.
     pub steps: Vec<Step>,
-    /// Which search found it: `"ehc"` or `"gbfs"`.
+    /// Which search found it: `"ehc+agd"` (hill-climbing with added-goal deletion),
+    /// `"ehc"` (plain hill-climbing) or `"gbfs"`.
     pub search: &'static str,
     /// Work done by all searches run (a failed EHC included).
     pub stats: Stats,
@@ -123,7 +134,9 @@ pub fn plan_parsed(
     if matches!(options.search, SearchMode::Ff | SearchMode::Ehc) {
         if engine.is_goal(&engine.initial()) {
             found = Some((Vec::new(), "ehc"));
-        } else if let Some(p) = ehc::search(&mut engine).map_err(|_| timeout(&engine))? {
+        } else if let Some(p) = ehc::search(&mut engine, true).map_err(|_| timeout(&engine))? {
+            found = Some((p, "ehc+agd"));
+        } else if let Some(p) = ehc::search(&mut engine, false).map_err(|_| timeout(&engine))? {
             found = Some((p, "ehc"));
         } else if options.search == SearchMode::Ehc {
             return Err(PlanError::Incomplete(

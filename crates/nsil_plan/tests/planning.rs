@@ -32,11 +32,27 @@ fn all_modes() -> Vec<Options> {
 }
 
 #[test]
+fn added_goal_deletion_solves_blocksworld_without_a_long_plateau() {
+    // Without added-goal deletion, hill-climbing on this task sat in one breadth-first
+    // plateau for more than a minute; with it, it evaluates a few thousand states.
+    let p = solve(
+        BLOCKSWORLD_DOMAIN,
+        &blocksworld_problem(20, 1),
+        &Options::default(),
+    );
+    assert_eq!(p.search, "ehc+agd");
+    assert!(p.stats.evaluated < 100_000, "{:?}", p.stats);
+}
+
+#[test]
 fn hanoi_plans_are_valid_and_optimal_with_ehc() {
     for n in 1..=7 {
         let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &Options::default());
         assert_eq!(p.steps.len(), (1 << n) - 1, "hanoi {n}");
-        assert_eq!(p.search, "ehc");
+        // From 3 discs on, every useful move undoes a goal for a while: added-goal deletion
+        // prunes the whole first plateau and plain hill-climbing finds the plan.
+        let expected = if n >= 3 { "ehc" } else { "ehc+agd" };
+        assert_eq!(p.search, expected, "hanoi {n}");
     }
     for o in all_modes() {
         solve(HANOI_DOMAIN, &hanoi_problem(4), &o);

@@ -44,6 +44,8 @@ pub struct FfHeuristic {
     next_facts: Vec<FactId>,
     layer_ops: Vec<u32>,
     goals_at: Vec<Vec<FactId>>,
+    /// Operators of the relaxed plan being extracted.
+    chosen: Vec<u32>,
     facts_buf: Vec<FactId>,
 }
 
@@ -60,6 +62,7 @@ impl FfHeuristic {
             next_facts: Vec::new(),
             layer_ops: Vec::new(),
             goals_at: Vec::new(),
+            chosen: Vec::new(),
             facts_buf: Vec::new(),
         }
     }
@@ -76,12 +79,17 @@ impl FfHeuristic {
 
     /// h_FF of `state`, or `None` for a dead end (the goal is relaxed-unreachable). When
     /// `helpful` is given it receives the helpful actions (cleared first).
+    ///
+    /// `reached_by` is the operator that produced `state` when FF's added-goal deletion is
+    /// wanted: if the relaxed plan deletes a goal that operator just achieved, that goal
+    /// will have to be undone and achieved again, and the state counts as a dead end.
     pub fn eval(
         &mut self,
         task: &Task,
         index: &Index,
         state: &[u64],
         mut helpful: Option<&mut Vec<u32>>,
+        reached_by: Option<u32>,
     ) -> Value {
         if let Some(h) = helpful.as_deref_mut() {
             h.clear();
@@ -173,6 +181,7 @@ impl FfHeuristic {
             }
         }
         let mut h = 0u32;
+        self.chosen.clear();
         for i in (1..=top).rev() {
             let layer = i as u32;
             let mut k = 0;
@@ -209,6 +218,7 @@ impl FfHeuristic {
                 let bu = best as usize;
                 if self.ops[bu].chosen != gen {
                     self.ops[bu].chosen = gen;
+                    self.chosen.push(best);
                     h += 1;
                 }
                 for &p in index.pre.row(bu) {
@@ -228,6 +238,13 @@ impl FfHeuristic {
                     fs.true_stamp = gen;
                     fs.true_layer = layer - 1;
                 }
+            }
+        }
+        if let Some(last) = reached_by {
+            let achieved = index.goal_add.row(last as usize);
+            let undoes = |o: &u32| index.del.row(*o as usize).iter().any(|d| achieved.contains(d));
+            if !achieved.is_empty() && self.chosen.iter().any(undoes) {
+                return None;
             }
         }
         if let Some(out) = helpful {

@@ -42,6 +42,10 @@ pub struct Index {
     pub pre: Rows,
     /// Each operator's add effects.
     pub add: Rows,
+    /// Each operator's delete effects.
+    pub del: Rows,
+    /// Each operator's add effects that are goals.
+    pub goal_add: Rows,
     /// Number of preconditions of each operator.
     pub pre_count: Vec<u32>,
     /// Operators without preconditions.
@@ -74,11 +78,18 @@ impl Index {
         }
         let pres: Vec<Vec<u32>> = task.ops.iter().map(|o| o.pre.clone()).collect();
         let adds: Vec<Vec<u32>> = task.ops.iter().map(|o| o.add.clone()).collect();
+        let dels: Vec<Vec<u32>> = task.ops.iter().map(|o| o.del.clone()).collect();
+        let goal_adds: Vec<Vec<u32>> = adds
+            .iter()
+            .map(|a| a.iter().copied().filter(|&f| is_goal[f as usize]).collect())
+            .collect();
         Index {
             pre_of: Rows::from_lists(&pre_of),
             achievers: Rows::from_lists(&achievers),
             pre: Rows::from_lists(&pres),
             add: Rows::from_lists(&adds),
+            del: Rows::from_lists(&dels),
+            goal_add: Rows::from_lists(&goal_adds),
             pre_count: task.ops.iter().map(|o| o.pre.len() as u32).collect(),
             no_pre,
             is_goal,

@@ -16,10 +16,13 @@ use super::{path, Engine, Timeout};
 use crate::state::Registry;
 
 /// Most states expanded per batch.
-pub const MAX_BATCH: usize = 64;
+pub const MAX_BATCH: usize = 256;
 
 /// A plan (operator indices) from the initial state, or `None` if hill-climbing got stuck.
-pub fn search(engine: &mut Engine) -> Result<Option<Vec<u32>>, Timeout> {
+///
+/// With `goal_deletion`, FF's added-goal deletion prunes successors whose relaxed plan
+/// undoes a goal the step into them just achieved.
+pub fn search(engine: &mut Engine, goal_deletion: bool) -> Result<Option<Vec<u32>>, Timeout> {
     let words = engine.task.words();
     let mut cur = engine.initial();
     let mut helpful = Vec::new();
@@ -36,6 +39,7 @@ pub fn search(engine: &mut Engine) -> Result<Option<Vec<u32>>, Timeout> {
     let mut succ = Vec::with_capacity(words);
     // The batch: new successor ids and their states back to back, then their evaluations.
     let mut batch_ids: Vec<u32> = Vec::new();
+    let mut batch_ops: Vec<u32> = Vec::new();
     let mut batch_states: Vec<u64> = Vec::new();
     let mut values = Vec::new();
     let mut batch_helpful: Vec<Vec<u32>> = Vec::new();
@@ -54,6 +58,7 @@ pub fn search(engine: &mut Engine) -> Result<Option<Vec<u32>>, Timeout> {
         let mut batch = 1;
         while found.is_none() && !queue.is_empty() {
             batch_ids.clear();
+            batch_ops.clear();
             batch_states.clear();
             for _ in 0..batch {
                 let Some(s) = queue.pop_front() else { break };
@@ -67,6 +72,7 @@ pub fn search(engine: &mut Engine) -> Result<Option<Vec<u32>>, Timeout> {
                     if new {
                         parents.push((s, o));
                         batch_ids.push(id);
+                        batch_ops.push(o);
                         batch_states.extend_from_slice(&succ);
                     }
                 }
@@ -75,6 +81,7 @@ pub fn search(engine: &mut Engine) -> Result<Option<Vec<u32>>, Timeout> {
             engine.evaluate_batch(
                 &batch_states,
                 batch_ids.len(),
+                goal_deletion.then_some(&batch_ops[..]),
                 &mut values,
                 &mut batch_helpful,
             )?;

@@ -14,7 +14,7 @@ use crate::state;
 use crate::task::{FactId, Task};
 
 /// One thread's share of a batch: value slots, helpful-action lists, states.
-type Job<'a> = ((&'a mut [Value], &'a mut [Vec<u32>]), &'a [u64]);
+type Job<'a> = (((&'a mut [Value], &'a mut [Vec<u32>]), &'a [u64]), Option<&'a [u32]>);
 
 /// Batches of at least this many states are evaluated on several threads.
 const PARALLEL_BATCH: usize = 16;
@@ -124,7 +124,7 @@ impl<'t> Engine<'t> {
             return Err(Timeout);
         }
         Ok(match &mut self.eval {
-            Evaluator::Ff(h) => h.eval(self.task, &self.index, s, helpful),
+            Evaluator::Ff(h) => h.eval(self.task, &self.index, s, helpful, None),
             Evaluator::Add(h) => {
                 let v = h.eval(self.task, &self.index, s);
                 if let Some(out) = helpful {
@@ -140,11 +140,13 @@ impl<'t> Engine<'t> {
     /// Evaluates `count` states stored back to back in `states`, in parallel when there are
     /// enough of them, writing each value and helpful-action list (all applicable operators
     /// for heuristics without helpful actions) in order. Results do not depend on the number
-    /// of threads.
+    /// of threads. With `reached_by` (the operator that produced each state), h_FF applies
+    /// added-goal deletion (see [`FfHeuristic::eval`]).
     pub fn evaluate_batch(
         &mut self,
         states: &[u64],
         count: usize,
+        reached_by: Option<&[u32]>,
         values: &mut Vec<Value>,
         helpful: &mut Vec<Vec<u32>>,
     ) -> Result<(), Timeout> {
@@ -171,12 +173,13 @@ impl<'t> Engine<'t> {
             .chunks_mut(chunk)
             .zip(helpful[..count].chunks_mut(chunk))
             .zip(states.chunks(chunk * w))
+            .zip((0..parts).map(|p| reached_by.map(|r| &r[(p * chunk).min(count)..])))
             .zip(evaluators.iter_mut());
         let run = |job: Job<'_>, ev: &mut Evaluator| {
-            let ((vals, helps), sts) = job;
-            for ((v, h), s) in vals.iter_mut().zip(helps.iter_mut()).zip(sts.chunks(w)) {
+            let (((vals, helps), sts), by) = job;
+            for (k, ((v, h), s)) in vals.iter_mut().zip(helps.iter_mut()).zip(sts.chunks(w)).enumerate() {
                 *v = match ev {
-                    Evaluator::Ff(e) => e.eval(task, index, s, Some(h)),
+                    Evaluator::Ff(e) => e.eval(task, index, s, Some(h), by.map(|b| b[k])),
                     Evaluator::Add(e) => {
                         h.clear();
                         e.eval(task, index, s)
