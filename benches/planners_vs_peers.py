@@ -36,7 +36,7 @@ from pathlib import Path
 
 import nsil
 from nsil import _core
-from nsil.errors import NsilError
+from nsil.errors import NsilError, PlanningTimeout
 
 
 @dataclass
@@ -98,6 +98,8 @@ def nsil_planner(domain: Path, problem: Path, work: Path, limit: float) -> Resul
     t = time.perf_counter()
     try:
         p = nsil.plan(domain, problem, timeout=limit)
+    except PlanningTimeout:
+        return Result(None, None, "timeout")
     except NsilError as e:
         return Result(None, None, type(e).__name__)
     return checked(domain, problem, time.perf_counter() - t, [str(a) for a in p], "")

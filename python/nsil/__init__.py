@@ -13,7 +13,7 @@ from nsil._core import __version__
 from nsil.bisimulation import Minimised, bisimilar, is_minimal, minimise
 from nsil.graph import Edge, Graph
 from nsil.isomorphism import isomorphic, isomorphism
-from nsil.planning import Action, Plan, plan, validate
+from nsil.planning import Action, Plan, plan, state_graph, validate
 
 __all__ = [
     "Action",
@@ -29,5 +29,6 @@ __all__ = [
     "isomorphism",
     "minimise",
     "plan",
+    "state_graph",
     "validate",
 ]

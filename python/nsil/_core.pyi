@@ -58,3 +58,11 @@ def validate(
     problem_path: str | None = None,
 ) -> int: ...
 def benchmark_task(family: str, size: int, seed: int = 0) -> tuple[str, str]: ...
+def state_graph(
+    domain: str,
+    problem: str,
+    max_states: int,
+    domain_path: str | None = None,
+    problem_path: str | None = None,
+    timeout: float | None = None,
+) -> Graph: ...

@@ -14,8 +14,9 @@ from pathlib import Path
 from typing import Literal, overload
 
 from nsil import _core
+from nsil.graph import Graph
 
-__all__ = ["Action", "Plan", "plan", "validate"]
+__all__ = ["Action", "Plan", "plan", "state_graph", "validate"]
 
 Search = Literal["ff", "ehc", "gbfs"]
 Heuristic = Literal["ff", "add"]
@@ -162,3 +163,31 @@ def validate(
     else:
         text = "\n".join(str(a) for a in plan)
     return _core.validate(d_text, p_text, text, d_path, p_path)
+
+
+def state_graph(
+    domain: str | os.PathLike[str],
+    problem: str | os.PathLike[str],
+    *,
+    max_states: int = 100_000,
+    timeout: float | None = None,
+) -> Graph:
+    """The graph of states reachable from ``problem``'s initial state (domain and problem
+    each a path or PDDL text): what a domain induces, and how tests make ground-truth graphs.
+
+    Nodes are ``s0`` (the initial state), ``s1``, ... in breadth-first order, with attributes
+    ``atoms`` (the true fluent atoms, e.g. ``"(on d1 d2)"``), ``init`` and ``goal`` (whether
+    the problem's goal holds; the goal does not limit the exploration). Each applicable ground
+    action is an edge labelled with the action's name, with attribute ``args`` (the objects);
+    one that changes nothing is a self-loop. The graph attribute ``statics`` lists the atoms
+    no action changes.
+
+    Raises :class:`nsil.errors.PddlError` for bad PDDL, :class:`nsil.errors.GraphError` when
+    more than ``max_states`` states are reachable, :class:`nsil.errors.PlanningTimeout` when
+    ``timeout`` (seconds) passes.
+    """
+    if max_states < 1:
+        raise ValueError(f"max_states must be at least 1, not {max_states}")
+    d_text, d_path = _read(domain)
+    p_text, p_path = _read(problem)
+    return Graph._wrap(_core.state_graph(d_text, p_text, max_states, d_path, p_path, timeout))

@@ -14,7 +14,16 @@ fn main() {
     for n in lo..=hi {
         let (d, p) = match family {
             "hanoi" => (HANOI_DOMAIN.to_owned(), hanoi_problem(n)),
-            "blocksworld" => (BLOCKSWORLD_DOMAIN.to_owned(), blocksworld_problem(n, std::env::var("SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(1))),
+            "blocksworld" => (
+                BLOCKSWORLD_DOMAIN.to_owned(),
+                blocksworld_problem(
+                    n,
+                    std::env::var("SEED")
+                        .ok()
+                        .and_then(|s| s.parse().ok())
+                        .unwrap_or(1),
+                ),
+            ),
             "gripper" => (GRIPPER_DOMAIN.to_owned(), gripper_problem(n)),
             other => panic!("unknown family {other}"),
         };

@@ -291,8 +291,10 @@ pub fn ground(
     goal.dedup();
     fact_of.clear();
 
+    let n_atoms = atoms.len();
     let task = prune(Task {
         op_names: ops.iter().map(|o| op_name(domain, problem, o)).collect(),
+        complement: (0..facts.len()).map(|f| f >= n_atoms).collect(),
         facts,
         ops,
         init,
@@ -346,10 +348,12 @@ fn prune(task: Task) -> Result<Task, GroundError> {
     // Renumber reachable facts.
     let mut new_id = vec![u32::MAX; nf];
     let mut facts = Vec::new();
+    let mut complement = Vec::new();
     for f in 0..nf {
         if reached[f] {
             new_id[f] = facts.len() as u32;
             facts.push(task.facts[f].clone());
+            complement.push(task.complement[f]);
         }
     }
     let map = |v: &[FactId]| -> Vec<FactId> {
@@ -373,6 +377,7 @@ fn prune(task: Task) -> Result<Task, GroundError> {
     }
     Ok(Task {
         facts,
+        complement,
         ops,
         op_names,
         init: map(&task.init),

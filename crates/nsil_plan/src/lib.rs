@@ -30,10 +30,12 @@ pub mod pddl;
 pub mod planner;
 pub mod search;
 pub mod state;
+pub mod state_space;
 pub mod task;
 pub mod validate;
 
 pub use error::{PddlError, Pos, Source};
 pub use planner::{plan, plan_parsed, Options, Plan, PlanError, SearchMode};
 pub use search::{HeuristicKind, Stats};
+pub use state_space::{state_space, StateSpace, StateSpaceError, Transition};
 pub use validate::{parse_plan, validate, Invalid, Step};

@@ -25,6 +25,9 @@ pub struct Op {
 pub struct Task {
     /// Fact names, e.g. `(on d1 d2)`.
     pub facts: Vec<String>,
+    /// Whether each fact is a complement `(not-p ...)` made up for a negative condition
+    /// rather than an atom of the problem.
+    pub complement: Vec<bool>,
     /// Operators.
     pub ops: Vec<Op>,
     /// Op names, e.g. `(move d1 d2 peg3)`, by op index.

@@ -580,6 +580,80 @@ fn validate(
     })
 }
 
+/// The reachable state graph of a task: nodes `s0` (initial), `s1`, ... in breadth-first
+/// order with attributes `atoms` (true fluent atoms), `init` and `goal`; one edge per
+/// applicable ground action, labelled with the action's name, attribute `args`; graph
+/// attribute `statics`. Raises `PddlError` for bad input, `GraphError` past `max_states`.
+#[pyfunction]
+#[pyo3(signature = (domain, problem, max_states, domain_path=None, problem_path=None, timeout=None))]
+fn state_graph(
+    py: Python<'_>,
+    domain: &str,
+    problem: &str,
+    max_states: usize,
+    domain_path: Option<&str>,
+    problem_path: Option<&str>,
+    timeout: Option<f64>,
+) -> PyResult<PyGraph> {
+    guard(|| {
+        let paths = (domain_path, problem_path);
+        let d =
+            nsil_plan::parse::parse_domain(domain).map_err(|e| plan_error(py, e.into(), paths))?;
+        let p = nsil_plan::parse::parse_problem(problem, &d)
+            .map_err(|e| plan_error(py, e.into(), paths))?;
+        let deadline = match timeout {
+            None => None,
+            Some(t) if t.is_finite() && t >= 0.0 => {
+                Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t))
+            }
+            Some(t) => {
+                return Err(PyValueError::new_err(format!(
+                    "timeout must be a non-negative number of seconds, not {t}"
+                )))
+            }
+        };
+        let space = py
+            .detach(|| nsil_plan::state_space(&d, &p, max_states, deadline))
+            .map_err(|e| match e {
+                nsil_plan::StateSpaceError::Timeout => {
+                    let kwargs = PyDict::new(py);
+                    let _ = kwargs.set_item("seconds", timeout.unwrap_or(0.0));
+                    let _ = kwargs.set_item("stage", "state graph");
+                    nsil_error(py, "PlanningTimeout", &e.to_string(), Some(&kwargs))
+                }
+                other => nsil_error(py, "GraphError", &other.to_string(), None),
+            })?;
+        Ok(PyGraph {
+            inner: space_graph(space),
+        })
+    })
+}
+
+fn space_graph(space: nsil_plan::StateSpace) -> LabelledGraph {
+    use serde_json::Value;
+    let strings = |v: Vec<String>| Value::Array(v.into_iter().map(Value::String).collect());
+    let mut g = LabelledGraph::new();
+    g.attrs.insert("statics".into(), strings(space.statics));
+    let mut goal = vec![false; space.states.len()];
+    for &s in &space.goal_states {
+        goal[s] = true;
+    }
+    for (i, atoms) in space.states.into_iter().enumerate() {
+        let mut a = Attrs::new();
+        a.insert("atoms".into(), strings(atoms));
+        a.insert("init".into(), Value::Bool(i == 0));
+        a.insert("goal".into(), Value::Bool(goal[i]));
+        g.add_node_with(format!("s{i}"), a)
+            .expect("state ids are distinct");
+    }
+    for t in space.transitions {
+        let mut a = Attrs::new();
+        a.insert("args".into(), strings(t.args));
+        g.add_edge_with(NodeIndex::new(t.from), NodeIndex::new(t.to), &t.action, a);
+    }
+    g
+}
+
 /// PDDL text of generated benchmark tasks: `family` is hanoi, blocksworld or gripper;
 /// returns (domain, problem).
 #[pyfunction]
@@ -622,6 +696,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark_task, m)?)?;
+    m.add_function(wrap_pyfunction!(state_graph, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

@@ -242,7 +242,13 @@ impl FfHeuristic {
         }
         if let Some(last) = reached_by {
             let achieved = index.goal_add.row(last as usize);
-            let undoes = |o: &u32| index.del.row(*o as usize).iter().any(|d| achieved.contains(d));
+            let undoes = |o: &u32| {
+                index
+                    .del
+                    .row(*o as usize)
+                    .iter()
+                    .any(|d| achieved.contains(d))
+            };
             if !achieved.is_empty() && self.chosen.iter().any(undoes) {
                 return None;
             }

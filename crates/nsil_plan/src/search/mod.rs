@@ -14,7 +14,10 @@ use crate::state;
 use crate::task::{FactId, Task};
 
 /// One thread's share of a batch: value slots, helpful-action lists, states.
-type Job<'a> = (((&'a mut [Value], &'a mut [Vec<u32>]), &'a [u64]), Option<&'a [u32]>);
+type Job<'a> = (
+    ((&'a mut [Value], &'a mut [Vec<u32>]), &'a [u64]),
+    Option<&'a [u32]>,
+);
 
 /// Batches of at least this many states are evaluated on several threads.
 const PARALLEL_BATCH: usize = 16;
@@ -177,7 +180,12 @@ impl<'t> Engine<'t> {
             .zip(evaluators.iter_mut());
         let run = |job: Job<'_>, ev: &mut Evaluator| {
             let (((vals, helps), sts), by) = job;
-            for (k, ((v, h), s)) in vals.iter_mut().zip(helps.iter_mut()).zip(sts.chunks(w)).enumerate() {
+            for (k, ((v, h), s)) in vals
+                .iter_mut()
+                .zip(helps.iter_mut())
+                .zip(sts.chunks(w))
+                .enumerate()
+            {
                 *v = match ev {
                     Evaluator::Ff(e) => e.eval(task, index, s, Some(h), by.map(|b| b[k])),
                     Evaluator::Add(e) => {
