@@ -56,6 +56,7 @@ pub fn search(engine: &mut Engine, goal_deletion: bool) -> Result<Option<Vec<u32
         queue.push_back(0);
         let mut found = None;
         let mut batch = 1;
+        let mut slice = 1;
         while found.is_none() && !queue.is_empty() {
             batch_ids.clear();
             batch_ops.clear();
@@ -78,28 +79,44 @@ pub fn search(engine: &mut Engine, goal_deletion: bool) -> Result<Option<Vec<u32
                 }
             }
             batch = (batch * 2).min(MAX_BATCH);
-            engine.evaluate_batch(
-                &batch_states,
-                batch_ids.len(),
-                goal_deletion.then_some(&batch_ops[..]),
-                &mut values,
-                &mut batch_helpful,
-            )?;
-            for (i, &id) in batch_ids.iter().enumerate() {
-                debug_assert_eq!(span.len(), id as usize);
-                let start = arena.len() as u32;
-                match values[i] {
-                    Some(hv) if hv < h => {
-                        found = Some((id, hv, i));
-                        break;
+            // Evaluate the batch in slices of growing size and stop at the first slice with
+            // an improving state: when the very first successors improve (most steps outside
+            // big plateaus), their siblings are never evaluated.
+            let n = batch_ids.len();
+            values.clear();
+            values.resize(n, None);
+            if batch_helpful.len() < n {
+                batch_helpful.resize_with(n, Vec::new);
+            }
+            let mut lo = 0;
+            while lo < n && found.is_none() {
+                let hi = (lo + slice).min(n);
+                slice = (slice * 2).min(MAX_BATCH);
+                engine.evaluate_batch(
+                    &batch_states[lo * words..hi * words],
+                    hi - lo,
+                    goal_deletion.then_some(&batch_ops[lo..hi]),
+                    &mut values[lo..hi],
+                    &mut batch_helpful[lo..hi],
+                )?;
+                for i in lo..hi {
+                    let id = batch_ids[i];
+                    debug_assert_eq!(span.len(), id as usize);
+                    let start = arena.len() as u32;
+                    match values[i] {
+                        Some(hv) if hv < h => {
+                            found = Some((id, hv, i));
+                            break;
+                        }
+                        Some(_) => {
+                            arena.extend_from_slice(&batch_helpful[i]);
+                            span.push((start, batch_helpful[i].len() as u32));
+                            queue.push_back(id);
+                        }
+                        None => span.push((start, 0)), // dead end: never expanded
                     }
-                    Some(_) => {
-                        arena.extend_from_slice(&batch_helpful[i]);
-                        span.push((start, batch_helpful[i].len() as u32));
-                        queue.push_back(id);
-                    }
-                    None => span.push((start, 0)), // dead end: never expanded
                 }
+                lo = hi;
             }
         }
         let Some((id, hv, i)) = found else {

@@ -141,7 +141,8 @@ impl<'t> Engine<'t> {
     }
 
     /// Evaluates `count` states stored back to back in `states`, in parallel when there are
-    /// enough of them, writing each value and helpful-action list (all applicable operators
+    /// enough of them, writing each value and helpful-action list into the first `count`
+    /// slots of `values` and `helpful` (all applicable operators
     /// for heuristics without helpful actions) in order. Results do not depend on the number
     /// of threads. With `reached_by` (the operator that produced each state), h_FF applies
     /// added-goal deletion (see [`FfHeuristic::eval`]).
@@ -150,13 +151,11 @@ impl<'t> Engine<'t> {
         states: &[u64],
         count: usize,
         reached_by: Option<&[u32]>,
-        values: &mut Vec<Value>,
-        helpful: &mut Vec<Vec<u32>>,
+        values: &mut [Value],
+        helpful: &mut [Vec<u32>],
     ) -> Result<(), Timeout> {
         let w = self.task.words();
-        values.clear();
-        values.resize(count, None);
-        helpful.resize_with(count.max(helpful.len()), Vec::new);
+        assert!(values.len() >= count && helpful.len() >= count);
         self.stats.evaluated += count as u64;
         if self.deadline.is_some_and(|d| Instant::now() > d) {
             return Err(Timeout);
