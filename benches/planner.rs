@@ -31,7 +31,7 @@ fn row(name: &str, domain: &str, problem: &str, limit: Duration, optimal: Option
             let secs = t.elapsed().as_secs_f64();
             let valid = validate(&d, &p, &plan.steps).is_ok();
             println!(
-                "{name:<16} {secs:>9.3} {:>8} {:>9} {:>5} {:>11} {:>11} {:>7} {:>6}",
+                "{name:<16} {secs:>9.3} {:>8} {:>9} {:>7} {:>11} {:>11} {:>7} {:>6}",
                 plan.steps.len(),
                 optimal.map_or("-".to_owned(), |o| o.to_string()),
                 plan.search,
@@ -57,7 +57,7 @@ fn main() {
     let limit = Duration::from_secs(env("NSIL_BENCH_LIMIT", if quick { 5 } else { 60 }));
     let hanoi_max = env("NSIL_BENCH_HANOI_MAX", if quick { 8 } else { 20 }) as usize;
     println!(
-        "{:<16} {:>9} {:>8} {:>9} {:>5} {:>11} {:>11} {:>7} {:>6}",
+        "{:<16} {:>9} {:>8} {:>9} {:>7} {:>11} {:>11} {:>7} {:>6}",
         "task", "seconds", "length", "optimal", "by", "expanded", "evaluated", "ops", "valid"
     );
     for n in 3..=hanoi_max {
