@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "DomainNotFound",
     "GraphError",
     "GraphFormatError",
     "InputError",
@@ -117,6 +118,26 @@ class InvalidPlan(NsilError, ValueError):
         self.step = step
         self.reason = reason or message
         super().__init__(message)
+
+
+class DomainNotFound(NsilError):
+    """No domain within the learner's bounds fits the graphs. ``bounds`` names the bounds
+    searched (e.g. ``{"max_predicates": 4, "max_action_arity": 3}``); ``proven`` says
+    whether every candidate was refuted (``False``: the time ran out first)."""
+
+    def __init__(
+        self, message: str, *, bounds: dict[str, int] | None = None, proven: bool = False
+    ) -> None:
+        self.bounds = dict(bounds or {})
+        self.proven = proven
+        super().__init__(message)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild_not_found, (str(self), self.bounds, self.proven))
+
+
+def _rebuild_not_found(message: str, bounds: dict[str, int], proven: bool) -> DomainNotFound:
+    return DomainNotFound(message, bounds=bounds, proven=proven)
 
 
 class InternalError(NsilError):

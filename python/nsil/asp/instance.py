@@ -1,0 +1,106 @@
+"""The learner's input as ASP facts: graphs, objects, entity hints, and a signature.
+
+Nodes and edges get global numbers (1, 2, ...) across all graphs; objects are numbered per
+graph, in the order of that graph's entity list. :class:`Problem` keeps the mapping back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from nsil.asp.signature import Signature
+from nsil.errors import GraphError
+from nsil.graph import Graph
+
+
+@dataclass
+class GraphData:
+    """One input graph with its objects and what the learner knows about its edges."""
+
+    graph: Graph
+    objects: list[str]
+    root: str
+    """The node the problem starts from (the one marked ``init``, else the first)."""
+    node_ids: list[str] = field(default_factory=list)
+    """Global node number - 1 - offset -> node id (filled by :class:`Problem`)."""
+    hints: list[list[int]] = field(default_factory=list)
+    """Per edge, the hinted objects (1-based object numbers), in parameter order."""
+
+
+def root_of(graph: Graph) -> str:
+    """The node marked ``init`` (by ``nsil.state_graph``, or the explorer), else the first."""
+    for n in graph.nodes:
+        if graph.node_attrs(n).get("init"):
+            return n
+    if not graph.nodes:
+        raise GraphError("the graph has no nodes")
+    return graph.nodes[0]
+
+
+def check_reachable(graph: Graph, root: str) -> None:
+    """Every node must be reachable from ``root``: the learned problem starts there."""
+    seen = {root}
+    stack = [root]
+    while stack:
+        n = stack.pop()
+        for m in graph.successors(n):
+            if m not in seen:
+                seen.add(m)
+                stack.append(m)
+    missing = [n for n in graph.nodes if n not in seen]
+    if missing:
+        raise GraphError(
+            f"{len(missing)} node(s) cannot be reached from the initial node {root!r} "
+            f"(first: {missing[0]!r}); the learned problem could not induce them"
+        )
+
+
+class Problem:
+    """Facts for one learning call and the numbering needed to read a model back."""
+
+    def __init__(self, data: Sequence[GraphData], labels: Sequence[str]) -> None:
+        self.data = list(data)
+        self.labels = list(labels)
+        self.node_of: dict[int, tuple[int, str]] = {}
+        self.number: list[dict[str, int]] = []
+        self.edge_of: dict[int, tuple[int, int]] = {}
+        base: list[str] = []
+        n = e = 0
+        for gi, d in enumerate(self.data, start=1):
+            base.append(f"graph({gi}).")
+            ids: dict[str, int] = {}
+            for node in d.graph.nodes:
+                n += 1
+                ids[node] = n
+                self.node_of[n] = (gi - 1, node)
+                base.append(f"node({gi},{n}).")
+            self.number.append(ids)
+            base.append(f"root({gi},{ids[d.root]}).")
+            base += [f"obj({gi},{o})." for o in range(1, len(d.objects) + 1)]
+            if any(d.hints):
+                base.append(f"named({gi}).")
+            for k, edge in enumerate(d.graph.edges):
+                e += 1
+                self.edge_of[e] = (gi - 1, k)
+                lab = self.labels.index(edge.label)
+                base.append(f"edge({e},{ids[edge.source]},{lab},{ids[edge.target]}). egraph({e},{gi}).")
+                for i, o in enumerate(d.hints[k] if d.hints else [], start=1):
+                    base.append(f"hint({e},{i},{o}).")
+        self.base = "\n".join(base)
+
+    def facts(self, sig: Signature) -> str:
+        """The base facts plus the signature's, and the parameter ranks for symmetry breaking."""
+        out = [self.base]
+        for lab, k in enumerate(sig.action_arities):
+            out.append(f"arity({lab},{k}).")
+        for p, a in enumerate(sig.predicate_arities, start=1):
+            out.append(f"pred({p}). parity({p},{a}).")
+        rank: dict[int, int] = {}
+        for e, (gi, k) in self.edge_of.items():
+            edge = self.data[gi].graph.edges[k]
+            for i in range(1, sig.action_arities[self.labels.index(edge.label)] + 1):
+                rank[gi] = rank.get(gi, 0) + 1
+                out.append(f"rank({gi + 1},{e},{i},{rank[gi]}).")
+        out += [f"maxrank({gi + 1},{r})." for gi, r in rank.items()]
+        return "\n".join(out)

@@ -1,0 +1,413 @@
+"""Learning a STRIPS domain from labelled state graphs with clingo (the paper's step 3).
+
+:func:`learn_domain` walks the signatures in cost order (:mod:`nsil.asp.signature`); for each
+it grounds ``domain.lp`` with the graphs' facts and solves, minimising statics and then
+preconditions. The first signature with a model is the simplest; the model is read back into
+a :class:`~nsil.asp.model.LearnedDomain` and verified: its PDDL, grounded by ``nsil_plan``,
+must induce a graph isomorphic to each input graph. :func:`fit_instance` finds an instance
+of an already learned domain for another graph, which is how a domain learned on a small
+graph is checked on larger ones.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+from nsil.asp.instance import GraphData, Problem, check_reachable, root_of
+from nsil.asp.model import Instance, LearnedDomain, LearnStats, Predicate, Schema, action_name
+from nsil.asp.signature import (
+    Signature,
+    action_arity_bound,
+    atoms_needed,
+    enumerate_signatures,
+)
+from nsil.errors import DomainNotFound, GraphError, InternalError
+from nsil.graph import Graph
+
+Progress = Callable[[dict[str, Any]], None]
+"""Receives events: ``{"event": "signature", "signature": str, "index": int}``,
+``{"event": "model", "cost": list[int], "models": int}``, ``{"event": "result", ...}``."""
+
+
+def _encoding() -> str:
+    return resources.files("nsil.asp").joinpath("domain.lp").read_text(encoding="utf-8")
+
+
+@dataclass
+class _Outcome:
+    status: str  # "unsat", "optimal", "model" (time ran out with a model), "timeout"
+    symbols: list[Any] | None
+    cost: list[int]
+    models: int
+
+
+def _solve(program: str, threads: int, seconds: float, progress: Progress | None) -> _Outcome:
+    import clingo
+
+    ctl = clingo.Control(["--warn=none", f"--parallel-mode={max(1, threads)}", "--opt-mode=opt"])
+    ctl.add("base", [], program)
+    ctl.ground([("base", [])])
+    best: dict[str, Any] = {"symbols": None, "cost": [], "models": 0}
+
+    def on_model(m: Any) -> None:
+        best["symbols"] = list(m.symbols(shown=True))
+        best["cost"] = list(m.cost)
+        best["models"] += 1
+        if progress:
+            progress({"event": "model", "cost": best["cost"], "models": best["models"]})
+
+    with ctl.solve(on_model=on_model, async_=True) as handle:  # type: ignore[union-attr]
+        finished = handle.wait(max(0.0, seconds))
+        if not finished:
+            handle.cancel()
+        result = handle.get()
+    if finished and result.unsatisfiable:
+        return _Outcome("unsat", None, [], 0)
+    if best["symbols"] is None:
+        return _Outcome("timeout", None, [], 0)
+    return _Outcome("optimal" if finished else "model", best["symbols"], best["cost"], best["models"])
+
+
+def _graph_data(
+    graphs: Sequence[Graph], entities: Sequence[Sequence[str]] | None, hints: str | None
+) -> list[GraphData]:
+    out = []
+    for gi, g in enumerate(graphs):
+        if g.num_nodes == 0:
+            raise GraphError(f"graph {gi} has no nodes")
+        root = root_of(g)
+        check_reachable(g, root)
+        hinted: list[list[str]] = []
+        if hints is not None:
+            for k in range(g.num_edges):
+                h = g.edge_attrs(k).get(hints)
+                hinted.append([str(x) for x in h] if isinstance(h, list) else [])
+        if entities is not None:
+            objects = [str(x) for x in entities[gi]]
+        else:
+            objects = sorted({x for h in hinted for x in h})
+        if not objects:
+            raise GraphError(
+                f"graph {gi}: no entities given and no edge carries {hints!r} hints, so the "
+                "objects are unknown; pass entities=[...]"
+            )
+        index = {o: i for i, o in enumerate(objects, start=1)}
+        numbered = []
+        for k, h in enumerate(hinted):
+            unknown = [x for x in h if x not in index]
+            if unknown:
+                raise GraphError(f"graph {gi}, edge {k}: hinted entity {unknown[0]!r} is not an object")
+            numbered.append([index[x] for x in h])
+        out.append(GraphData(g, objects, root, hints=numbered if any(numbered) else []))
+    return out
+
+
+def learn_domain(
+    graphs: Graph | Sequence[Graph],
+    entities: Sequence[str] | Sequence[Sequence[str]] | None = None,
+    *,
+    max_predicates: int = 4,
+    max_predicate_arity: int = 2,
+    max_action_arity: int = 3,
+    timeout: float = 600.0,
+    threads: int = 2,
+    hints: str | None = "entities",
+    name: str = "learned",
+    progress: Progress | None = None,
+) -> LearnedDomain:
+    """Learns the simplest STRIPS domain whose instances induce ``graphs`` (one instance
+    each), up to isomorphism.
+
+    ``entities`` are the objects: one list for all graphs or one list per graph (default:
+    the entities named by the edges' ``hints`` attribute). An edge attribute ``hints``
+    (default ``"entities"``) lists the entities a transition manipulated, in parameter
+    order; the learner binds the first parameters to them. Bounds: predicates (count and
+    arity) and action parameters. ``timeout`` is in seconds for the whole search; ``threads``
+    are clingo's.
+
+    Raises :class:`nsil.errors.DomainNotFound` when no signature within the bounds has a
+    model (``proven`` tells whether all were refuted or time ran out) and
+    :class:`nsil.errors.GraphError` for unusable graphs.
+    """
+    start = time.monotonic()
+    gs = [graphs] if isinstance(graphs, Graph) else list(graphs)
+    if not gs:
+        raise GraphError("no graphs given")
+    per_graph: Sequence[Sequence[str]] | None = None
+    if entities is not None:
+        if entities and all(isinstance(e, str) for e in entities):
+            per_graph = [list(entities)] * len(gs)  # type: ignore[arg-type]
+        else:
+            per_graph = [list(e) for e in entities]
+            if len(per_graph) != len(gs):
+                raise ValueError(f"{len(per_graph)} entity lists for {len(gs)} graphs")
+    data = _graph_data(gs, per_graph, hints)
+    labels = sorted({e.label for g in gs for e in g.edges})
+    problem = Problem(data, labels)
+
+    lower = []
+    for lab in labels:
+        bound = 0
+        for d in data:
+            degree: dict[str, int] = {}
+            for k, e in enumerate(d.graph.edges):
+                if e.label == lab:
+                    degree[e.source] = degree.get(e.source, 0) + 1
+                    if d.hints:
+                        bound = max(bound, len(d.hints[k]))
+            most = max(degree.values(), default=0)
+            bound = max(bound, action_arity_bound(most, len(d.objects), 0))
+        lower.append(bound)
+    bounds = {
+        "max_predicates": max_predicates,
+        "max_predicate_arity": max_predicate_arity,
+        "max_action_arity": max_action_arity,
+    }
+    if any(b > max_action_arity for b in lower):
+        raise DomainNotFound(
+            f"some label needs more than {max_action_arity} parameters (hints or out-degree)",
+            bounds=bounds,
+            proven=True,
+        )
+    stats = LearnStats()
+    encoding = _encoding()
+    all_refuted = True
+    sigs = enumerate_signatures(
+        lower,
+        max_action_arity=max_action_arity,
+        max_predicates=max_predicates,
+        max_predicate_arity=max_predicate_arity,
+        min_ground_atoms=max(atoms_needed(d.graph.num_nodes) for d in data),
+        objects=min(len(d.objects) for d in data),
+    )
+    for sig in sigs:
+        left = timeout - (time.monotonic() - start)
+        if left <= 0:
+            all_refuted = False
+            break
+        stats.signatures_tried += 1
+        desc = sig.describe(labels)
+        if progress:
+            progress({"event": "signature", "signature": desc, "index": stats.signatures_tried})
+        t0 = time.monotonic()
+        out = _solve(encoding + "\n" + problem.facts(sig), threads, left, progress)
+        stats.log.append(
+            {"signature": desc, "outcome": out.status, "seconds": round(time.monotonic() - t0, 3)}
+        )
+        if out.status == "unsat":
+            stats.signatures_refuted += 1
+            continue
+        if out.status == "timeout":
+            all_refuted = False
+            break
+        stats.models += out.models
+        assert out.symbols is not None
+        learned = _read_model(out.symbols, sig, problem, name, stats)
+        stats.proven_optimal = all_refuted and out.status == "optimal"
+        stats.seconds = time.monotonic() - start
+        for gi, g in enumerate(gs):
+            if not induces(learned, gi, g):
+                raise InternalError(
+                    f"the learned model does not induce graph {gi}; please report this "
+                    f"(signature {desc})"
+                )
+        if progress:
+            progress({"event": "result", "signature": desc, "seconds": stats.seconds})
+        return learned
+    raise DomainNotFound(
+        f"no domain within the bounds {bounds} after {stats.signatures_tried} signatures"
+        + ("" if all_refuted else " (the time limit stopped the search)"),
+        bounds=bounds,
+        proven=all_refuted,
+    )
+
+
+def _term_args(t: Any) -> tuple[int, ...]:
+    return tuple(a.number for a in t.arguments)
+
+
+def _read_model(
+    symbols: list[Any], sig: Signature, problem: Problem, name: str, stats: LearnStats
+) -> LearnedDomain:
+    preds = [
+        Predicate(f"p{i}", a, False) for i, a in enumerate(sig.predicate_arities, start=1)
+    ]
+    by = {s.name: [] for s in symbols}  # type: dict[str, list[Any]]
+    for s in symbols:
+        by[s.name].append(s)
+    for s in by.get("static", []):
+        p = s.arguments[0].number
+        preds[p - 1] = Predicate(f"p{p}", preds[p - 1].arity, True)
+    parts: dict[int, dict[str, list[Any]]] = {
+        lab: {"pre": [], "pre_not": [], "add": [], "delete": [], "distinct": []}
+        for lab in range(len(problem.labels))
+    }
+    for s in by.get("pre", []):
+        lab, p, t, sign = s.arguments
+        key = "pre" if sign.number == 1 else "pre_not"
+        parts[lab.number][key].append((f"p{p.number}", _term_args(t)))
+    for kind, key in (("add", "add"), ("del", "delete")):
+        for s in by.get(kind, []):
+            lab, p, t = s.arguments
+            parts[lab.number][key].append((f"p{p.number}", _term_args(t)))
+    for s in by.get("neq", []):
+        lab, i, j = s.arguments
+        parts[lab.number]["distinct"].append((i.number, j.number))
+    taken: set[str] = set()
+    actions = []
+    for lab, label in enumerate(problem.labels):
+        d = parts[lab]
+        actions.append(
+            Schema(
+                label=label,
+                name=action_name(label, taken),
+                arity=sig.action_arities[lab],
+                pre=tuple(sorted(d["pre"])),
+                pre_not=tuple(sorted(d["pre_not"])),
+                add=tuple(sorted(d["add"])),
+                delete=tuple(sorted(d["delete"])),
+                distinct=tuple(sorted(d["distinct"])),
+            )
+        )
+    instances = []
+    for gi, gd in enumerate(problem.data):
+
+        def atom(p: int, t: Any, objs: list[str] = gd.objects) -> str:
+            return "(" + " ".join([f"p{p}", *(objs[i - 1] for i in _term_args(t))]) + ")"
+
+        statics = sorted(
+            atom(s.arguments[1].number, s.arguments[2])
+            for s in by.get("sval", [])
+            if s.arguments[0].number == gi + 1
+        )
+        vals: dict[str, list[str]] = {n: [] for n in gd.graph.nodes}
+        for s in by.get("val", []):
+            g, node = problem.node_of[s.arguments[0].number]
+            if g == gi:
+                vals[node].append(atom(s.arguments[1].number, s.arguments[2]))
+        groundings: list[tuple[str, ...]] = [()] * gd.graph.num_edges
+        for s in by.get("egb", []):
+            g, k = problem.edge_of[s.arguments[0].number]
+            if g == gi:
+                groundings[k] = tuple(gd.objects[i - 1] for i in _term_args(s.arguments[1]))
+        instances.append(
+            Instance(
+                objects=list(gd.objects),
+                statics=statics,
+                valuations={n: sorted(v) for n, v in vals.items()},
+                groundings=groundings,
+                root=gd.root,
+            )
+        )
+    return LearnedDomain(name, preds, actions, instances, stats)
+
+
+def induced_graph(learned: LearnedDomain, graph: int = 0, max_states: int = 100_000) -> Graph:
+    """The graph the learned domain induces from instance ``graph``'s initial state, with
+    edges labelled by the original labels."""
+    from nsil.planning import state_graph
+
+    g = state_graph(learned.domain_pddl, learned.problem_pddl(graph), max_states=max_states)
+    label_of = {a.name: a.label for a in learned.actions}
+    return Graph.from_edges(
+        ((e.source, e.target, label_of[e.label]) for e in g.edges), nodes=g.nodes
+    )
+
+
+def induces(learned: LearnedDomain, graph: int, expected: Graph) -> bool:
+    """Whether instance ``graph`` of ``learned`` induces a graph isomorphic to ``expected``
+    (labels compared, attributes ignored)."""
+    from nsil.isomorphism import isomorphic
+
+    plain = Graph.from_edges(((e.source, e.target, e.label) for e in expected.edges), nodes=expected.nodes)
+    try:
+        induced = induced_graph(learned, graph, max_states=max(10 * expected.num_nodes, 1000))
+    except GraphError:
+        return False  # far more states than expected
+    return isomorphic(induced, plain)
+
+
+def _pinned(learned: LearnedDomain, labels: list[str]) -> str:
+    """Constraints fixing the schemas to ``learned``'s (for :func:`fit_instance`)."""
+    facts = []
+
+    def tup(args: tuple[int, ...]) -> str:
+        return "t" if not args else "t(" + ",".join(str(a) for a in args) + ")"
+
+    for a in learned.actions:
+        lab = labels.index(a.label)
+        for p, x in a.pre:
+            facts.append(f"given_pre({lab},{p[1:]},{tup(x)},1).")
+        for p, x in a.pre_not:
+            facts.append(f"given_pre({lab},{p[1:]},{tup(x)},0).")
+        for p, x in a.add:
+            facts.append(f"given_add({lab},{p[1:]},{tup(x)}).")
+        for p, x in a.delete:
+            facts.append(f"given_del({lab},{p[1:]},{tup(x)}).")
+        for i, j in a.distinct:
+            facts.append(f"given_neq({lab},{i},{j}).")
+    for i, p in enumerate(learned.predicates, start=1):
+        if p.static:
+            facts.append(f"given_static({i}).")
+    facts += [
+        ":- pre(L,P,T,S), not given_pre(L,P,T,S).",
+        ":- given_pre(L,P,T,S), not pre(L,P,T,S).",
+        ":- add(L,P,T), not given_add(L,P,T).",
+        ":- given_add(L,P,T), not add(L,P,T).",
+        ":- del(L,P,T), not given_del(L,P,T).",
+        ":- given_del(L,P,T), not del(L,P,T).",
+        ":- neq(L,I,J), not given_neq(L,I,J).",
+        ":- given_neq(L,I,J), not neq(L,I,J).",
+        ":- static(P), not given_static(P).",
+        ":- given_static(P), not static(P).",
+    ]
+    return "\n".join(facts)
+
+
+def fit_instance(
+    learned: LearnedDomain,
+    graph: Graph,
+    entities: Sequence[str] | None = None,
+    *,
+    timeout: float = 600.0,
+    threads: int = 2,
+    hints: str | None = "entities",
+) -> LearnedDomain:
+    """An instance of ``learned``'s domain (schemas unchanged) whose induced graph is
+    isomorphic to ``graph``: the check that a domain learned on a small graph generalises to
+    a larger one. Returns a :class:`LearnedDomain` with that single instance (verified);
+    raises :class:`nsil.errors.DomainNotFound` if there is none (``proven``) or the time ran
+    out first."""
+    start = time.monotonic()
+    labels = [a.label for a in learned.actions]
+    unknown = sorted({e.label for e in graph.edges} - set(labels))
+    if unknown:
+        raise GraphError(f"label {unknown[0]!r} has no learned action")
+    data = _graph_data([graph], None if entities is None else [list(entities)], hints)
+    problem = Problem(data, labels)
+    sig = Signature(
+        tuple(a.arity for a in learned.actions), tuple(p.arity for p in learned.predicates)
+    )
+    program = _encoding() + "\n" + problem.facts(sig) + "\n" + _pinned(learned, labels)
+    out = _solve(program, threads, timeout, None)
+    stats = LearnStats(signatures_tried=1, seconds=time.monotonic() - start)
+    stats.log.append({"signature": sig.describe(labels), "outcome": out.status})
+    if out.symbols is None:
+        raise DomainNotFound(
+            "the learned domain has no instance inducing this graph"
+            if out.status == "unsat"
+            else f"no instance found within {timeout} s",
+            bounds={},
+            proven=out.status == "unsat",
+        )
+    fitted = _read_model(out.symbols, sig, problem, learned.name, stats)
+    fitted.predicates = list(learned.predicates)
+    fitted.actions = list(learned.actions)
+    stats.models = out.models
+    if not induces(fitted, 0, graph):
+        raise InternalError("the fitted instance does not induce the graph; please report this")
+    return fitted
