@@ -1,7 +1,8 @@
 """The ``nsil`` command line.
 
 Subcommands import what they need when they run, so ``nsil --help``, ``nsil plan`` and the
-graph commands start fast. Exit status: 0 success, 1 no plan (or an invalid plan), 2 bad input.
+graph commands start fast. Exit status: 0 success, 1 no plan (or an invalid plan, or no
+domain within the learner's bounds), 2 bad input.
 """
 
 from __future__ import annotations
@@ -138,6 +139,68 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_learn(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.live import Live
+    from rich.text import Text
+
+    from nsil.asp import fit_instance, learn_domain
+    from nsil.graph import Graph
+
+    graphs = [Graph.load(g) for g in args.graphs]
+    entities: list[list[str]] | None = None
+    if args.entities:
+        lists = [e.split(",") for e in args.entities]
+        entities = lists * len(graphs) if len(lists) == 1 else lists
+    console = Console(stderr=True)
+    start = time.monotonic()
+    state = {"signature": "-", "index": 0, "models": 0}
+
+    def line() -> Text:
+        return Text(
+            f"signature {state['index']}: {state['signature']}  models {state['models']}  "
+            f"{time.monotonic() - start:6.1f} s"
+        )
+
+    with Live(line(), console=console, refresh_per_second=4, transient=True) as live:
+
+        def progress(event: dict[str, object]) -> None:
+            if event["event"] == "signature":
+                state["signature"] = str(event["signature"])
+                state["index"] = int(str(event["index"]))
+                state["models"] = 0
+            elif event["event"] == "model":
+                state["models"] = int(str(event["models"]))
+            live.update(line())
+
+        learned = learn_domain(
+            graphs,
+            entities,
+            max_predicates=args.max_predicates,
+            max_predicate_arity=args.max_predicate_arity,
+            max_action_arity=args.max_action_arity,
+            timeout=args.timeout,
+            threads=args.threads,
+            progress=progress,
+        )
+    st = learned.stats
+    print(
+        f"learned {len(learned.predicates)} predicates, {len(learned.actions)} actions in "
+        f"{st.seconds:.2f} s ({st.signatures_tried} signatures, {st.signatures_refuted} "
+        f"refuted; optimal {'proven' if st.proven_optimal else 'not proven'}); "
+        f"verified on {len(graphs)} graph(s)"
+    )
+    for path in args.verify or []:
+        t = time.monotonic()
+        fit_instance(learned, Graph.load(path), timeout=args.timeout, threads=args.threads)
+        print(f"generalises to {path}: an instance induces it ({time.monotonic() - t:.2f} s)")
+    for p in learned.save(args.output):
+        print(f"wrote {p}")
+    if not args.quiet:
+        sys.stdout.write(learned.domain_pddl)
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="nsil",
@@ -169,6 +232,22 @@ def _parser() -> argparse.ArgumentParser:
     va.add_argument("problem")
     va.add_argument("plan", help="plan file (IPC format)")
     va.set_defaults(func=_cmd_validate)
+
+    le = sub.add_parser("learn", help="learn a PDDL domain from state graphs (clingo)")
+    le.add_argument("graphs", nargs="+", metavar="GRAPH", help="graph JSON files")
+    le.add_argument("-o", "--output", required=True, help="folder for domain.pddl, problems, JSON")
+    le.add_argument("--entities", action="append", metavar="A,B,...",
+                    help="objects (comma-separated); once for all graphs or once per graph; "
+                    "default: the entities named by the edges' 'entities' attribute")
+    le.add_argument("--verify", action="append", metavar="GRAPH",
+                    help="also check that the domain has an instance inducing this graph")
+    le.add_argument("--max-predicates", type=int, default=4)
+    le.add_argument("--max-predicate-arity", type=int, default=2)
+    le.add_argument("--max-action-arity", type=int, default=3)
+    le.add_argument("--timeout", type=float, default=600.0, metavar="SECONDS")
+    le.add_argument("--threads", type=int, default=2, help="clingo threads")
+    le.add_argument("-q", "--quiet", action="store_true", help="do not print the domain")
+    le.set_defaults(func=_cmd_learn)
 
     g = sub.add_parser("graph", help="inspect, minimise and compare state graphs")
     gs = g.add_subparsers(dest="graph_command", metavar="ACTION", required=True)
@@ -203,7 +282,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``nsil`` console script; returns the exit status."""
     args = _parser().parse_args(argv)
-    from nsil.errors import InvalidPlan, NsilError, PlanningError
+    from nsil.errors import DomainNotFound, InvalidPlan, NsilError, PlanningError
 
     try:
         return int(args.func(args))
@@ -212,6 +291,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except InvalidPlan as e:
         print(f"nsil: invalid plan: {e}", file=sys.stderr)
+        return 1
+    except DomainNotFound as e:
+        print(f"nsil: no domain: {e}", file=sys.stderr)
         return 1
     except (NsilError, OSError) as e:
         print(f"nsil: error: {e}", file=sys.stderr)

@@ -255,10 +255,13 @@ pub fn ground(
             }
         }
     }
-    // Complements follow their atoms' effects; add wins over delete.
+    // Complements follow their atoms' effects; add wins over delete, so an atom that an
+    // operator both adds and deletes (two parameters bound to one object) stays true and its
+    // complement false: the delete is dropped before complements are derived from it.
     let comp: Vec<(FactId, FactId)> = complement.iter().map(|(&a, &b)| (a, b)).collect();
     let comp_map: HashMap<FactId, FactId> = comp.iter().copied().collect();
     for op in &mut ops {
+        normalise(op);
         let mut extra_add = Vec::new();
         let mut extra_del = Vec::new();
         for &d in &op.del {

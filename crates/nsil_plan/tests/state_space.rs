@@ -78,3 +78,26 @@ fn unreachable_goal_marks_no_state() {
     assert_eq!(s.states.len(), 2);
     assert!(s.goal_states.is_empty());
 }
+
+#[test]
+fn an_atom_added_and_deleted_stays_true_and_its_complement_false() {
+    // With ?x = ?y, `step` adds and deletes (at ?x): the add wins. The negative
+    // precondition on `at` makes the grounder keep a complement fact, which must follow
+    // the add too; it once followed the delete, and the state then held both `(at a)` and
+    // its complement, letting `leave` apply from a state where `(at a)` is true.
+    let domain = "(define (domain d) (:requirements :negative-preconditions)
+      (:predicates (at ?x) (done))
+      (:action step :parameters (?x ?y) :precondition (at ?x)
+        :effect (and (at ?y) (not (at ?x))))
+      (:action leave :parameters (?x) :precondition (not (at ?x)) :effect (done)))";
+    let problem = "(define (problem p) (:domain d) (:objects a) (:init (at a)) (:goal (done)))";
+    let s = space(domain, problem, 100).unwrap();
+    assert_eq!(s.states.len(), 1, "{:?}", s.states);
+    assert_eq!(s.transitions.len(), 1); // step a a: a self-loop
+    let d = parse_domain(domain).unwrap();
+    let p = parse_problem(problem, &d).unwrap();
+    assert!(matches!(
+        nsil_plan::plan_parsed(&d, &p, &Default::default(), std::time::Instant::now()),
+        Err(nsil_plan::PlanError::Unsolvable(_))
+    ));
+}
