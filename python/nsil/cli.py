@@ -245,7 +245,8 @@ def _parser() -> argparse.ArgumentParser:
     le.add_argument("--max-predicate-arity", type=int, default=2)
     le.add_argument("--max-action-arity", type=int, default=3)
     le.add_argument("--timeout", type=float, default=600.0, metavar="SECONDS")
-    le.add_argument("--threads", type=int, default=2, help="clingo threads")
+    le.add_argument("--threads", type=int, default=1,
+                    help="clingo threads (more can be faster; one is reproducible)")
     le.add_argument("-q", "--quiet", action="store_true", help="do not print the domain")
     le.set_defaults(func=_cmd_learn)
 

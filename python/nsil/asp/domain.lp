@@ -4,8 +4,10 @@
 %   graph(G). node(G,N). edge(E,N1,L,N2). egraph(E,G). obj(G,O) (objects 1..M of graph G).
 %   rank(G,E,I,R): position R of parameter I of edge E in a fixed order (symmetry breaking).
 %   hint(E,I,O): parameter I of edge E is object O (optional).
+%   const(O): object O (numbered alike in every graph) may appear as a constant.
 % Signature, one per solve call (nsil.asp.signature enumerates them by cost):
-%   arity(L,K) for each label; pred(P), parity(P,A) for each predicate.
+%   arity(L,K) for each label; pred(P), parity(P,A) for each predicate;
+%   constants(L): label L's preconditions may name constants.
 % Output: static/1, pre/4, add/3, del/3, neq/3 (the schemas), val/3 and sval/3 (valuations),
 %   egb/2 (each edge's binding).
 
@@ -23,15 +25,23 @@ barg(b(X,Y,Z),1,X) :- bind(_,_,b(X,Y,Z)).
 barg(b(X,Y,Z),2,Y) :- bind(_,_,b(X,Y,Z)).
 barg(b(X,Y,Z),3,Z) :- bind(_,_,b(X,Y,Z)).
 
-% Schema tuples: a predicate's arguments as parameters of a label.
+% Schema tuples: a predicate's arguments as parameters of a label (ptup), or, in
+% preconditions, also constants k(O) (ctup).
 ptup(P,L,t) :- parity(P,0), arity(L,_).
 ptup(P,L,t(I)) :- parity(P,1), param(L,I).
 ptup(P,L,t(I,J)) :- parity(P,2), param(L,I), param(L,J).
+pterm(L,I) :- param(L,I).
+pterm(L,k(O)) :- constants(L), const(O).
+ctup(P,L,T) :- ptup(P,L,T).
+ctup(P,L,t(k(O))) :- parity(P,1), pterm(L,k(O)).
+ctup(P,L,t(A,B)) :- parity(P,2), pterm(L,A), pterm(L,B), not param(L,A).
+ctup(P,L,t(A,B)) :- parity(P,2), pterm(L,A), pterm(L,B), not param(L,B).
 % Object tuples of a graph.
 otup(G,P,t) :- parity(P,0), graph(G).
 otup(G,P,t(X)) :- parity(P,1), obj(G,X).
 otup(G,P,t(X,Y)) :- parity(P,2), obj(G,X), obj(G,Y).
 
+barg(B,k(O),O) :- bind(_,L,B), constants(L), const(O).
 bt(B,t,t) :- bind(_,_,B).
 bt(B,t(I),t(X)) :- barg(B,I,X).
 bt(B,t(I,J),t(X,Y)) :- barg(B,I,X), barg(B,J,Y).
@@ -39,7 +49,7 @@ bt(B,t(I,J),t(X,Y)) :- barg(B,I,X), barg(B,J,Y).
 % --- The domain ---------------------------------------------------------------------------
 { static(P) } :- pred(P).
 fluent(P) :- pred(P), not static(P).
-{ pre(L,P,T,1); pre(L,P,T,0) } 1 :- ptup(P,L,T).
+{ pre(L,P,T,1); pre(L,P,T,0) } 1 :- ctup(P,L,T).
 { add(L,P,T) } :- ptup(P,L,T), fluent(P).
 { del(L,P,T) } :- ptup(P,L,T), fluent(P).
 { neq(L,I,J) } :- param(L,I), param(L,J), I < J.
@@ -62,7 +72,7 @@ holds(N,P,T) :- val(N,P,T).
 holds(N,P,T) :- sval(G,P,T), node(G,N).
 
 1 { egb(E,B) : bind(G,L,B) } 1 :- edge(E,_,L,_), egraph(E,G).
-gr(E,I,X) :- egb(E,B), barg(B,I,X).
+gr(E,I,X) :- egb(E,B), barg(B,I,X), edge(E,_,L,_), param(L,I).
 :- hint(E,I,O), not gr(E,I,O).
 gt(E,T,OT) :- egb(E,B), bt(B,T,OT).
 

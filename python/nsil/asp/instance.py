@@ -26,6 +26,9 @@ class GraphData:
     """Global node number - 1 - offset -> node id (filled by :class:`Problem`)."""
     hints: list[list[int]] = field(default_factory=list)
     """Per edge, the hinted objects (1-based object numbers), in parameter order."""
+    constants: int = 0
+    """The first ``constants`` objects may be named by schemas (numbered alike in every
+    graph)."""
 
 
 def root_of(graph: Graph) -> str:
@@ -78,13 +81,17 @@ class Problem:
             self.number.append(ids)
             base.append(f"root({gi},{ids[d.root]}).")
             base += [f"obj({gi},{o})." for o in range(1, len(d.objects) + 1)]
+            if gi == 1:
+                base += [f"const({o})." for o in range(1, d.constants + 1)]
             if any(d.hints):
                 base.append(f"named({gi}).")
             for k, edge in enumerate(d.graph.edges):
                 e += 1
                 self.edge_of[e] = (gi - 1, k)
                 lab = self.labels.index(edge.label)
-                base.append(f"edge({e},{ids[edge.source]},{lab},{ids[edge.target]}). egraph({e},{gi}).")
+                base.append(
+                    f"edge({e},{ids[edge.source]},{lab},{ids[edge.target]}). egraph({e},{gi})."
+                )
                 for i, o in enumerate(d.hints[k] if d.hints else [], start=1):
                     base.append(f"hint({e},{i},{o}).")
         self.base = "\n".join(base)
@@ -94,6 +101,8 @@ class Problem:
         out = [self.base]
         for lab, k in enumerate(sig.action_arities):
             out.append(f"arity({lab},{k}).")
+            if sig.constants:
+                out.append(f"constants({lab}).")
         for p, a in enumerate(sig.predicate_arities, start=1):
             out.append(f"pred({p}). parity({p},{a}).")
         rank: dict[int, int] = {}

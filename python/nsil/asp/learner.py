@@ -60,7 +60,7 @@ def _solve(program: str, threads: int, seconds: float, progress: Progress | None
         if progress:
             progress({"event": "model", "cost": best["cost"], "models": best["models"]})
 
-    with ctl.solve(on_model=on_model, async_=True) as handle:  # type: ignore[union-attr]
+    with ctl.solve(on_model=on_model, async_=True) as handle:
         finished = handle.wait(max(0.0, seconds))
         if not finished:
             handle.cancel()
@@ -69,12 +69,20 @@ def _solve(program: str, threads: int, seconds: float, progress: Progress | None
         return _Outcome("unsat", None, [], 0)
     if best["symbols"] is None:
         return _Outcome("timeout", None, [], 0)
-    return _Outcome("optimal" if finished else "model", best["symbols"], best["cost"], best["models"])
+    return _Outcome(
+        "optimal" if finished else "model", best["symbols"], best["cost"], best["models"]
+    )
 
 
 def _graph_data(
-    graphs: Sequence[Graph], entities: Sequence[Sequence[str]] | None, hints: str | None
+    graphs: Sequence[Graph],
+    entities: Sequence[Sequence[str]] | None,
+    hints: str | None,
+    constants: Sequence[str] | None = None,
 ) -> list[GraphData]:
+    """Objects, roots and hints of each graph. When every graph's edges carry hints, the
+    objects are identities, and ``constants`` (default: the entities common to all graphs)
+    come first, in one order, so that a constant has one number everywhere."""
     out = []
     for gi, g in enumerate(graphs):
         if g.num_nodes == 0:
@@ -100,9 +108,28 @@ def _graph_data(
         for k, h in enumerate(hinted):
             unknown = [x for x in h if x not in index]
             if unknown:
-                raise GraphError(f"graph {gi}, edge {k}: hinted entity {unknown[0]!r} is not an object")
+                raise GraphError(
+                    f"graph {gi}, edge {k}: hinted entity {unknown[0]!r} is not an object"
+                )
             numbered.append([index[x] for x in h])
         out.append(GraphData(g, objects, root, hints=numbered if any(numbered) else []))
+    if all(d.hints for d in out):
+        if constants is None:
+            common = set(out[0].objects).intersection(*(d.objects for d in out[1:]))
+            constants = [o for o in out[0].objects if o in common]
+        for gi, d in enumerate(out):
+            missing = [c for c in constants if c not in d.objects]
+            if missing:
+                raise GraphError(
+                    f"graph {gi} has no object {missing[0]!r}, a constant of the domain"
+                )
+            order = list(constants) + [o for o in d.objects if o not in set(constants)]
+            renumber = {d.objects.index(o) + 1: i for i, o in enumerate(order, start=1)}
+            d.hints = [[renumber[x] for x in h] for h in d.hints]
+            d.objects = order
+            d.constants = len(constants)
+    elif constants:
+        raise GraphError("constants need named objects: every edge must carry entity hints")
     return out
 
 
@@ -114,8 +141,9 @@ def learn_domain(
     max_predicate_arity: int = 2,
     max_action_arity: int = 3,
     timeout: float = 600.0,
-    threads: int = 2,
+    threads: int = 1,
     hints: str | None = "entities",
+    constants: bool = True,
     name: str = "learned",
     progress: Progress | None = None,
 ) -> LearnedDomain:
@@ -125,9 +153,13 @@ def learn_domain(
     ``entities`` are the objects: one list for all graphs or one list per graph (default:
     the entities named by the edges' ``hints`` attribute). An edge attribute ``hints``
     (default ``"entities"``) lists the entities a transition manipulated, in parameter
-    order; the learner binds the first parameters to them. Bounds: predicates (count and
-    arity) and action parameters. ``timeout`` is in seconds for the whole search; ``threads``
-    are clingo's.
+    order; the learner binds the first parameters to them. With hints on every edge the
+    objects are identities, and with ``constants`` a schema's preconditions may name
+    objects common to all graphs (the kitchen's WAIT needs the pot on the stove). Bounds:
+    predicates (count and
+    arity) and action parameters. ``timeout`` is in seconds for the whole search. ``threads``
+    above 1 run clingo's parallel solving, which can be faster on hard graphs but picks among
+    equally cheap models by timing, so results are reproducible only with one thread.
 
     Raises :class:`nsil.errors.DomainNotFound` when no signature within the bounds has a
     model (``proven`` tells whether all were refuted or time ran out) and
@@ -183,6 +215,7 @@ def learn_domain(
         max_predicate_arity=max_predicate_arity,
         min_ground_atoms=max(atoms_needed(d.graph.num_nodes) for d in data),
         objects=min(len(d.objects) for d in data),
+        constants=constants and data[0].constants > 0,
     )
     for sig in sigs:
         left = timeout - (time.monotonic() - start)
@@ -230,12 +263,20 @@ def _term_args(t: Any) -> tuple[int, ...]:
     return tuple(a.number for a in t.arguments)
 
 
+def _schema_args(t: Any, objects: list[str]) -> tuple[int | str, ...]:
+    """Parameter numbers, and constants ``k(O)`` as object names."""
+    import clingo
+
+    return tuple(
+        a.number if a.type == clingo.SymbolType.Number else objects[a.arguments[0].number - 1]
+        for a in t.arguments
+    )
+
+
 def _read_model(
     symbols: list[Any], sig: Signature, problem: Problem, name: str, stats: LearnStats
 ) -> LearnedDomain:
-    preds = [
-        Predicate(f"p{i}", a, False) for i, a in enumerate(sig.predicate_arities, start=1)
-    ]
+    preds = [Predicate(f"p{i}", a, False) for i, a in enumerate(sig.predicate_arities, start=1)]
     by = {s.name: [] for s in symbols}  # type: dict[str, list[Any]]
     for s in symbols:
         by[s.name].append(s)
@@ -249,7 +290,7 @@ def _read_model(
     for s in by.get("pre", []):
         lab, p, t, sign = s.arguments
         key = "pre" if sign.number == 1 else "pre_not"
-        parts[lab.number][key].append((f"p{p.number}", _term_args(t)))
+        parts[lab.number][key].append((f"p{p.number}", _schema_args(t, problem.data[0].objects)))
     for kind, key in (("add", "add"), ("del", "delete")):
         for s in by.get(kind, []):
             lab, p, t = s.arguments
@@ -266,8 +307,8 @@ def _read_model(
                 label=label,
                 name=action_name(label, taken),
                 arity=sig.action_arities[lab],
-                pre=tuple(sorted(d["pre"])),
-                pre_not=tuple(sorted(d["pre_not"])),
+                pre=tuple(sorted(d["pre"], key=str)),
+                pre_not=tuple(sorted(d["pre_not"], key=str)),
                 add=tuple(sorted(d["add"])),
                 delete=tuple(sorted(d["delete"])),
                 distinct=tuple(sorted(d["distinct"])),
@@ -323,7 +364,9 @@ def induces(learned: LearnedDomain, graph: int, expected: Graph) -> bool:
     (labels compared, attributes ignored)."""
     from nsil.isomorphism import isomorphic
 
-    plain = Graph.from_edges(((e.source, e.target, e.label) for e in expected.edges), nodes=expected.nodes)
+    plain = Graph.from_edges(
+        ((e.source, e.target, e.label) for e in expected.edges), nodes=expected.nodes
+    )
     try:
         induced = induced_graph(learned, graph, max_states=max(10 * expected.num_nodes, 1000))
     except GraphError:
@@ -331,12 +374,14 @@ def induces(learned: LearnedDomain, graph: int, expected: Graph) -> bool:
     return isomorphic(induced, plain)
 
 
-def _pinned(learned: LearnedDomain, labels: list[str]) -> str:
-    """Constraints fixing the schemas to ``learned``'s (for :func:`fit_instance`)."""
+def _pinned(learned: LearnedDomain, labels: list[str], objects: list[str]) -> str:
+    """Constraints fixing the schemas to ``learned``'s (for :func:`fit_instance`);
+    ``objects`` numbers the constants."""
     facts = []
 
-    def tup(args: tuple[int, ...]) -> str:
-        return "t" if not args else "t(" + ",".join(str(a) for a in args) + ")"
+    def tup(args: tuple[int | str, ...]) -> str:
+        terms = [f"k({objects.index(a) + 1})" if isinstance(a, str) else str(a) for a in args]
+        return "t" if not args else "t(" + ",".join(terms) + ")"
 
     for a in learned.actions:
         lab = labels.index(a.label)
@@ -350,8 +395,8 @@ def _pinned(learned: LearnedDomain, labels: list[str]) -> str:
             facts.append(f"given_del({lab},{p[1:]},{tup(x)}).")
         for i, j in a.distinct:
             facts.append(f"given_neq({lab},{i},{j}).")
-    for i, p in enumerate(learned.predicates, start=1):
-        if p.static:
+    for i, pred in enumerate(learned.predicates, start=1):
+        if pred.static:
             facts.append(f"given_static({i}).")
     facts += [
         ":- pre(L,P,T,S), not given_pre(L,P,T,S).",
@@ -374,7 +419,7 @@ def fit_instance(
     entities: Sequence[str] | None = None,
     *,
     timeout: float = 600.0,
-    threads: int = 2,
+    threads: int = 1,
     hints: str | None = "entities",
 ) -> LearnedDomain:
     """An instance of ``learned``'s domain (schemas unchanged) whose induced graph is
@@ -387,12 +432,21 @@ def fit_instance(
     unknown = sorted({e.label for e in graph.edges} - set(labels))
     if unknown:
         raise GraphError(f"label {unknown[0]!r} has no learned action")
-    data = _graph_data([graph], None if entities is None else [list(entities)], hints)
+    data = _graph_data(
+        [graph],
+        None if entities is None else [list(entities)],
+        hints,
+        constants=learned.constants if learned.constants else None,
+    )
     problem = Problem(data, labels)
     sig = Signature(
-        tuple(a.arity for a in learned.actions), tuple(p.arity for p in learned.predicates)
+        tuple(a.arity for a in learned.actions),
+        tuple(p.arity for p in learned.predicates),
+        constants=bool(learned.constants),
     )
-    program = _encoding() + "\n" + problem.facts(sig) + "\n" + _pinned(learned, labels)
+    program = (
+        _encoding() + "\n" + problem.facts(sig) + "\n" + _pinned(learned, labels, data[0].objects)
+    )
     out = _solve(program, threads, timeout, None)
     stats = LearnStats(signatures_tried=1, seconds=time.monotonic() - start)
     stats.log.append({"signature": sig.describe(labels), "outcome": out.status})

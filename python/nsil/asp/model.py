@@ -29,15 +29,15 @@ class Predicate:
 
 @dataclass(frozen=True)
 class Schema:
-    """A learned action schema. Conditions and effects are ``(predicate, parameter
-    indices)`` pairs, with parameters numbered from 1; ``distinct`` lists parameter pairs
-    that must be bound to different objects."""
+    """A learned action schema. Conditions and effects are ``(predicate, arguments)`` pairs;
+    an argument is a parameter number (from 1) or, in preconditions, a constant's name;
+    ``distinct`` lists parameter pairs that must be bound to different objects."""
 
     label: str
     name: str
     arity: int
-    pre: tuple[tuple[str, tuple[int, ...]], ...]
-    pre_not: tuple[tuple[str, tuple[int, ...]], ...]
+    pre: tuple[tuple[str, tuple[int | str, ...]], ...]
+    pre_not: tuple[tuple[str, tuple[int | str, ...]], ...]
     add: tuple[tuple[str, tuple[int, ...]], ...]
     delete: tuple[tuple[str, tuple[int, ...]], ...]
     distinct: tuple[tuple[int, int], ...]
@@ -45,8 +45,8 @@ class Schema:
     def to_pddl(self) -> str:
         """The ``(:action ...)`` block."""
 
-        def atom(p: str, args: tuple[int, ...]) -> str:
-            return "(" + " ".join([p, *(f"?x{i}" for i in args)]) + ")"
+        def atom(p: str, args: tuple[int | str, ...]) -> str:
+            return "(" + " ".join([p, *(a if isinstance(a, str) else f"?x{a}" for a in args)]) + ")"
 
         conds = [atom(p, a) for p, a in self.pre]
         conds += [f"(not {atom(p, a)})" for p, a in self.pre_not]
@@ -98,6 +98,18 @@ class LearnedDomain:
     stats: LearnStats
 
     @property
+    def constants(self) -> list[str]:
+        """Objects the schemas name (declared as PDDL constants)."""
+        used = {
+            x
+            for a in self.actions
+            for _, args in a.pre + a.pre_not
+            for x in args
+            if isinstance(x, str)
+        }
+        return sorted(used)
+
+    @property
     def domain_pddl(self) -> str:
         """The domain as PDDL (``:strips``, plus negative preconditions and equality where
         used)."""
@@ -111,9 +123,11 @@ class LearnedDomain:
             for p in self.predicates
         )
         actions = "\n".join(a.to_pddl() for a in self.actions)
+        consts = f"  (:constants {' '.join(self.constants)})\n" if self.constants else ""
         return (
             f"(define (domain {self.name})\n"
             f"  (:requirements {' '.join(reqs)})\n"
+            f"{consts}"
             f"  (:predicates {preds})\n"
             f"{actions})\n"
         )
@@ -138,7 +152,7 @@ class LearnedDomain:
         return (
             f"(define (problem {self.name}-{graph}) (:domain {self.name})\n"
             f"  {reqs}\n"
-            f"  (:objects {' '.join(inst.objects)})\n"
+            f"  (:objects {' '.join(o for o in inst.objects if o not in self.constants)})\n"
             f"  (:init {' '.join(init)})\n"
             f"  (:goal (and {' '.join(goal)})))\n"
         )

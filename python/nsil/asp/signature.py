@@ -22,6 +22,8 @@ class Signature:
 
     action_arities: tuple[int, ...]
     predicate_arities: tuple[int, ...]
+    constants: bool = False
+    """Whether preconditions may name objects (constants) besides parameters."""
 
     @property
     def cost(self) -> tuple[int, int, int]:
@@ -32,7 +34,7 @@ class Signature:
         """E.g. ``MOVE/3; predicates 2,2``."""
         acts = ", ".join(f"{lab}/{k}" for lab, k in zip(labels, self.action_arities, strict=True))
         preds = ",".join(str(a) for a in self.predicate_arities)
-        return f"{acts}; predicates {preds}"
+        return f"{acts}; predicates {preds}" + ("; constants" if self.constants else "")
 
 
 def action_arity_bound(max_out_degree: int, objects: int, hinted: int) -> int:
@@ -52,10 +54,15 @@ def enumerate_signatures(
     max_predicate_arity: int,
     min_ground_atoms: int = 0,
     objects: int = 1,
+    constants: bool = False,
 ) -> Iterator[Signature]:
     """Every signature within the bounds, cheapest first. ``min_ground_atoms`` is the number
     of ground atoms needed to tell the graph's nodes apart (``log2`` of the node count);
-    predicate sets with fewer ground atoms over ``objects`` objects are skipped."""
+    predicate sets with fewer ground atoms over ``objects`` objects are skipped. With
+    ``constants``, the predicate sets of each action-arity vector are tried again with
+    preconditions that may name constants, after all of them failed without: a constant is
+    a last resort before another parameter (it ties a schema to one object, which is how a
+    learned domain overfits its training graph)."""
     ranges = [range(lo, max(lo, max_action_arity) + 1) for lo in action_lower]
     vectors = sorted(itertools.product(*ranges), key=lambda v: (sum(v), v))
     pred_sets: list[tuple[int, ...]] = []
@@ -66,10 +73,11 @@ def enumerate_signatures(
         ]
     pred_sets.sort(key=lambda p: (len(p), sum(p), p))
     for v in vectors:
-        for p in pred_sets:
-            if sum(objects**a for a in p) < min_ground_atoms:
-                continue
-            yield Signature(tuple(v), p)
+        for with_constants in (False, True) if constants else (False,):
+            for p in pred_sets:
+                if sum(objects**a for a in p) < min_ground_atoms:
+                    continue
+                yield Signature(tuple(v), p, constants=with_constants)
 
 
 def atoms_needed(nodes: int) -> int:

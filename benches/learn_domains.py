@@ -1,0 +1,155 @@
+"""Domain learning times (nsil.asp with clingo) on the paper's domains and two classical ones.
+
+Each reference domain's state graph is made with ``nsil.state_graph``, stripped to anonymous
+nodes and labelled edges (with, by default, the entities each transition manipulated, as the
+explorer records them), and learned; every learned domain is verified by the learner (its
+PDDL, grounded by nsil_plan, induces an isomorphic graph). Hanoi 3x3 is also checked on 4x3
+and 3x4 (an instance of the learned domain must induce them), and every learned domain and
+problem is run through Fast Downward's translator when ``up-fast-downward`` is installed.
+
+    python benches/learn_domains.py                      # all, with hints, 600 s limit each
+    python benches/learn_domains.py --no-hints --limit 120 --only nut-assembly,hanoi-3x3
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import nsil
+from nsil import reference
+from nsil.asp import fit_instance, learn_domain
+from nsil.errors import DomainNotFound
+
+TASKS = {
+    "nut-assembly-2x2": lambda: reference.nut_assembly(2, 2),
+    "forklift-2x2": lambda: reference.forklift(2, 2),
+    "hanoi-3x3": lambda: reference.hanoi(3, 3),
+    "kitchen": reference.kitchen,
+    "blocksworld-3": lambda: reference.blocksworld(3),
+    "gripper-1": lambda: reference.gripper(1),
+}
+HELD_OUT = {
+    "hanoi-3x3": [("hanoi-4x3", reference.hanoi(4, 3)), ("hanoi-3x4", reference.hanoi(3, 4))]
+}
+
+
+def anonymous(task: tuple[str, str], hints: bool) -> nsil.Graph:
+    g = nsil.state_graph(*task)
+    out = nsil.Graph()
+    for n in g.nodes:
+        out.add_node(n, init=g.node_attrs(n)["init"])
+    for k, e in enumerate(g.edges):
+        extra = {"entities": g.edge_attrs(k)["args"]} if hints else {}
+        out.add_edge(e.source, e.target, e.label.upper(), **extra)
+    return out
+
+
+def objects(task: tuple[str, str]) -> list[str]:
+    g = nsil.state_graph(*task)
+    return sorted({a for k in range(g.num_edges) for a in g.edge_attrs(k)["args"]})
+
+
+def fd_translates(domain: str, problem: str) -> bool | None:
+    spec = importlib.util.find_spec("up_fast_downward")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    driver = Path(next(iter(spec.submodule_search_locations))) / "downward" / "fast-downward.py"
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "d.pddl").write_text(domain)
+        (Path(tmp) / "p.pddl").write_text(problem)
+        r = subprocess.run(
+            [sys.executable, str(driver), "--translate", "d.pddl", "p.pddl"],
+            cwd=tmp,
+            capture_output=True,
+            timeout=120,
+        )
+        return r.returncode == 0 and (Path(tmp) / "output.sas").exists()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--limit", type=float, default=600.0, help="seconds per domain")
+    ap.add_argument("--no-hints", action="store_true", help="edges carry labels only")
+    ap.add_argument("--only", help="comma-separated task names")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--json", help="also write the rows as JSON")
+    args = ap.parse_args()
+    names = args.only.split(",") if args.only else list(TASKS)
+    rows: list[dict[str, Any]] = []
+    print(
+        f"{'task':<18} {'nodes':>5} {'edges':>5} {'seconds':>8} {'sigs':>5} {'optimal':>8} "
+        f"{'preds':>5}  {'FD':>3}  held-out"
+    )
+    for name in names:
+        task = TASKS[name]()
+        g = anonymous(task, hints=not args.no_hints)
+        ents = objects(task) if args.no_hints else None
+        t = time.perf_counter()
+        row: dict[str, Any] = {
+            "task": name,
+            "nodes": g.num_nodes,
+            "edges": g.num_edges,
+            "hints": not args.no_hints,
+        }
+        try:
+            learned = learn_domain(g, ents, timeout=args.limit, threads=args.threads)
+        except DomainNotFound as e:
+            row.update(
+                seconds=time.perf_counter() - t,
+                result="not found" + ("" if e.proven else " (limit)"),
+            )
+            head = f"{name:<18} {g.num_nodes:>5} {g.num_edges:>5}"
+            print(f"{head} {row['seconds']:>8.2f}  {row['result']}")
+            rows.append(row)
+            continue
+        secs = time.perf_counter() - t
+        st = learned.stats
+        fd = fd_translates(learned.domain_pddl, learned.problem_pddl(0))
+        held = []
+        for hname, htask in HELD_OUT.get(name, []):
+            t1 = time.perf_counter()
+            try:
+                fit_instance(
+                    learned,
+                    anonymous(htask, hints=not args.no_hints),
+                    timeout=args.limit,
+                    threads=args.threads,
+                )
+                held.append(f"{hname} yes {time.perf_counter() - t1:.1f}s")
+            except DomainNotFound as e:
+                held.append(f"{hname} no{'' if e.proven else ' (limit)'}")
+        row.update(
+            seconds=secs,
+            signatures=st.signatures_tried,
+            proven_optimal=st.proven_optimal,
+            predicates=[p.arity for p in learned.predicates],
+            fd_translates=fd,
+            held_out=held,
+            total_seconds=time.perf_counter() - t,
+            domain=learned.domain_pddl,
+        )
+        rows.append(row)
+        preds = ",".join(str(p.arity) for p in learned.predicates)
+        fd_s = "-" if fd is None else ("yes" if fd else "NO")
+        print(
+            f"{name:<18} {g.num_nodes:>5} {g.num_edges:>5} {secs:>8.2f} {st.signatures_tried:>5} "
+            f"{'proven' if st.proven_optimal else 'no':>8} {preds:>5}  {fd_s:>3}  "
+            f"{'; '.join(held)}",
+            flush=True,
+        )
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,151 @@
+"""nsil.asp: domains learned with clingo from state graphs of the reference domains, verified
+on the training graph (by the learner itself) and on larger held-out instances."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import nsil
+from nsil import reference
+from nsil.asp import fit_instance, induced_graph, induces, learn_domain
+from nsil.errors import DomainNotFound, GraphError
+
+
+def anonymous(task: tuple[str, str], *, hints: bool = True) -> nsil.Graph:
+    """The state graph with the symbolic state stripped: nodes keep only which is initial,
+    edges keep their label (upper case, as skills are named) and, with ``hints``, the
+    entities the transition manipulated."""
+    g = nsil.state_graph(*task)
+    out = nsil.Graph()
+    for n in g.nodes:
+        out.add_node(n, init=g.node_attrs(n)["init"])
+    for k, e in enumerate(g.edges):
+        extra = {"entities": g.edge_attrs(k)["args"]} if hints else {}
+        out.add_edge(e.source, e.target, e.label.upper(), **extra)
+    return out
+
+
+@pytest.mark.parametrize(
+    "task",
+    [
+        reference.nut_assembly(2, 2),
+        reference.forklift(2, 2),
+        reference.gripper(1),
+        reference.blocksworld(3),
+    ],
+    ids=["nut-assembly", "forklift", "gripper", "blocksworld"],
+)
+def test_learns_an_isomorphic_domain(task: tuple[str, str]) -> None:
+    g = anonymous(task)
+    learned = learn_domain(g, timeout=120)
+    assert learned.stats.proven_optimal
+    assert induces(learned, 0, g)  # checked by learn_domain too; asserted here as well
+    assert {a.label for a in learned.actions} == set(g.labels)
+    # Each edge's grounding names the hinted entities.
+    for k, grounding in enumerate(learned.instances[0].groundings):
+        hinted = g.edge_attrs(k)["entities"]
+        assert list(grounding[: len(hinted)]) == hinted
+
+
+def test_hanoi_3x3_generalises_to_4x3_and_3x4() -> None:
+    learned = learn_domain(anonymous(reference.hanoi(3, 3)), timeout=300)
+    assert [a.arity for a in learned.actions] == [3]
+    for disks, pegs in [(4, 3), (3, 4)]:
+        big = anonymous(reference.hanoi(disks, pegs))
+        fitted = fit_instance(learned, big, timeout=300)
+        assert induces(fitted, 0, big)
+        assert fitted.domain_pddl == learned.domain_pddl
+
+
+def test_without_hints_objects_are_found_by_symmetry_broken_search() -> None:
+    task = reference.nut_assembly(2, 2)
+    g = anonymous(task, hints=False)
+    learned = learn_domain(g, ["nut1", "nut2", "peg1", "peg2"], timeout=120)
+    assert induces(learned, 0, g)
+
+
+def test_learned_pddl_plans_and_round_trips(tmp_path: Path) -> None:
+    g = anonymous(reference.forklift(2, 2))
+    learned = learn_domain(g, timeout=120)
+    paths = learned.save(tmp_path)
+    assert [p.name for p in paths] == ["domain.pddl", "problem-0.pddl", "learned.json"]
+    side = json.loads((tmp_path / "learned.json").read_text())
+    assert side["stats"]["proven_optimal"] is True
+    # A task from the initial node to the farthest node: the planner's plan is valid and as
+    # long as the shortest path in the input graph.
+    far, dist = _farthest(g, learned.instances[0].root)
+    problem = learned.problem_pddl(0, goal_node=far)
+    plan = nsil.plan(learned.domain_pddl, problem)
+    assert nsil.validate(learned.domain_pddl, problem, plan) == len(plan) >= dist
+    assert nsil.isomorphic(induced_graph(learned), _plain(g))
+
+
+def test_no_domain_within_tight_bounds() -> None:
+    g = anonymous(reference.hanoi(2, 3))
+    with pytest.raises(DomainNotFound) as info:
+        learn_domain(g, max_predicates=1, max_predicate_arity=1, timeout=120)
+    assert info.value.proven
+    assert info.value.bounds["max_predicates"] == 1
+
+
+def test_bad_graphs_are_rejected_with_a_reason() -> None:
+    g = anonymous(reference.nut_assembly(2, 2), hints=False)
+    with pytest.raises(GraphError, match="entities"):
+        learn_domain(g)  # no entities and no hints: the objects are unknown
+    island = anonymous(reference.nut_assembly(2, 2))
+    island.add_node("lonely")
+    with pytest.raises(GraphError, match="cannot be reached"):
+        learn_domain(island)
+    with pytest.raises(GraphError, match="not an object"):
+        learn_domain(anonymous(reference.nut_assembly(2, 2)), ["nut1", "peg1"])
+
+
+def _plain(g: nsil.Graph) -> nsil.Graph:
+    return nsil.Graph.from_edges(((e.source, e.target, e.label) for e in g.edges), nodes=g.nodes)
+
+
+def _farthest(g: nsil.Graph, root: str) -> tuple[str, int]:
+    dist = {root: 0}
+    frontier = [root]
+    while frontier:
+        nxt = []
+        for n in frontier:
+            for m in g.successors(n):
+                if m not in dist:
+                    dist[m] = dist[n] + 1
+                    nxt.append(m)
+        frontier = nxt
+    far = max(dist, key=lambda n: dist[n])
+    return far, dist[far]
+
+
+def test_cli_learn_writes_the_domain_and_checks_held_out_graphs(tmp_path: Path) -> None:
+    from nsil.cli import main
+
+    train = tmp_path / "nuts-2x2.json"
+    held_out = tmp_path / "nuts-2x3.json"
+    anonymous(reference.nut_assembly(2, 2)).save(train)
+    anonymous(reference.nut_assembly(2, 3)).save(held_out)
+    out = tmp_path / "learned"
+    assert main(["learn", str(train), "--verify", str(held_out), "-o", str(out), "-q"]) == 0
+    assert (out / "domain.pddl").exists() and (out / "problem-0.pddl").exists()
+    nsil.plan(out / "domain.pddl", out / "problem-0.pddl")  # parses and plans
+    # Too tight: exit status 1 and the bounds named.
+    assert (
+        main(
+            [
+                "learn",
+                str(train),
+                "-o",
+                str(out),
+                "--max-predicates",
+                "1",
+                "--max-predicate-arity",
+                "0",
+            ]
+        )
+        == 1
+    )
