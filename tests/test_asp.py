@@ -149,3 +149,27 @@ def test_cli_learn_writes_the_domain_and_checks_held_out_graphs(tmp_path: Path) 
         )
         == 1
     )
+
+
+def test_a_state_seen_twice_is_merged_and_reported() -> None:
+    """Noisy matching: one Hanoi state became two nodes (each with the state's moves, the
+    in-edges split between them). With ``max_merged`` the learner takes them as one state,
+    says so, and verifies the domain against the graph with them merged."""
+    g = anonymous(reference.hanoi(3, 3))
+    noisy = nsil.Graph()
+    for n in g.nodes:
+        noisy.add_node(n, **g.node_attrs(n))
+    noisy.add_node("s5-again")
+    arrivals = 0
+    for k, e in enumerate(g.edges):
+        attrs = g.edge_attrs(k)
+        target = e.target
+        if target == "s5":
+            arrivals += 1
+            target = "s5-again" if arrivals % 2 == 0 else target
+        noisy.add_edge(e.source, target, e.label, **attrs)
+        if e.source == "s5":
+            noisy.add_edge("s5-again", target, e.label, **attrs)
+    learned = learn_domain(noisy, timeout=300, max_merged=1)
+    assert learned.stats.merged == [[["s5", "s5-again"]]]
+    assert induces(learned, 0, g)  # the domain induces the clean graph

@@ -181,6 +181,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             max_action_arity=args.max_action_arity,
             timeout=args.timeout,
             threads=args.threads,
+            max_merged=args.max_merged,
             progress=progress,
         )
     st = learned.stats
@@ -190,6 +191,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         f"refuted; optimal {'proven' if st.proven_optimal else 'not proven'}); "
         f"verified on {len(graphs)} graph(s)"
     )
+    for gi, groups in enumerate(st.merged):
+        for group in groups:
+            print(f"graph {gi}: took {', '.join(group)} as one state")
     for path in args.verify or []:
         t = time.monotonic()
         fit_instance(learned, Graph.load(path), timeout=args.timeout, threads=args.threads)
@@ -244,6 +248,8 @@ def _parser() -> argparse.ArgumentParser:
     le.add_argument("--max-predicates", type=int, default=4)
     le.add_argument("--max-predicate-arity", type=int, default=2)
     le.add_argument("--max-action-arity", type=int, default=3)
+    le.add_argument("--max-merged", type=int, default=0, metavar="K",
+                    help="tolerate up to K node pairs that are one state seen twice")
     le.add_argument("--timeout", type=float, default=600.0, metavar="SECONDS")
     le.add_argument("--threads", type=int, default=1,
                     help="clingo threads (more can be faster; one is reproducible)")

@@ -98,10 +98,15 @@ covered(N,L,B) :- edge(E,N,L,_), egb(E,B).
 :- node(G,N), bind(G,L,B), not viol(N,L,B), not covered(N,L,B).
 :- edge(E1,N,L,_), edge(E2,N,L,_), E1 < E2, egb(E1,B), egb(E2,B).
 
-% Different nodes are different states.
+% Different nodes are different states; with max_merged(K), up to K pairs may be one state
+% seen twice (noisy matching), at a cost above everything else.
 diff(N1,N2) :- node(G,N1), node(G,N2), N1 < N2, val(N1,P,T), not val(N2,P,T).
 diff(N1,N2) :- node(G,N1), node(G,N2), N1 < N2, val(N2,P,T), not val(N1,P,T).
-:- node(G,N1), node(G,N2), N1 < N2, not diff(N1,N2).
+merge_ok :- max_merged(_).
+:- node(G,N1), node(G,N2), N1 < N2, not diff(N1,N2), not merge_ok.
+merged(N1,N2) :- node(G,N1), node(G,N2), N1 < N2, not diff(N1,N2), merge_ok.
+:- max_merged(K), #count { N1,N2 : merged(N1,N2) } > K.
+#minimize { 1@3,N1,N2 : merged(N1,N2) }.
 
 % Objects without identity are interchangeable: object O > 1 first appears in a grounding
 % after object O - 1 has (in the fixed order of edge parameters).
@@ -115,7 +120,7 @@ seen(G,O,R+1) :- seen(G,O,R), maxrank(G,M), R <= M.
 #minimize { 1@1,L,P,T,S : pre(L,P,T,S) ; 1@1,L,I,J : neq(L,I,J) }.
 
 #show static/1. #show pre/4. #show add/3. #show del/3. #show neq/3.
-#show val/3. #show sval/3. #show egb/2.
+#show val/3. #show sval/3. #show egb/2. #show merged/2.
 
 % Decide the schemas before the valuations: with a domain fixed, the valuations follow by
 % propagation along the edges.

@@ -144,6 +144,7 @@ def learn_domain(
     threads: int = 1,
     hints: str | None = "entities",
     constants: bool = True,
+    max_merged: int = 0,
     name: str = "learned",
     progress: Progress | None = None,
 ) -> LearnedDomain:
@@ -160,6 +161,9 @@ def learn_domain(
     arity) and action parameters. ``timeout`` is in seconds for the whole search. ``threads``
     above 1 run clingo's parallel solving, which can be faster on hard graphs but picks among
     equally cheap models by timing, so results are reproducible only with one thread.
+    ``max_merged`` tolerates noisy matching: up to that many node pairs may turn out to be one
+    state seen twice; they are reported in ``stats.merged`` and verified against the graph
+    with them merged.
 
     Raises :class:`nsil.errors.DomainNotFound` when no signature within the bounds has a
     model (``proven`` tells whether all were refuted or time ran out) and
@@ -227,7 +231,8 @@ def learn_domain(
         if progress:
             progress({"event": "signature", "signature": desc, "index": stats.signatures_tried})
         t0 = time.monotonic()
-        out = _solve(encoding + "\n" + problem.facts(sig), threads, left, progress)
+        extra = f"\nmax_merged({max_merged})." if max_merged > 0 else ""
+        out = _solve(encoding + "\n" + problem.facts(sig) + extra, threads, left, progress)
         stats.log.append(
             {"signature": desc, "outcome": out.status, "seconds": round(time.monotonic() - t0, 3)}
         )
@@ -243,6 +248,8 @@ def learn_domain(
         stats.proven_optimal = all_refuted and out.status == "optimal"
         stats.seconds = time.monotonic() - start
         for gi, g in enumerate(gs):
+            if learned.stats.merged and learned.stats.merged[gi]:
+                g = _merge(g, learned.stats.merged[gi], learned.instances[gi].groundings)
             if not induces(learned, gi, g):
                 raise InternalError(
                     f"the learned model does not induce graph {gi}; please report this "
@@ -344,7 +351,43 @@ def _read_model(
                 root=gd.root,
             )
         )
+    parent: dict[str, str] = {}
+
+    def find(x: str) -> str:
+        while parent.get(x, x) != x:
+            x = parent[x]
+        return x
+
+    for s in by.get("merged", []):
+        (g1, a), (g2, b) = (problem.node_of[s.arguments[i].number] for i in (0, 1))
+        parent[find(f"{g1}\0{b}")] = find(f"{g1}\0{a}")
+    groups: list[dict[str, list[str]]] = [{} for _ in problem.data]
+    for key in parent:
+        gi, node = key.split("\0")
+        rep = find(key).split("\0")[1]
+        groups[int(gi)].setdefault(rep, [rep])
+        if node != rep:
+            groups[int(gi)][rep].append(node)
+    if any(groups):
+        stats.merged = [sorted(sorted(m) for m in g.values()) for g in groups]
     return LearnedDomain(name, preds, actions, instances, stats)
+
+
+def _merge(graph: Graph, groups: list[list[str]], groundings: list[tuple[str, ...]]) -> Graph:
+    """``graph`` with each group of nodes made one (its first), and edges that became the
+    same transition (same ends, label and grounding) kept once."""
+    rep = {n: group[0] for group in groups for n in group}
+    out = Graph()
+    for n in graph.nodes:
+        if rep.get(n, n) == n:
+            out.add_node(n)
+    seen = set()
+    for k, e in enumerate(graph.edges):
+        key = (rep.get(e.source, e.source), rep.get(e.target, e.target), e.label, groundings[k])
+        if key not in seen:
+            seen.add(key)
+            out.add_edge(key[0], key[1], e.label)
+    return out
 
 
 def induced_graph(learned: LearnedDomain, graph: int = 0, max_states: int = 100_000) -> Graph:

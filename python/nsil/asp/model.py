@@ -85,6 +85,8 @@ class LearnStats:
     """Every cheaper signature was refuted and the solver proved this model's cost optimal."""
     log: list[dict[str, Any]] = field(default_factory=list)
     """One entry per signature tried: its description, outcome and seconds."""
+    merged: list[list[list[str]]] = field(default_factory=list)
+    """Per graph, groups of nodes taken as one state (only with ``max_merged``)."""
 
 
 @dataclass
