@@ -359,15 +359,15 @@ def _read_model(
         return x
 
     for s in by.get("merged", []):
-        (g1, a), (g2, b) = (problem.node_of[s.arguments[i].number] for i in (0, 1))
+        (g1, a), (_, b) = (problem.node_of[s.arguments[i].number] for i in (0, 1))
         parent[find(f"{g1}\0{b}")] = find(f"{g1}\0{a}")
     groups: list[dict[str, list[str]]] = [{} for _ in problem.data]
     for key in parent:
-        gi, node = key.split("\0")
-        rep = find(key).split("\0")[1]
-        groups[int(gi)].setdefault(rep, [rep])
-        if node != rep:
-            groups[int(gi)][rep].append(node)
+        index, node = key.split("\0")
+        first = find(key).split("\0")[1]
+        groups[int(index)].setdefault(first, [first])
+        if node != first:
+            groups[int(index)][first].append(node)
     if any(groups):
         stats.merged = [sorted(sorted(m) for m in g.values()) for g in groups]
     return LearnedDomain(name, preds, actions, instances, stats)
