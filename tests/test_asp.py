@@ -92,15 +92,23 @@ def test_no_domain_within_tight_bounds() -> None:
 
 
 def test_bad_graphs_are_rejected_with_a_reason() -> None:
-    g = anonymous(reference.nut_assembly(2, 2), hints=False)
-    with pytest.raises(GraphError, match="entities"):
-        learn_domain(g)  # no entities and no hints: the objects are unknown
     island = anonymous(reference.nut_assembly(2, 2))
     island.add_node("lonely")
     with pytest.raises(GraphError, match="cannot be reached"):
         learn_domain(island)
     with pytest.raises(GraphError, match="not an object"):
         learn_domain(anonymous(reference.nut_assembly(2, 2)), ["nut1", "peg1"])
+
+
+def test_without_entities_the_object_count_is_searched() -> None:
+    # Labels only, no entities: counts are tried upward from the graph's lower bound. The
+    # 4-state nut graph (two independent toggles) needs only 2 objects.
+    g = anonymous(reference.nut_assembly(2, 2), hints=False)
+    events: list[dict[str, object]] = []
+    learned = learn_domain(g, timeout=120, progress=events.append)
+    assert learned.instances[0].objects == ["o1", "o2"]
+    assert {"event": "objects", "objects": 2} in events
+    assert induces(learned, 0, g)
 
 
 def _plain(g: nsil.Graph) -> nsil.Graph:

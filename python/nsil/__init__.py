@@ -10,6 +10,7 @@ dependencies (torch, robosuite, clingo) are imported by the submodules that use 
 
 from nsil import errors
 from nsil._core import __version__
+from nsil.asp import LearnedDomain, fit_instance, learn_domain
 from nsil.bisimulation import Minimised, bisimilar, is_minimal, minimise
 from nsil.graph import Edge, Graph
 from nsil.isomorphism import isomorphic, isomorphism
@@ -19,14 +20,17 @@ __all__ = [
     "Action",
     "Edge",
     "Graph",
+    "LearnedDomain",
     "Minimised",
     "Plan",
     "__version__",
     "bisimilar",
     "errors",
+    "fit_instance",
     "is_minimal",
     "isomorphic",
     "isomorphism",
+    "learn_domain",
     "minimise",
     "plan",
     "state_graph",

@@ -145,6 +145,7 @@ def learn_domain(
     hints: str | None = "entities",
     constants: bool = True,
     max_merged: int = 0,
+    max_objects: int = 8,
     name: str = "learned",
     progress: Progress | None = None,
 ) -> LearnedDomain:
@@ -152,7 +153,9 @@ def learn_domain(
     each), up to isomorphism.
 
     ``entities`` are the objects: one list for all graphs or one list per graph (default:
-    the entities named by the edges' ``hints`` attribute). An edge attribute ``hints``
+    the entities named by the edges' ``hints`` attribute; with neither, object counts are
+    tried upward from a lower bound derived from the graphs, up to ``max_objects``, with
+    objects named ``o1``, ``o2``, ...). An edge attribute ``hints``
     (default ``"entities"``) lists the entities a transition manipulated, in parameter
     order; the learner binds the first parameters to them. With hints on every edge the
     objects are identities, and with ``constants`` a schema's preconditions may name
@@ -181,6 +184,82 @@ def learn_domain(
             per_graph = [list(e) for e in entities]
             if len(per_graph) != len(gs):
                 raise ValueError(f"{len(per_graph)} entity lists for {len(gs)} graphs")
+    anonymous = (
+        per_graph is None
+        and not any(
+            isinstance(g.edge_attrs(k).get(hints), list) for g in gs for k in range(g.num_edges)
+        )
+        if hints is not None
+        else per_graph is None
+    )
+    settings = dict(
+        max_predicates=max_predicates,
+        max_predicate_arity=max_predicate_arity,
+        max_action_arity=max_action_arity,
+        threads=threads,
+        hints=hints,
+        constants=constants,
+        max_merged=max_merged,
+        name=name,
+        progress=progress,
+    )
+    if not anonymous:
+        return _learn(gs, per_graph, start, timeout, **settings)  # type: ignore[arg-type]
+    # No entities: try object counts upward from a lower bound (enough bindings for the
+    # busiest label at one node; enough ground atoms to tell the nodes apart).
+    most = max(
+        (
+            sum(1 for e in g.out_edges(n) if e.label == lab)
+            for g in gs
+            for n in g.nodes
+            for lab in {e.label for e in g.edges}
+        ),
+        default=1,
+    )
+    count = 1
+    while count**max_action_arity < most or max_predicates * count**max_predicate_arity < max(
+        atoms_needed(g.num_nodes) for g in gs
+    ):
+        count += 1
+    while count <= max_objects:
+        names = [f"o{i}" for i in range(1, count + 1)]
+        if progress:
+            progress({"event": "objects", "objects": count})
+        try:
+            return _learn(gs, [names] * len(gs), start, timeout, **settings)  # type: ignore[arg-type]
+        except DomainNotFound as e:
+            if not e.proven:
+                raise
+        count += 1
+    raise DomainNotFound(
+        f"no domain with at most {max_objects} objects within the bounds",
+        bounds={
+            "max_objects": max_objects,
+            "max_predicates": max_predicates,
+            "max_predicate_arity": max_predicate_arity,
+            "max_action_arity": max_action_arity,
+        },
+        proven=True,
+    )
+
+
+def _learn(
+    gs: list[Graph],
+    per_graph: Sequence[Sequence[str]] | None,
+    start: float,
+    timeout: float,
+    *,
+    max_predicates: int,
+    max_predicate_arity: int,
+    max_action_arity: int,
+    threads: int,
+    hints: str | None,
+    constants: bool,
+    max_merged: int,
+    name: str,
+    progress: Progress | None,
+) -> LearnedDomain:
+    """The signature search for known objects (see :func:`learn_domain`)."""
     data = _graph_data(gs, per_graph, hints)
     labels = sorted({e.label for g in gs for e in g.edges})
     problem = Problem(data, labels)
