@@ -181,3 +181,20 @@ def test_a_state_seen_twice_is_merged_and_reported() -> None:
     learned = learn_domain(noisy, timeout=300, max_merged=1)
     assert learned.stats.merged == [[["s5", "s5-again"]]]
     assert induces(learned, 0, g)  # the domain induces the clean graph
+
+
+def test_one_domain_for_several_graphs_generalises_where_one_graph_did_not() -> None:
+    # Learned from forklift 2x2 alone the domain does not fit 2 pallets x 3 locations (it
+    # overfits the locations); learned from 2x2 and 2x3 together it fits 3x3 (162 states).
+    graphs = [anonymous(reference.forklift(2, 2)), anonymous(reference.forklift(2, 3))]
+    learned = learn_domain(graphs, timeout=300)
+    assert len(learned.instances) == 2
+    for gi, g in enumerate(graphs):
+        assert induces(learned, gi, g)
+    big = anonymous(reference.forklift(3, 3))
+    assert big.num_nodes == 162
+    assert induces(fit_instance(learned, big, timeout=300), 0, big)
+    alone = learn_domain(graphs[0], timeout=120)
+    with pytest.raises(DomainNotFound) as info:
+        fit_instance(alone, graphs[1], timeout=120)
+    assert info.value.proven
