@@ -184,17 +184,17 @@ def test_a_state_seen_twice_is_merged_and_reported() -> None:
 
 
 def test_one_domain_for_several_graphs_generalises_where_one_graph_did_not() -> None:
-    # Learned from forklift 2x2 alone the domain does not fit 2 pallets x 3 locations (it
-    # overfits the locations); learned from 2x2 and 2x3 together it fits 3x3 (162 states).
-    graphs = [anonymous(reference.forklift(2, 2)), anonymous(reference.forklift(2, 3))]
-    learned = learn_domain(graphs, timeout=300)
-    assert len(learned.instances) == 2
-    for gi, g in enumerate(graphs):
-        assert induces(learned, gi, g)
-    big = anonymous(reference.forklift(3, 3))
-    assert big.num_nodes == 162
-    assert induces(fit_instance(learned, big, timeout=300), 0, big)
-    alone = learn_domain(graphs[0], timeout=120)
+    # Learned from gripper with 1 ball alone, the domain has no instance for 2 balls (it
+    # overfits); learned from 1 and 2 balls together it fits 3 balls (88 states).
+    one, two = anonymous(reference.gripper(1)), anonymous(reference.gripper(2))
+    alone = learn_domain(one, timeout=120)
     with pytest.raises(DomainNotFound) as info:
-        fit_instance(alone, graphs[1], timeout=120)
+        fit_instance(alone, two, timeout=120)
     assert info.value.proven
+    learned = learn_domain([one, two], timeout=300)
+    assert len(learned.instances) == 2
+    for gi, g in enumerate((one, two)):
+        assert induces(learned, gi, g)
+    big = anonymous(reference.gripper(3))
+    assert big.num_nodes == 88
+    assert induces(fit_instance(learned, big, timeout=300), 0, big)
