@@ -198,3 +198,22 @@ def test_one_domain_for_several_graphs_generalises_where_one_graph_did_not() -> 
     big = anonymous(reference.gripper(3))
     assert big.num_nodes == 88
     assert induces(fit_instance(learned, big, timeout=300), 0, big)
+
+
+def test_ternary_predicates_and_bounds_checked() -> None:
+    # A signature with one ternary predicate: the encoding grounds it and the model verifies.
+    from nsil.asp.instance import Problem
+    from nsil.asp.learner import _encoding, _graph_data, _read_model, _solve
+    from nsil.asp.model import LearnStats
+    from nsil.asp.signature import Signature
+
+    g = anonymous(reference.nut_assembly(2, 2))
+    problem = Problem(_graph_data([g], None, "entities"), sorted(set(g.labels)))
+    sig = Signature((3,), (3,))
+    out = _solve(_encoding() + "\n" + problem.facts(sig), 1, 60, None)
+    assert out.symbols is not None
+    learned = _read_model(out.symbols, sig, problem, "ternary", LearnStats())
+    assert learned.predicates[0].arity == 3
+    assert induces(learned, 0, g)
+    with pytest.raises(ValueError, match="max_predicate_arity"):
+        learn_domain(g, max_predicate_arity=4)

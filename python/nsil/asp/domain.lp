@@ -30,21 +30,28 @@ barg(b(X,Y,Z),3,Z) :- bind(_,_,b(X,Y,Z)).
 ptup(P,L,t) :- parity(P,0), arity(L,_).
 ptup(P,L,t(I)) :- parity(P,1), param(L,I).
 ptup(P,L,t(I,J)) :- parity(P,2), param(L,I), param(L,J).
+ptup(P,L,t(I,J,K)) :- parity(P,3), param(L,I), param(L,J), param(L,K).
 pterm(L,I) :- param(L,I).
 pterm(L,k(O)) :- constants(L), const(O).
 ctup(P,L,T) :- ptup(P,L,T).
 ctup(P,L,t(k(O))) :- parity(P,1), pterm(L,k(O)).
 ctup(P,L,t(A,B)) :- parity(P,2), pterm(L,A), pterm(L,B), not param(L,A).
 ctup(P,L,t(A,B)) :- parity(P,2), pterm(L,A), pterm(L,B), not param(L,B).
+ctup(P,L,t(A,B,C)) :- parity(P,3), pterm(L,A), pterm(L,B), pterm(L,C), not param(L,A).
+ctup(P,L,t(A,B,C)) :- parity(P,3), pterm(L,A), pterm(L,B), pterm(L,C), not param(L,B).
+ctup(P,L,t(A,B,C)) :- parity(P,3), pterm(L,A), pterm(L,B), pterm(L,C), not param(L,C).
 % Object tuples of a graph.
 otup(G,P,t) :- parity(P,0), graph(G).
 otup(G,P,t(X)) :- parity(P,1), obj(G,X).
 otup(G,P,t(X,Y)) :- parity(P,2), obj(G,X), obj(G,Y).
+otup(G,P,t(X,Y,Z)) :- parity(P,3), obj(G,X), obj(G,Y), obj(G,Z).
 
 barg(B,k(O),O) :- bind(_,L,B), constants(L), const(O).
 bt(B,t,t) :- bind(_,_,B).
 bt(B,t(I),t(X)) :- barg(B,I,X).
 bt(B,t(I,J),t(X,Y)) :- barg(B,I,X), barg(B,J,Y).
+bt(B,t(I,J,K),t(X,Y,Z)) :- barg(B,I,X), barg(B,J,Y), barg(B,K,Z), arity3_used.
+arity3_used :- parity(_,3).
 
 % --- The domain ---------------------------------------------------------------------------
 { static(P) } :- pred(P).

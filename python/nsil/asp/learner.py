@@ -173,6 +173,12 @@ def learn_domain(
     :class:`nsil.errors.GraphError` for unusable graphs.
     """
     start = time.monotonic()
+    if not 0 <= max_predicate_arity <= 3:
+        raise ValueError(f"max_predicate_arity must be 0..3, not {max_predicate_arity}")
+    if not 0 <= max_action_arity <= 3:
+        raise ValueError(f"max_action_arity must be 0..3, not {max_action_arity}")
+    if max_predicates < 1:
+        raise ValueError(f"max_predicates must be at least 1, not {max_predicates}")
     gs = [graphs] if isinstance(graphs, Graph) else list(graphs)
     if not gs:
         raise GraphError("no graphs given")
