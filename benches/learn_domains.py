@@ -42,14 +42,7 @@ HELD_OUT = {
 
 
 def anonymous(task: tuple[str, str], hints: bool) -> nsil.Graph:
-    g = nsil.state_graph(*task)
-    out = nsil.Graph()
-    for n in g.nodes:
-        out.add_node(n, init=g.node_attrs(n)["init"])
-    for k, e in enumerate(g.edges):
-        extra = {"entities": g.edge_attrs(k)["args"]} if hints else {}
-        out.add_edge(e.source, e.target, e.label.upper(), **extra)
-    return out
+    return reference.anonymous_graph(task, hints=hints)
 
 
 def objects(task: tuple[str, str]) -> list[str]:

@@ -15,17 +15,7 @@ from nsil.errors import DomainNotFound, GraphError
 
 
 def anonymous(task: tuple[str, str], *, hints: bool = True) -> nsil.Graph:
-    """The state graph with the symbolic state stripped: nodes keep only which is initial,
-    edges keep their label (upper case, as skills are named) and, with ``hints``, the
-    entities the transition manipulated."""
-    g = nsil.state_graph(*task)
-    out = nsil.Graph()
-    for n in g.nodes:
-        out.add_node(n, init=g.node_attrs(n)["init"])
-    for k, e in enumerate(g.edges):
-        extra = {"entities": g.edge_attrs(k)["args"]} if hints else {}
-        out.add_edge(e.source, e.target, e.label.upper(), **extra)
-    return out
+    return reference.anonymous_graph(task, hints=hints)
 
 
 @pytest.mark.parametrize(

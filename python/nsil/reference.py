@@ -13,7 +13,20 @@ kitchen's WAIT needs bread that is not cooked yet.
 
 from __future__ import annotations
 
-__all__ = ["blocksworld", "forklift", "gripper", "hanoi", "kitchen", "nut_assembly"]
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from nsil.graph import Graph
+
+__all__ = [
+    "anonymous_graph",
+    "blocksworld",
+    "forklift",
+    "gripper",
+    "hanoi",
+    "kitchen",
+    "nut_assembly",
+]
 
 _HANOI = """\
 (define (domain hanoi)
@@ -157,6 +170,24 @@ def gripper(balls: int = 2) -> tuple[str, str]:
     from nsil import _core
 
     return _core.benchmark_task("gripper", balls)
+
+
+def anonymous_graph(task: tuple[str, str], *, hints: bool = True) -> Graph:
+    """The state graph of ``task`` as the learner would get it from an explorer: nodes
+    without their atoms (only which one is initial), edges labelled by the skill (the action
+    name in upper case) and, with ``hints``, the entities the transition manipulated
+    (attribute ``entities``, in parameter order)."""
+    from nsil.graph import Graph
+    from nsil.planning import state_graph
+
+    g = state_graph(*task)
+    out = Graph()
+    for n in g.nodes:
+        out.add_node(n, init=g.node_attrs(n)["init"])
+    for k, e in enumerate(g.edges):
+        extra = {"entities": g.edge_attrs(k)["args"]} if hints else {}
+        out.add_edge(e.source, e.target, e.label.upper(), **extra)
+    return out
 
 
 def _problem(domain: str, name: str, objects: list[str], init: list[str], goal: list[str]) -> str:

@@ -174,7 +174,8 @@ pub fn plan_parsed(
     })
 }
 
-fn step(domain: &Domain, problem: &Problem, task: &Task, o: u32) -> Step {
+/// Operator `o` of `task` as a plan step (schema name and object names).
+pub(crate) fn step(domain: &Domain, problem: &Problem, task: &Task, o: u32) -> Step {
     let op = &task.ops[o as usize];
     Step {
         action: domain.actions[op.action].name.clone(),

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use crate::ground::{atom_name, ground, GroundError};
 use crate::pddl::{Domain, GroundAtom, Problem};
+use crate::planner::step;
 use crate::search::{Engine, HeuristicKind};
 use crate::state::{self, Registry};
 use crate::task::Task;
@@ -103,16 +104,12 @@ pub fn state_space(
             if new && reg.len() > max_states {
                 return Err(StateSpaceError::TooManyStates { limit: max_states });
             }
-            let op = &task.ops[o as usize];
+            let s = step(domain, problem, &task, o);
             transitions.push(Transition {
                 from: next,
                 to: id as usize,
-                action: domain.actions[op.action].name.clone(),
-                args: op
-                    .args
-                    .iter()
-                    .map(|&a| problem.objects[a as usize].0.clone())
-                    .collect(),
+                action: s.action,
+                args: s.args,
             });
         }
         next += 1;

@@ -548,6 +548,19 @@ fn plan(
     })
 }
 
+/// Parses a domain and a problem, raising `PddlError` with the right path.
+fn parse_task(
+    py: Python<'_>,
+    domain: &str,
+    problem: &str,
+    paths: (Option<&str>, Option<&str>),
+) -> PyResult<(nsil_plan::pddl::Domain, nsil_plan::pddl::Problem)> {
+    let d = nsil_plan::parse::parse_domain(domain).map_err(|e| plan_error(py, e.into(), paths))?;
+    let p = nsil_plan::parse::parse_problem(problem, &d)
+        .map_err(|e| plan_error(py, e.into(), paths))?;
+    Ok((d, p))
+}
+
 /// Checks a plan (IPC text); returns its length or raises `nsil.errors.InvalidPlan`.
 #[pyfunction]
 #[pyo3(signature = (domain, problem, plan, domain_path=None, problem_path=None))]
@@ -560,11 +573,7 @@ fn validate(
     problem_path: Option<&str>,
 ) -> PyResult<usize> {
     guard(|| {
-        let paths = (domain_path, problem_path);
-        let d =
-            nsil_plan::parse::parse_domain(domain).map_err(|e| plan_error(py, e.into(), paths))?;
-        let p = nsil_plan::parse::parse_problem(problem, &d)
-            .map_err(|e| plan_error(py, e.into(), paths))?;
+        let (d, p) = parse_task(py, domain, problem, (domain_path, problem_path))?;
         let steps = nsil_plan::parse_plan(plan).map_err(|(line, reason)| {
             let kwargs = PyDict::new(py);
             let _ = kwargs.set_item("path", "<plan>");
@@ -596,11 +605,7 @@ fn state_graph(
     timeout: Option<f64>,
 ) -> PyResult<PyGraph> {
     guard(|| {
-        let paths = (domain_path, problem_path);
-        let d =
-            nsil_plan::parse::parse_domain(domain).map_err(|e| plan_error(py, e.into(), paths))?;
-        let p = nsil_plan::parse::parse_problem(problem, &d)
-            .map_err(|e| plan_error(py, e.into(), paths))?;
+        let (d, p) = parse_task(py, domain, problem, (domain_path, problem_path))?;
         let deadline = match timeout {
             None => None,
             Some(t) if t.is_finite() && t >= 0.0 => {
