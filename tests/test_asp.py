@@ -88,6 +88,10 @@ def test_bad_graphs_are_rejected_with_a_reason() -> None:
         learn_domain(island)
     with pytest.raises(GraphError, match="not an object"):
         learn_domain(anonymous(reference.nut_assembly(2, 2)), ["nut1", "peg1"])
+    single = nsil.Graph()
+    single.add_node("only")
+    with pytest.raises(GraphError, match="no edges"):
+        learn_domain(single, ["a"])
 
 
 def test_without_entities_the_object_count_is_searched() -> None:

@@ -182,6 +182,8 @@ def learn_domain(
     gs = [graphs] if isinstance(graphs, Graph) else list(graphs)
     if not gs:
         raise GraphError("no graphs given")
+    if not any(g.num_edges for g in gs):
+        raise GraphError("the graphs have no edges: there are no actions to learn")
     per_graph: Sequence[Sequence[str]] | None = None
     if entities is not None:
         if entities and all(isinstance(e, str) for e in entities):
