@@ -71,7 +71,11 @@ def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     assert "27 classes, 78 edges" in r.stdout
     assert "isomorphic to the Hanoi 3x3 state graph: True" in r.stdout
+    assert "start -> goal: 7 moves (optimal: 7), valid: True" in r.stdout
     assert isomorphic(Graph.load(tmp_path / "out" / "hanoi-3x3-minimal.json"), hanoi(3, 3))
+    assert (tmp_path / "out" / "learned" / "domain.pddl").exists()
+    plan_lines = (tmp_path / "out" / "plan.txt").read_text().splitlines()
+    assert sum(line.startswith("(move disk") for line in plan_lines) == 7
 
 
 def test_plan_and_validate_commands(tmp_path: Path) -> None:

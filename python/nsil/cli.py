@@ -37,9 +37,22 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         f"in {float(str(s['seconds'])) * 1e3:.2f} ms"
     )
     ok = bool(s["isomorphic_to_hanoi_3x3"]) and bool(s["classes_are_states"])
+    ok = ok and bool(s["plan_valid"]) and s["plan_length"] == 7
     print(f"  verified   isomorphic to the Hanoi 3x3 state graph: {s['isomorphic_to_hanoi_3x3']}")
     print(f"             every class holds the copies of one state: {s['classes_are_states']}")
-    print(f"  wrote      {s['out_dir']}/hanoi-3x3-minimal.json, .dot, classes.json")
+    print(
+        f"  learned    PDDL domain with {s['predicates']} predicate(s), {s['actions']}, in "
+        f"{float(str(s['learn_seconds'])):.1f} s (clingo; simplest proven: "
+        f"{s['proven_optimal']}; its induced graph verified)"
+    )
+    print(
+        f"  planned    start -> goal: {s['plan_length']} moves (optimal: 7), "
+        f"valid: {s['plan_valid']}"
+    )
+    print(
+        f"  wrote      {s['out_dir']}/hanoi-3x3-minimal.json, .dot, classes.json, learned/, "
+        "plan.txt"
+    )
     return 0 if ok else 1
 
 

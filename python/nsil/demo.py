@@ -1,11 +1,13 @@
-"""The main job on its embedded default: rebuild the Towers of Hanoi state graph from
-unmatched demonstration sessions by minimisation, and verify it.
+"""The main job on its embedded default: from unmatched demonstration sessions of Towers of
+Hanoi, rebuild the state graph, learn its PDDL domain, and plan a task with it.
 
-For now this exercises the graph core (the learner, planner and policies join the pipeline in
-later releases): the shipped graph ``data/hanoi-3x3-sessions.json`` holds two demonstration
-sessions of Hanoi with 3 disks on 3 pegs whose snapshots were never matched across sessions
-(54 nodes for 27 states). Bisimulation, told only which pictures are the start and the goal,
-merges the duplicates; the result is checked node for node against the exact state graph.
+The shipped graph ``data/hanoi-3x3-sessions.json`` holds two demonstration sessions of Hanoi
+with 3 disks on 3 pegs whose snapshots were never matched across sessions (54 nodes for 27
+states); each edge names the entities its move manipulated. Bisimulation, told only which
+pictures are the start and the goal, merges the duplicates (checked node for node against
+the exact state graph); clingo learns the domain from the minimal graph (verified by the
+planner's induced graph); the planner then solves start -> goal with the learned domain and
+the plan is validated. Policies and the robot join in later releases.
 """
 
 from __future__ import annotations
@@ -16,10 +18,12 @@ from importlib import resources
 from pathlib import Path
 
 from nsil._atomic import write_text
+from nsil.asp import learn_domain
 from nsil.bisimulation import minimise
 from nsil.examples import hanoi
 from nsil.graph import Graph
 from nsil.isomorphism import isomorphism
+from nsil.planning import plan, validate
 
 __all__ = ["DEFAULT_GRAPH", "run_demo"]
 
@@ -47,6 +51,20 @@ def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
     m.graph.save(out / "hanoi-3x3-minimal.json")
     m.graph.save_dot(out / "hanoi-3x3-minimal.dot")
     write_text(out / "classes.json", json.dumps(m.classes, indent=1) + "\n")
+
+    # Learn the domain from the minimal graph, then plan from the start to the goal picture.
+    role = {m.classes[n]: graph.node_attrs(n).get("role") for n in graph.nodes}
+    start = next(c for c, r in role.items() if r == "start")
+    goal = next(c for c, r in role.items() if r == "goal")
+    t1 = time.perf_counter()
+    learned = learn_domain(m.graph, timeout=300)
+    learn_seconds = time.perf_counter() - t1
+    learned.save(out / "learned")
+    problem = learned.problem_pddl(0, init_node=start, goal_node=goal)
+    write_text(out / "learned" / "task.pddl", problem)
+    p = plan(learned.domain_pddl, problem)
+    p.save(out / "plan.txt")
+    valid = validate(learned.domain_pddl, problem, p) == len(p)
     return {
         "input": str(src),
         "input_nodes": graph.num_nodes,
@@ -56,5 +74,11 @@ def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
         "seconds": seconds,
         "isomorphic_to_hanoi_3x3": mapping is not None,
         "classes_are_states": pure,
+        "learn_seconds": learn_seconds,
+        "predicates": len(learned.predicates),
+        "actions": ", ".join(f"{a.label}/{a.arity}" for a in learned.actions),
+        "proven_optimal": learned.stats.proven_optimal,
+        "plan_length": len(p),
+        "plan_valid": valid,
         "out_dir": str(out),
     }

@@ -13,7 +13,7 @@ import string
 
 from nsil.graph import Graph
 
-__all__ = ["hanoi", "hanoi_moves", "hanoi_sessions"]
+__all__ = ["hanoi", "hanoi_moves", "hanoi_sessions", "move_entities"]
 
 
 def hanoi_moves(disks: int, pegs: int) -> list[tuple[str, str]]:
@@ -34,6 +34,18 @@ def hanoi_moves(disks: int, pegs: int) -> list[tuple[str, str]]:
                     nxt = (*state[:d], dst, *state[d + 1 :])
                     moves.append(("".join(state), "".join(nxt)))
     return moves
+
+
+def move_entities(state: str, successor: str) -> list[str]:
+    """What a Hanoi move manipulated, as the demonstrator records it: the disk, what it sat
+    on, and what it was put on (``disk1`` is the smallest; pegs are ``peg1``, ``peg2``, ...)."""
+    d = next(i for i, (a, b) in enumerate(zip(state, successor, strict=True)) if a != b)
+
+    def support(peg: str, above: int) -> str:
+        under = next((e for e in range(above, len(state)) if state[e] == peg), None)
+        return f"disk{under + 1}" if under is not None else f"peg{ord(peg) - ord('a') + 1}"
+
+    return [f"disk{d + 1}", support(state[d], d + 1), support(successor[d], 0)]
 
 
 def hanoi(disks: int = 3, pegs: int = 3) -> Graph:
@@ -57,7 +69,8 @@ def hanoi_sessions(
     session's copy of the successor (the end picture was matched there). The start state (all
     disks on the first peg) and the goal (all on the last) carry ``role`` attributes, as a
     person marks them when posing the task. Minimising with ``initial="role"`` recovers the
-    Hanoi state graph.
+    Hanoi state graph. Each edge records the ``entities`` its move manipulated
+    (:func:`move_entities`), which the domain learner uses as hints.
     """
     rng = random.Random(seed)
     start, goal = "a" * disks, string.ascii_lowercase[pegs - 1] * disks
@@ -72,5 +85,7 @@ def hanoi_sessions(
     for k in range(sessions):
         for s, t in hanoi_moves(disks, pegs):
             end = rng.randrange(sessions) if rng.random() < crossing else k
-            g.add_edge(f"{k}:{s}", f"{end}:{t}", "MOVE", session=k)
+            g.add_edge(
+                f"{k}:{s}", f"{end}:{t}", "MOVE", session=k, entities=move_entities(s, t)
+            )
     return g
