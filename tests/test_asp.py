@@ -211,3 +211,29 @@ def test_ternary_predicates_and_bounds_checked() -> None:
     assert induces(learned, 0, g)
     with pytest.raises(ValueError, match="max_predicate_arity"):
         learn_domain(g, max_predicate_arity=4)
+
+
+def test_a_transition_never_recorded_is_predicted_and_reported() -> None:
+    """Noisy exploration: one Hanoi move is missing from the graph. With ``max_missing``
+    the learner finds the domain anyway and names the transition it predicts there."""
+    g = anonymous(reference.hanoi(3, 3))
+    gap = 10
+    noisy = nsil.Graph()
+    for n in g.nodes:
+        noisy.add_node(n, **g.node_attrs(n))
+    for k, e in enumerate(g.edges):
+        if k != gap:
+            noisy.add_edge(e.source, e.target, e.label, **g.edge_attrs(k))
+    learned = learn_domain(noisy, timeout=300, max_missing=1)
+    lost = g.edges[gap]
+    assert learned.stats.missing == [
+        [
+            {
+                "source": lost.source,
+                "label": lost.label,
+                "args": g.edge_attrs(gap)["entities"],
+                "target": lost.target,
+            }
+        ]
+    ]
+    assert induces(learned, 0, g)  # the domain induces the complete graph

@@ -195,6 +195,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
             timeout=args.timeout,
             threads=args.threads,
             max_merged=args.max_merged,
+            max_missing=args.max_missing,
             progress=progress,
         )
     st = learned.stats
@@ -207,6 +208,13 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     for gi, groups in enumerate(st.merged):
         for group in groups:
             print(f"graph {gi}: took {', '.join(group)} as one state")
+    for gi, extra in enumerate(st.missing):
+        for tr in extra:
+            target = tr["target"] or "a state not in the graph"
+            print(
+                f"graph {gi}: missing {tr['label']}({', '.join(tr['args'])}) "
+                f"from {tr['source']} to {target}"
+            )
     for path in args.verify or []:
         t = time.monotonic()
         fit_instance(learned, Graph.load(path), timeout=args.timeout, threads=args.threads)
@@ -263,6 +271,8 @@ def _parser() -> argparse.ArgumentParser:
     le.add_argument("--max-action-arity", type=int, default=3)
     le.add_argument("--max-merged", type=int, default=0, metavar="K",
                     help="tolerate up to K node pairs that are one state seen twice")
+    le.add_argument("--max-missing", type=int, default=0, metavar="K",
+                    help="tolerate up to K transitions missing from the graphs")
     le.add_argument("--timeout", type=float, default=600.0, metavar="SECONDS")
     le.add_argument("--threads", type=int, default=1,
                     help="clingo threads (more can be faster; one is reproducible)")

@@ -102,7 +102,14 @@ viol(N,L,B) :- node(G,N), bind(G,L,B), pre(L,P,T,1), bt(B,T,OT), not holds(N,P,O
 viol(N,L,B) :- node(G,N), bind(G,L,B), pre(L,P,T,0), bt(B,T,OT), holds(N,P,OT).
 viol(N,L,B) :- node(G,N), bind(G,L,B), neq(L,I,J), barg(B,I,X), barg(B,J,X).
 covered(N,L,B) :- edge(E,N,L,_), egb(E,B).
-:- node(G,N), bind(G,L,B), not viol(N,L,B), not covered(N,L,B).
+:- node(G,N), bind(G,L,B), not viol(N,L,B), not covered(N,L,B), not missing(N,L,B).
+% With max_missing(K), up to K applicable bindings may lack their edge (noisy exploration:
+% a transition never recorded), at a cost above everything else.
+{ missing(N,L,B) } :- max_missing(_), node(G,N), bind(G,L,B).
+:- missing(N,L,B), viol(N,L,B).
+:- missing(N,L,B), covered(N,L,B).
+:- max_missing(K), #count { N,L,B : missing(N,L,B) } > K.
+#minimize { 1@3,N,L,B : missing(N,L,B) }.
 :- edge(E1,N,L,_), edge(E2,N,L,_), E1 < E2, egb(E1,B), egb(E2,B).
 
 % Different nodes are different states; with max_merged(K), up to K pairs may be one state
@@ -127,7 +134,7 @@ seen(G,O,R+1) :- seen(G,O,R), maxrank(G,M), R <= M.
 #minimize { 1@1,L,P,T,S : pre(L,P,T,S) ; 1@1,L,I,J : neq(L,I,J) }.
 
 #show static/1. #show pre/4. #show add/3. #show del/3. #show neq/3.
-#show val/3. #show sval/3. #show egb/2. #show merged/2.
+#show val/3. #show sval/3. #show egb/2. #show merged/2. #show missing/3.
 
 % Decide the schemas before the valuations: with a domain fixed, the valuations follow by
 % propagation along the edges.

@@ -145,6 +145,7 @@ def learn_domain(
     hints: str | None = "entities",
     constants: bool = True,
     max_merged: int = 0,
+    max_missing: int = 0,
     max_objects: int = 8,
     name: str = "learned",
     progress: Progress | None = None,
@@ -166,7 +167,10 @@ def learn_domain(
     equally cheap models by timing, so results are reproducible only with one thread.
     ``max_merged`` tolerates noisy matching: up to that many node pairs may turn out to be one
     state seen twice; they are reported in ``stats.merged`` and verified against the graph
-    with them merged.
+    with them merged. ``max_missing`` tolerates transitions that were never recorded: up to
+    that many applicable bindings may lack their edge; they are reported in
+    ``stats.missing``, and verification then checks that the induced graph is the input
+    graph plus exactly those transitions.
 
     Raises :class:`nsil.errors.DomainNotFound` when no signature within the bounds has a
     model (``proven`` tells whether all were refuted or time ran out) and
@@ -208,6 +212,7 @@ def learn_domain(
         hints=hints,
         constants=constants,
         max_merged=max_merged,
+        max_missing=max_missing,
         name=name,
         progress=progress,
     )
@@ -264,6 +269,7 @@ def _learn(
     hints: str | None,
     constants: bool,
     max_merged: int,
+    max_missing: int,
     name: str,
     progress: Progress | None,
 ) -> LearnedDomain:
@@ -319,6 +325,7 @@ def _learn(
             progress({"event": "signature", "signature": desc, "index": stats.signatures_tried})
         t0 = time.monotonic()
         extra = f"\nmax_merged({max_merged})." if max_merged > 0 else ""
+        extra += f"\nmax_missing({max_missing})." if max_missing > 0 else ""
         out = _solve(encoding + "\n" + problem.facts(sig) + extra, threads, left, progress)
         stats.log.append(
             {"signature": desc, "outcome": out.status, "seconds": round(time.monotonic() - t0, 3)}
@@ -337,6 +344,14 @@ def _learn(
         for gi, g in enumerate(gs):
             if learned.stats.merged and learned.stats.merged[gi]:
                 g = _merge(g, learned.stats.merged[gi], learned.instances[gi].groundings)
+            if max_missing > 0:
+                learned.stats.missing.append(_predicted_extra(learned, gi, g))
+                if len(learned.stats.missing[-1]) != _missing_count(out.symbols, problem, gi):
+                    raise InternalError(
+                        f"the learned model's predicted transitions differ from graph {gi} "
+                        "by more than the missing edges it reported; please report this"
+                    )
+                continue
             if not induces(learned, gi, g):
                 raise InternalError(
                     f"the learned model does not induce graph {gi}; please report this "
@@ -595,3 +610,54 @@ def fit_instance(
     if not induces(fitted, 0, graph):
         raise InternalError("the fitted instance does not induce the graph; please report this")
     return fitted
+
+
+def _missing_count(symbols: list[Any], problem: Problem, graph: int) -> int:
+    return sum(
+        1
+        for s in symbols
+        if s.name == "missing" and problem.node_of[s.arguments[0].number][0] == graph
+    )
+
+
+def _predicted_extra(learned: LearnedDomain, graph: int, g: Graph) -> list[dict[str, Any]]:
+    """The transitions of the induced graph that ``g`` lacks, from ``g``'s states; raises
+    :class:`InternalError` if some edge of ``g`` is not a transition of the domain."""
+    from collections import Counter
+
+    from nsil.planning import state_graph
+
+    inst = learned.instances[graph]
+    induced = state_graph(
+        learned.domain_pddl, learned.problem_pddl(graph), max_states=max(100 * g.num_nodes, 10_000)
+    )
+    state = {frozenset(induced.node_attrs(n)["atoms"]): n for n in induced.nodes}
+    node_of_state = {}
+    for n in g.nodes:
+        s = state.get(frozenset(inst.valuations[n]))
+        if s is None:
+            raise InternalError(f"node {n!r} of graph {graph} is not induced; please report this")
+        node_of_state[s] = n
+    label_of = {a.name: a.label for a in learned.actions}
+    predicted: Counter[tuple[str, str, tuple[str, ...], str]] = Counter()
+    for k, e in enumerate(induced.edges):
+        if e.source in node_of_state:
+            predicted[
+                (e.source, label_of[e.label], tuple(induced.edge_attrs(k)["args"]), e.target)
+            ] += 1
+    by_atoms = {n: state[frozenset(inst.valuations[n])] for n in g.nodes}
+    for k, e in enumerate(g.edges):
+        key = (by_atoms[e.source], e.label, inst.groundings[k], by_atoms[e.target])
+        if predicted[key] == 0:
+            raise InternalError(f"edge {k} of graph {graph} is not a transition of the domain")
+        predicted[key] -= 1
+    return [
+        {
+            "source": node_of_state[s],
+            "label": lab,
+            "args": list(args),
+            "target": node_of_state.get(t),
+        }
+        for (s, lab, args, t), c in sorted(predicted.items())
+        for _ in range(c)
+    ]

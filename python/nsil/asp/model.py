@@ -87,6 +87,10 @@ class LearnStats:
     """One entry per signature tried: its description, outcome and seconds."""
     merged: list[list[list[str]]] = field(default_factory=list)
     """Per graph, groups of nodes taken as one state (only with ``max_merged``)."""
+    missing: list[list[dict[str, Any]]] = field(default_factory=list)
+    """Per graph, transitions the domain predicts but the graph lacks (only with
+    ``max_missing``): ``{"source", "label", "args", "target"}``, ``target`` ``None`` for a
+    state the graph does not have."""
 
 
 @dataclass
