@@ -237,3 +237,24 @@ def test_a_transition_never_recorded_is_predicted_and_reported() -> None:
         ]
     ]
     assert induces(learned, 0, g)  # the domain induces the complete graph
+
+
+def test_cli_reports_missing_transitions(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from nsil.cli import main
+
+    g = anonymous(reference.hanoi(3, 3))
+    noisy = nsil.Graph()
+    for n in g.nodes:
+        noisy.add_node(n, **g.node_attrs(n))
+    for k, e in enumerate(g.edges):
+        if k != 10:
+            noisy.add_edge(e.source, e.target, e.label, **g.edge_attrs(k))
+    path = tmp_path / "gappy.json"
+    noisy.save(path)
+    assert main(["learn", str(path), "-o", str(tmp_path / "out"), "--max-missing", "1", "-q"]) == 0
+    lost = g.edges[10]
+    moved = ", ".join(g.edge_attrs(10)["entities"])
+    expected = f"missing MOVE({moved}) from {lost.source} to {lost.target}"
+    assert expected in capsys.readouterr().out
