@@ -161,8 +161,8 @@ def learn_domain(
     order; the learner binds the first parameters to them. With hints on every edge the
     objects are identities, and with ``constants`` a schema's preconditions may name
     objects common to all graphs (the kitchen's WAIT needs the pot on the stove). Bounds:
-    predicates (count and
-    arity) and action parameters. ``timeout`` is in seconds for the whole search. ``threads``
+    predicates (count and arity) and action parameters. ``timeout`` is in seconds for the
+    whole search. ``threads``
     above 1 run clingo's parallel solving, which can be faster on hard graphs but picks among
     equally cheap models by timing, so results are reproducible only with one thread.
     ``max_merged`` tolerates noisy matching: up to that many node pairs may turn out to be one
@@ -196,14 +196,10 @@ def learn_domain(
             per_graph = [list(e) for e in entities]
             if len(per_graph) != len(gs):
                 raise ValueError(f"{len(per_graph)} entity lists for {len(gs)} graphs")
-    anonymous = (
-        per_graph is None
-        and not any(
-            isinstance(g.edge_attrs(k).get(hints), list) for g in gs for k in range(g.num_edges)
-        )
-        if hints is not None
-        else per_graph is None
+    hinted = hints is not None and any(
+        isinstance(g.edge_attrs(k).get(hints), list) for g in gs for k in range(g.num_edges)
     )
+    anonymous = per_graph is None and not hinted
     settings = dict(
         max_predicates=max_predicates,
         max_predicate_arity=max_predicate_arity,
@@ -220,13 +216,10 @@ def learn_domain(
         return _learn(gs, per_graph, start, timeout, **settings)  # type: ignore[arg-type]
     # No entities: try object counts upward from a lower bound (enough bindings for the
     # busiest label at one node; enough ground atoms to tell the nodes apart).
+    from collections import Counter
+
     most = max(
-        (
-            sum(1 for e in g.out_edges(n) if e.label == lab)
-            for g in gs
-            for n in g.nodes
-            for lab in {e.label for e in g.edges}
-        ),
+        (c for g in gs for c in Counter((e.source, e.label) for e in g.edges).values()),
         default=1,
     )
     count = 1
