@@ -62,12 +62,7 @@ pub fn ground(
         .enumerate()
         .map(|(i, o)| (o.0.as_str(), i as u32))
         .collect();
-    let mut fluent = vec![false; domain.predicates.len()];
-    for a in &domain.actions {
-        for at in a.add.iter().chain(&a.del) {
-            fluent[at.pred] = true;
-        }
-    }
+    let fluent = fluent_predicates(domain);
     // Everything is built in the (sorted) order of the initial state, never in hash order, so
     // that operators, and with them tie-breaking and plans, are the same on every run.
     let statics: HashSet<&GroundAtom> = problem.init.iter().filter(|g| !fluent[g.pred]).collect();
@@ -304,6 +299,17 @@ pub fn ground(
         goal,
     })?;
     Ok(task)
+}
+
+/// Which predicates some action adds or deletes (the others are static).
+pub(crate) fn fluent_predicates(domain: &Domain) -> Vec<bool> {
+    let mut fluent = vec![false; domain.predicates.len()];
+    for a in &domain.actions {
+        for at in a.add.iter().chain(&a.del) {
+            fluent[at.pred] = true;
+        }
+    }
+    fluent
 }
 
 /// Adds win over deletes; lists sorted and distinct.

@@ -6,7 +6,7 @@
 use std::collections::HashSet;
 use std::time::Instant;
 
-use crate::ground::{atom_name, ground, GroundError};
+use crate::ground::{atom_name, fluent_predicates, ground, GroundError};
 use crate::pddl::{Domain, GroundAtom, Problem};
 use crate::planner::step;
 use crate::search::{Engine, HeuristicKind};
@@ -134,17 +134,6 @@ pub fn state_space(
         goal_states,
         statics,
     })
-}
-
-/// Predicates that some action adds or deletes.
-fn fluent_predicates(domain: &Domain) -> Vec<bool> {
-    let mut fluent = vec![false; domain.predicates.len()];
-    for a in &domain.actions {
-        for at in a.add.iter().chain(&a.del) {
-            fluent[at.pred] = true;
-        }
-    }
-    fluent
 }
 
 /// The problem's goal, tested on packed states of a task grounded without it.
