@@ -12,6 +12,7 @@ graph is checked on larger ones.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -41,7 +42,6 @@ def _encoding() -> str:
 class _Outcome:
     status: str  # "unsat", "optimal", "model" (time ran out with a model), "timeout"
     symbols: list[Any] | None
-    cost: list[int]
     models: int
 
 
@@ -51,14 +51,13 @@ def _solve(program: str, threads: int, seconds: float, progress: Progress | None
     ctl = clingo.Control(["--warn=none", f"--parallel-mode={max(1, threads)}", "--opt-mode=opt"])
     ctl.add("base", [], program)
     ctl.ground([("base", [])])
-    best: dict[str, Any] = {"symbols": None, "cost": [], "models": 0}
+    best: dict[str, Any] = {"symbols": None, "models": 0}
 
     def on_model(m: Any) -> None:
         best["symbols"] = list(m.symbols(shown=True))
-        best["cost"] = list(m.cost)
         best["models"] += 1
         if progress:
-            progress({"event": "model", "cost": best["cost"], "models": best["models"]})
+            progress({"event": "model", "cost": list(m.cost), "models": best["models"]})
 
     with ctl.solve(on_model=on_model, async_=True) as handle:
         finished = handle.wait(max(0.0, seconds))
@@ -66,12 +65,10 @@ def _solve(program: str, threads: int, seconds: float, progress: Progress | None
             handle.cancel()
         result = handle.get()
     if finished and result.unsatisfiable:
-        return _Outcome("unsat", None, [], 0)
+        return _Outcome("unsat", None, 0)
     if best["symbols"] is None:
-        return _Outcome("timeout", None, [], 0)
-    return _Outcome(
-        "optimal" if finished else "model", best["symbols"], best["cost"], best["models"]
-    )
+        return _Outcome("timeout", None, 0)
+    return _Outcome("optimal" if finished else "model", best["symbols"], best["models"])
 
 
 def _graph_data(
@@ -123,14 +120,25 @@ def _graph_data(
                 raise GraphError(
                     f"graph {gi} has no object {missing[0]!r}, a constant of the domain"
                 )
-            order = list(constants) + [o for o in d.objects if o not in set(constants)]
-            renumber = {d.objects.index(o) + 1: i for i, o in enumerate(order, start=1)}
+            chosen = set(constants)
+            order = list(constants) + [o for o in d.objects if o not in chosen]
+            old = {o: i for i, o in enumerate(d.objects, start=1)}
+            renumber = {old[o]: i for i, o in enumerate(order, start=1)}
             d.hints = [[renumber[x] for x in h] for h in d.hints]
             d.objects = order
             d.constants = len(constants)
     elif constants:
         raise GraphError("constants need named objects: every edge must carry entity hints")
     return out
+
+
+def _busiest(graphs: Sequence[Graph]) -> dict[str, int]:
+    """For each label, the most edges with it leaving one node (in any graph)."""
+    most: dict[str, int] = {}
+    for g in graphs:
+        for (_, label), c in Counter((e.source, e.label) for e in g.edges).items():
+            most[label] = max(most.get(label, 0), c)
+    return most
 
 
 def learn_domain(
@@ -216,12 +224,7 @@ def learn_domain(
         return _learn(gs, per_graph, start, timeout, **settings)  # type: ignore[arg-type]
     # No entities: try object counts upward from a lower bound (enough bindings for the
     # busiest label at one node; enough ground atoms to tell the nodes apart).
-    from collections import Counter
-
-    most = max(
-        (c for g in gs for c in Counter((e.source, e.label) for e in g.edges).values()),
-        default=1,
-    )
+    most = max(_busiest(gs).values(), default=1)
     count = 1
     while count**max_action_arity < most or max_predicates * count**max_predicate_arity < max(
         atoms_needed(g.num_nodes) for g in gs
@@ -271,19 +274,18 @@ def _learn(
     labels = sorted({e.label for g in gs for e in g.edges})
     problem = Problem(data, labels)
 
-    lower = []
-    for lab in labels:
-        bound = 0
-        for d in data:
-            degree: dict[str, int] = {}
-            for k, e in enumerate(d.graph.edges):
-                if e.label == lab:
-                    degree[e.source] = degree.get(e.source, 0) + 1
-                    if d.hints:
-                        bound = max(bound, len(d.hints[k]))
-            most = max(degree.values(), default=0)
-            bound = max(bound, action_arity_bound(most, len(d.objects), 0))
-        lower.append(bound)
+    # Per graph: at least the hinted entities, and enough bindings over its objects for
+    # its busiest node.
+    index = {label: i for i, label in enumerate(labels)}
+    lower = [0] * len(labels)
+    for d in data:
+        for k, e in enumerate(d.graph.edges):
+            hinted = len(d.hints[k]) if d.hints else 0
+            lower[index[e.label]] = max(lower[index[e.label]], hinted)
+        for label, most in _busiest([d.graph]).items():
+            bound = action_arity_bound(most, len(d.objects), 0)
+            lower[index[label]] = max(lower[index[label]], bound)
+    objects = min(len(d.objects) for d in data)
     bounds = {
         "max_predicates": max_predicates,
         "max_predicate_arity": max_predicate_arity,
@@ -304,7 +306,7 @@ def _learn(
         max_predicates=max_predicates,
         max_predicate_arity=max_predicate_arity,
         min_ground_atoms=max(atoms_needed(d.graph.num_nodes) for d in data),
-        objects=min(len(d.objects) for d in data),
+        objects=objects,
         constants=constants and data[0].constants > 0,
     )
     for sig in sigs:
@@ -446,23 +448,23 @@ def _read_model(
                 root=gd.root,
             )
         )
-    parent: dict[str, str] = {}
+    # Merged pairs -> groups of nodes, per graph (union-find on (graph, node)).
+    parent: dict[tuple[int, str], tuple[int, str]] = {}
 
-    def find(x: str) -> str:
+    def find(x: tuple[int, str]) -> tuple[int, str]:
         while parent.get(x, x) != x:
             x = parent[x]
         return x
 
     for s in by.get("merged", []):
-        (g1, a), (_, b) = (problem.node_of[s.arguments[i].number] for i in (0, 1))
-        parent[find(f"{g1}\0{b}")] = find(f"{g1}\0{a}")
+        a, b = (problem.node_of[s.arguments[i].number] for i in (0, 1))
+        parent[find(b)] = find(a)
     groups: list[dict[str, list[str]]] = [{} for _ in problem.data]
-    for key in parent:
-        index, node = key.split("\0")
-        first = find(key).split("\0")[1]
-        groups[int(index)].setdefault(first, [first])
+    for member in parent:
+        (gi, node), first = member, find(member)[1]
+        groups[gi].setdefault(first, [first])
         if node != first:
-            groups[int(index)][first].append(node)
+            groups[gi][first].append(node)
     if any(groups):
         stats.merged = [sorted(sorted(m) for m in g.values()) for g in groups]
     return LearnedDomain(name, preds, actions, instances, stats)
@@ -502,14 +504,11 @@ def induces(learned: LearnedDomain, graph: int, expected: Graph) -> bool:
     (labels compared, attributes ignored)."""
     from nsil.isomorphism import isomorphic
 
-    plain = Graph.from_edges(
-        ((e.source, e.target, e.label) for e in expected.edges), nodes=expected.nodes
-    )
     try:
         induced = induced_graph(learned, graph, max_states=max(10 * expected.num_nodes, 1000))
     except GraphError:
         return False  # far more states than expected
-    return isomorphic(induced, plain)
+    return isomorphic(induced, expected)
 
 
 def _pinned(learned: LearnedDomain, labels: list[str], objects: list[str]) -> str:
@@ -616,8 +615,6 @@ def _missing_count(symbols: list[Any], problem: Problem, graph: int) -> int:
 def _predicted_extra(learned: LearnedDomain, graph: int, g: Graph) -> list[dict[str, Any]]:
     """The transitions of the induced graph that ``g`` lacks, from ``g``'s states; raises
     :class:`InternalError` if some edge of ``g`` is not a transition of the domain."""
-    from collections import Counter
-
     from nsil.planning import state_graph
 
     inst = learned.instances[graph]
@@ -625,12 +622,13 @@ def _predicted_extra(learned: LearnedDomain, graph: int, g: Graph) -> list[dict[
         learned.domain_pddl, learned.problem_pddl(graph), max_states=max(100 * g.num_nodes, 10_000)
     )
     state = {frozenset(induced.node_attrs(n)["atoms"]): n for n in induced.nodes}
-    node_of_state = {}
+    state_of: dict[str, str] = {}
     for n in g.nodes:
         s = state.get(frozenset(inst.valuations[n]))
         if s is None:
             raise InternalError(f"node {n!r} of graph {graph} is not induced; please report this")
-        node_of_state[s] = n
+        state_of[n] = s
+    node_of_state = {s: n for n, s in state_of.items()}
     label_of = {a.name: a.label for a in learned.actions}
     predicted: Counter[tuple[str, str, tuple[str, ...], str]] = Counter()
     for k, e in enumerate(induced.edges):
@@ -638,9 +636,8 @@ def _predicted_extra(learned: LearnedDomain, graph: int, g: Graph) -> list[dict[
             predicted[
                 (e.source, label_of[e.label], tuple(induced.edge_attrs(k)["args"]), e.target)
             ] += 1
-    by_atoms = {n: state[frozenset(inst.valuations[n])] for n in g.nodes}
     for k, e in enumerate(g.edges):
-        key = (by_atoms[e.source], e.label, inst.groundings[k], by_atoms[e.target])
+        key = (state_of[e.source], e.label, inst.groundings[k], state_of[e.target])
         if predicted[key] == 0:
             raise InternalError(f"edge {k} of graph {graph} is not a transition of the domain")
         predicted[key] -= 1
