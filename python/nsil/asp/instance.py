@@ -66,8 +66,10 @@ class Problem:
         self.data = list(data)
         self.labels = list(labels)
         self.node_of: dict[int, tuple[int, str]] = {}
-        self.number: list[dict[str, int]] = []
         self.edge_of: dict[int, tuple[int, int]] = {}
+        # Edge number -> (graph number, label index), for the per-signature facts.
+        self.edge_label: dict[int, tuple[int, int]] = {}
+        label_index = {label: i for i, label in enumerate(self.labels)}
         base: list[str] = []
         n = e = 0
         for gi, d in enumerate(self.data, start=1):
@@ -78,8 +80,6 @@ class Problem:
                 ids[node] = n
                 self.node_of[n] = (gi - 1, node)
                 base.append(f"node({gi},{n}).")
-            self.number.append(ids)
-            base.append(f"root({gi},{ids[d.root]}).")
             base += [f"obj({gi},{o})." for o in range(1, len(d.objects) + 1)]
             if gi == 1:
                 base += [f"const({o})." for o in range(1, d.constants + 1)]
@@ -88,7 +88,8 @@ class Problem:
             for k, edge in enumerate(d.graph.edges):
                 e += 1
                 self.edge_of[e] = (gi - 1, k)
-                lab = self.labels.index(edge.label)
+                lab = label_index[edge.label]
+                self.edge_label[e] = (gi, lab)
                 base.append(
                     f"edge({e},{ids[edge.source]},{lab},{ids[edge.target]}). egraph({e},{gi})."
                 )
@@ -106,10 +107,9 @@ class Problem:
         for p, a in enumerate(sig.predicate_arities, start=1):
             out.append(f"pred({p}). parity({p},{a}).")
         rank: dict[int, int] = {}
-        for e, (gi, k) in self.edge_of.items():
-            edge = self.data[gi].graph.edges[k]
-            for i in range(1, sig.action_arities[self.labels.index(edge.label)] + 1):
+        for e, (gi, lab) in self.edge_label.items():
+            for i in range(1, sig.action_arities[lab] + 1):
                 rank[gi] = rank.get(gi, 0) + 1
-                out.append(f"rank({gi + 1},{e},{i},{rank[gi]}).")
-        out += [f"maxrank({gi + 1},{r})." for gi, r in rank.items()]
+                out.append(f"rank({gi},{e},{i},{rank[gi]}).")
+        out += [f"maxrank({gi},{r})." for gi, r in rank.items()]
         return "\n".join(out)

@@ -153,12 +153,14 @@ class LearnedDomain:
         init = inst.statics + inst.valuations[init_node]
         goal_true = inst.valuations[goal_node]
         ever = sorted({a for v in inst.valuations.values() for a in v})
-        goal = goal_true + [f"(not {a})" for a in ever if a not in set(goal_true)]
+        true = set(goal_true)
+        goal = goal_true + [f"(not {a})" for a in ever if a not in true]
         reqs = "(:requirements :negative-preconditions)" if len(goal) > len(goal_true) else ""
+        constants = set(self.constants)
         return (
             f"(define (problem {self.name}-{graph}) (:domain {self.name})\n"
             f"  {reqs}\n"
-            f"  (:objects {' '.join(o for o in inst.objects if o not in self.constants)})\n"
+            f"  (:objects {' '.join(o for o in inst.objects if o not in constants)})\n"
             f"  (:init {' '.join(init)})\n"
             f"  (:goal (and {' '.join(goal)})))\n"
         )
