@@ -53,7 +53,8 @@ def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
     write_text(out / "classes.json", json.dumps(m.classes, indent=1) + "\n")
 
     # Learn the domain from the minimal graph, then plan from the start to the goal picture.
-    role = {m.classes[n]: graph.node_attrs(n).get("role") for n in graph.nodes}
+    # Classes keep their members' role (the initial partition), on the quotient's nodes.
+    role = {c: m.graph.node_attrs(c).get("role") for c in m.graph.nodes}
     start = next(c for c, r in role.items() if r == "start")
     goal = next(c for c, r in role.items() if r == "goal")
     t1 = time.perf_counter()
