@@ -79,6 +79,7 @@ def test_no_domain_within_tight_bounds() -> None:
         learn_domain(g, max_predicates=1, max_predicate_arity=1, timeout=120)
     assert info.value.proven
     assert info.value.bounds["max_predicates"] == 1
+    assert "max_merged=1" in str(info.value) and "max_missing=1" in str(info.value)
 
 
 def test_bad_graphs_are_rejected_with_a_reason() -> None:

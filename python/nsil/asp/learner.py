@@ -241,7 +241,8 @@ def learn_domain(
                 raise
         count += 1
     raise DomainNotFound(
-        f"no domain with at most {max_objects} objects within the bounds",
+        f"no domain with at most {max_objects} objects within the bounds"
+        + _noise_advice(max_merged, max_missing),
         bounds={
             "max_objects": max_objects,
             "max_predicates": max_predicates,
@@ -357,9 +358,26 @@ def _learn(
         return learned
     raise DomainNotFound(
         f"no domain within the bounds {bounds} after {stats.signatures_tried} signatures"
-        + ("" if all_refuted else " (the time limit stopped the search)"),
+        + ("" if all_refuted else " (the time limit stopped the search)")
+        + _noise_advice(max_merged, max_missing),
         bounds=bounds,
         proven=all_refuted,
+    )
+
+
+def _noise_advice(max_merged: int, max_missing: int) -> str:
+    """What to try when a graph from matched snapshots fits no domain: the usual causes are
+    one state recorded as two nodes and a transition that was never recorded."""
+    tips = []
+    if max_merged == 0:
+        tips.append("max_merged=1 (--max-merged 1: a state recorded as two nodes)")
+    if max_missing == 0:
+        tips.append("max_missing=1 (--max-missing 1: a transition never recorded)")
+    if not tips:
+        return ""
+    return (
+        "; if the graph may be noisy, retry with " + " or ".join(tips)
+        + ", which names the nodes or transitions at fault"
     )
 
 
