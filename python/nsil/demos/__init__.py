@@ -1,0 +1,113 @@
+"""Scripted demonstrators: hand-coded skills with the paper's action noise, the stand-in for
+the person who demonstrates. :func:`demonstrate` runs one skill and records everything a
+dataset keeps."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from nsil.demos.noise import NO_NOISE, Noise
+from nsil.envs.base import Config, Env, Skill
+
+__all__ = ["Demo", "Noise", "NO_NOISE", "demonstrate", "MAX_STEPS"]
+
+MAX_STEPS = 300
+"""The paper's longest demonstration."""
+
+
+@dataclass
+class Demo:
+    """One demonstration: observations before each action and after the last one
+    (``T + 1`` rows per key), the ``T`` actions, and the scripted phase of each action
+    (evaluation only)."""
+
+    env: str
+    skill: Skill
+    obs: dict[str, np.ndarray]
+    actions: np.ndarray
+    phases: list[str]
+    start: Config
+    end: Config
+    expected: Config
+    seed: int
+    noise: Noise
+    start_png: bytes = b""
+    end_png: bytes = b""
+    start_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    end_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def success(self) -> bool:
+        """Whether the skill reached the configuration it was meant to reach."""
+        return self.end == self.expected
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions)
+
+
+def controller(env: Env, skill: Skill) -> Any:
+    """The scripted controller for ``skill`` in ``env``."""
+    if skill.label == "MOVE":
+        from nsil.demos.pick_place import PickPlace
+
+        obj, target = env.pick_place_targets(skill)  # type: ignore[attr-defined]
+        return PickPlace(env, obj, target)
+    raise ValueError(f"{env.name} has no scripted skill {skill.label!r}")
+
+
+def demonstrate(
+    env: Env,
+    skill: Skill,
+    *,
+    seed: int = 0,
+    noise: Noise = Noise(),
+    start: Config | None = None,
+    state: np.ndarray | None = None,
+    snapshots: bool = True,
+    max_steps: int = MAX_STEPS,
+) -> Demo:
+    """Runs ``skill`` once: from ``state`` (a saved simulator state), else after a reset
+    into ``start`` (default: the current configuration is kept as it is)."""
+    rng = np.random.default_rng(seed)
+    env.rng = np.random.default_rng(seed + 1_000_003)
+    if state is not None:
+        obs = env.restore(state)
+    elif start is not None:
+        obs = env.reset(start)
+    else:
+        obs = env.observation()
+    config = env.detect()
+    expected = env.expected(config, skill)
+    start_png = env.snapshot() if snapshots else b""
+    start_state = env.state()
+    rows: dict[str, list[np.ndarray]] = {k: [v] for k, v in obs.items()}
+    actions, phases = [], []
+    for command, phase in controller(env, skill).run(obs):
+        if len(actions) >= max_steps:
+            break
+        action = noise.apply(command, rng)
+        obs = env.step(action)
+        actions.append(action)
+        phases.append(phase)
+        for k, v in obs.items():
+            rows[k].append(v)
+    return Demo(
+        env=env.name,
+        skill=skill,
+        obs={k: np.stack(v) for k, v in rows.items()},
+        actions=np.array(actions, dtype=np.float32).reshape(-1, 7),
+        phases=phases,
+        start=config,
+        end=env.detect(),
+        expected=expected,
+        seed=seed,
+        noise=noise,
+        start_png=start_png,
+        end_png=env.snapshot() if snapshots else b"",
+        start_state=start_state,
+        end_state=env.state(),
+    )

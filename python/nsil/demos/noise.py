@@ -1,0 +1,29 @@
+"""Action noise for scripted demonstrations, as the paper's appendix describes it: Gaussian
+noise on every action dimension not explicitly zero, its mean half the current command and
+its standard deviation 30 % of it (diverse trajectories that still reach their goal)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Noise:
+    mean: float = 0.5
+    """Mean of the noise as a fraction of the command."""
+    std: float = 0.3
+    """Standard deviation as a fraction of the command's magnitude."""
+
+    def apply(self, command: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        command = np.asarray(command, dtype=float)
+        noise = rng.normal(self.mean * command, self.std * np.abs(command))
+        out = np.where(command == 0.0, 0.0, command + noise)
+        return np.clip(out, -1.0, 1.0)
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+NO_NOISE = Noise(0.0, 0.0)

@@ -1,0 +1,91 @@
+"""The scripted MOVE: pick a box up and put it on another box or place.
+
+A closed-loop waypoint controller on the Panda's OSC_POSE delta actions. Its phases are the
+paper's action steps (reach-pick, pick, reach-drop, drop); they are recorded with each step
+for evaluation, never given to the learner, which must find the steps from the actions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+GAIN = 10.0
+"""Command per metre of position error (1.0 = robosuite's 5 cm per step)."""
+ROT_GAIN = 2.0
+OPEN, CLOSE = -1.0, 1.0
+
+
+def _rotation_error(ref_xyzw: np.ndarray, cur_xyzw: np.ndarray) -> np.ndarray:
+    """The axis-angle rotation taking the current orientation to the reference one."""
+    from robosuite.utils import transform_utils as T
+
+    err = T.quat_multiply(ref_xyzw, T.quat_inverse(cur_xyzw))
+    if err[3] < 0:
+        err = -err
+    return np.asarray(T.quat2axisangle(err))
+
+
+class PickPlace:
+    """Moves ``obj`` onto ``target`` in ``env`` (a :class:`~nsil.envs.blocks.BlocksEnv`)."""
+
+    def __init__(self, env: Any, obj: str, target: str) -> None:
+        self.env, self.obj, self.target = env, obj, target
+        self.ref_quat: np.ndarray | None = None
+
+    def _move(self, obs: dict[str, np.ndarray], goal: np.ndarray, grip: float) -> np.ndarray:
+        a = np.zeros(7)
+        a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -1.0, 1.0)
+        assert self.ref_quat is not None
+        a[3:6] = np.clip(ROT_GAIN * _rotation_error(self.ref_quat, obs["eef_quat"]), -1.0, 1.0)
+        a[6] = grip
+        return a
+
+    def _safe_height(self) -> float:
+        """High enough above every other box's top to carry ``obj`` over it."""
+        tops = [self.env.top(b)[2] for b in self.env.movable if b != self.obj]
+        tops += [self.env.top(p)[2] for p in self.env.places]
+        return max(tops) + 2 * self.env.half(self.obj)[2] + 0.06
+
+    def run(self, obs: dict[str, np.ndarray]) -> Iterator[tuple[np.ndarray, str]]:
+        """Yields (command, phase) until done; send each command and the next call sees the
+        new observation through ``self.env.observation()``."""
+        env = self.env
+        self.ref_quat = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down (x, y, z, w)
+        h = env.half(self.obj)[2]
+
+        def reach(goal_fn: Any, grip: float, tol: float, limit: int, phase: str) -> Iterator:
+            for _ in range(limit):
+                o = env.observation()
+                goal = goal_fn()
+                if np.linalg.norm(goal - o["eef_pos"]) < tol:
+                    return
+                yield self._move(o, goal, grip), phase
+
+        def hold(goal_fn: Any, grip: float, steps: int, phase: str) -> Iterator:
+            for _ in range(steps):
+                yield self._move(env.observation(), goal_fn(), grip), phase
+
+        def obj_pos() -> np.ndarray:
+            return env.scene.pose(self.obj)[0]
+
+        safe = max(self._safe_height(), obs["eef_pos"][2] - 0.05)
+        above_obj = lambda: np.array([*obj_pos()[:2], max(obj_pos()[2] + h + 0.06, safe - 0.1)])  # noqa: E731
+        yield from reach(above_obj, OPEN, 0.015, 80, "reach-pick")
+        grasp = obj_pos() + np.array([0.0, 0.0, 0.004])
+        yield from reach(lambda: grasp, OPEN, 0.006, 40, "reach-pick")
+        yield from hold(lambda: grasp, CLOSE, 12, "pick")
+        offset = env.observation()["eef_pos"][2] - obj_pos()[2]
+        lift = np.array([*grasp[:2], safe])
+        yield from reach(lambda: lift, CLOSE, 0.02, 60, "reach-drop")
+        tgt = env.top(self.target)
+        above_tgt = np.array([tgt[0], tgt[1], safe])
+        yield from reach(lambda: above_tgt, CLOSE, 0.012, 80, "reach-drop")
+        tgt = env.top(self.target)
+        drop = np.array([tgt[0], tgt[1], tgt[2] + h + offset + 0.004])
+        yield from reach(lambda: drop, CLOSE, 0.005, 40, "reach-drop")
+        yield from hold(lambda: drop, OPEN, 10, "drop")
+        up = drop + np.array([0.0, 0.0, 0.06])
+        yield from reach(lambda: up, OPEN, 0.015, 20, "drop")

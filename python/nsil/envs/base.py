@@ -1,0 +1,184 @@
+"""The environment interface every nsil domain implements on top of robosuite.
+
+An :class:`Env` owns one robosuite scene and adds what the pipeline needs: named entities,
+an observation layout that never changes (:attr:`Env.obs_keys`), a detector of the
+discrete configuration (the stand-in for the person who tells states apart), resets into
+any legal configuration, the skills a demonstrator can run from a configuration, and
+snapshot images.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+Atom = tuple[str, ...]
+"""A ground fact of the detector, e.g. ``("on", "cube1", "peg2")``."""
+
+
+@dataclass(frozen=True)
+class Config:
+    """A discrete configuration: the set of detected atoms. Hashable and ordered, so two
+    detections of the same high-level state compare equal."""
+
+    atoms: frozenset[Atom]
+
+    @staticmethod
+    def of(atoms: Iterable[Sequence[str]]) -> Config:
+        return Config(frozenset(tuple(a) for a in atoms))
+
+    def sorted(self) -> list[Atom]:
+        return sorted(self.atoms)
+
+    def holds(self, *atom: str) -> bool:
+        return tuple(atom) in self.atoms
+
+    def __str__(self) -> str:
+        return " ".join("(" + " ".join(a) + ")" for a in self.sorted())
+
+
+@dataclass(frozen=True)
+class Skill:
+    """A skill application: its label and the entities it manipulates, in role order
+    (MOVE: the object, then where it goes)."""
+
+    label: str
+    entities: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return f"{self.label}({', '.join(self.entities)})"
+
+
+class Env:
+    """Base class of nsil's environments. Subclasses set :attr:`name`, :attr:`entities`
+    and implement the configuration methods."""
+
+    name: str = ""
+    entities: tuple[str, ...] = ()
+    """The objects a skill can manipulate or refer to (graph entities)."""
+    labels: tuple[str, ...] = ()
+    """The skill labels this environment's demonstrator knows."""
+
+    def __init__(self, seed: int | None = None, control_freq: int = 20) -> None:
+        from nsil.envs.robosuite_setup import make_scene
+
+        self.rng = np.random.default_rng(seed)
+        self.scene = make_scene(self.scene_spec(), control_freq=control_freq)
+        self.scene.reset()
+        self.steps = 0
+        self.step_seconds = 0.0
+        self._last: dict[str, np.ndarray] = {}
+        self._renderer: Any = None
+
+    # --- to implement -------------------------------------------------------------------
+    def scene_spec(self) -> Any:
+        raise NotImplementedError
+
+    def detect(self) -> Config:
+        """The configuration the simulator is in now."""
+        raise NotImplementedError
+
+    def arrange(self, config: Config) -> None:
+        """Puts the objects into ``config`` (called by :meth:`reset`)."""
+        raise NotImplementedError
+
+    def random_config(self) -> Config:
+        raise NotImplementedError
+
+    def initial_config(self) -> Config:
+        """Where exploration starts."""
+        raise NotImplementedError
+
+    def skills(self, config: Config) -> list[Skill]:
+        """Every skill application the demonstrator may perform from ``config`` (the legal
+        moves; the learner never sees this)."""
+        raise NotImplementedError
+
+    def expected(self, config: Config, skill: Skill) -> Config:
+        """The configuration ``skill`` should reach from ``config`` (scores demonstrations)."""
+        raise NotImplementedError
+
+    # --- shared ---------------------------------------------------------------------------
+    @property
+    def obs_keys(self) -> list[tuple[str, int]]:
+        """The observation layout: (key, width) in a fixed order. Per entity its 6-D pose as
+        position (3) and quaternion x, y, z, w (4); then the end effector's position (3),
+        quaternion (4) and the gripper's two finger joints (2)."""
+        keys = []
+        for e in self.entities:
+            keys += [(f"{e}_pos", 3), (f"{e}_quat", 4)]
+        return keys + [("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
+
+    def reset(self, config: Config | None = None) -> dict[str, np.ndarray]:
+        """Resets the robot to its home pose and the objects into ``config`` (default: a
+        random legal configuration), and returns the first observation."""
+        raw = self.scene.reset()
+        self.arrange(config if config is not None else self.random_config())
+        self.scene.sim.forward()
+        self._settle()
+        raw = self.scene._get_observations(force_update=True)
+        return self._observe(raw)
+
+    def _settle(self, steps: int = 10) -> None:
+        """Lets the placed objects come to rest, the arm holding still with an open hand."""
+        hold = np.zeros(7)
+        hold[-1] = -1.0
+        for _ in range(steps):
+            self.scene.step(hold)
+
+    def step(self, action: np.ndarray) -> dict[str, np.ndarray]:
+        """One control step with a 7-d OSC_POSE delta action (xyz, axis-angle, gripper)."""
+        t0 = time.perf_counter()
+        raw, _, _, _ = self.scene.step(np.asarray(action, dtype=float))
+        self.step_seconds += time.perf_counter() - t0
+        self.steps += 1
+        return self._observe(raw)
+
+    def observation(self) -> dict[str, np.ndarray]:
+        return dict(self._last)
+
+    def _observe(self, raw: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        obs: dict[str, np.ndarray] = {}
+        for e in self.entities:
+            pos, quat = self.scene.pose(e)
+            obs[f"{e}_pos"], obs[f"{e}_quat"] = pos, quat
+        obs["eef_pos"] = np.array(raw["robot0_eef_pos"])
+        obs["eef_quat"] = np.array(raw["robot0_eef_quat"])
+        obs["gripper_qpos"] = np.array(raw["robot0_gripper_qpos"])
+        self._last = obs
+        return obs
+
+    def flat(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The observation as one vector in :attr:`obs_keys` order."""
+        return np.concatenate([np.asarray(obs[k], dtype=np.float32) for k, _ in self.obs_keys])
+
+    def steps_per_second(self) -> float:
+        return self.steps / self.step_seconds if self.step_seconds else 0.0
+
+    def state(self) -> np.ndarray:
+        """The full simulator state (to come back to a reached state exactly)."""
+        return np.array(self.scene.sim.get_state().flatten())
+
+    def restore(self, state: np.ndarray) -> dict[str, np.ndarray]:
+        self.scene.sim.set_state_from_flattened(state)
+        self.scene.sim.forward()
+        return self._observe(self.scene._get_observations(force_update=True))
+
+    def snapshot(self, size: int = 128, camera: str = "frontview") -> bytes:
+        """A PNG image of the scene (offscreen rendering; the camera is off while acting)."""
+        from nsil.envs.render import render_png
+
+        return render_png(self, size, camera)
+
+    def close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def close(self) -> None:
+        self.close_renderer()
+        self.scene.close()

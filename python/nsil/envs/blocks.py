@@ -1,0 +1,139 @@
+"""Environments of boxes standing on places or on each other (stacking, Towers of Hanoi).
+
+The detector reads the on-relation from the simulator's poses: a box is on the box or
+place whose top face touches its bottom face and whose extent covers its centre; a box
+standing on nothing is ``lifted``, a box tipped by more than 20 degrees ``tilted``. A reset
+builds the stacks of a configuration bottom-up on their supports.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from nsil.envs.base import Atom, Config, Env, Skill
+from nsil.envs.scene import TABLE_OFFSET, Box
+
+TABLE = "table"
+TOUCH = 0.012
+"""How far (m) a bottom face may be from a top face and still stand on it."""
+TILT = np.deg2rad(20.0)
+
+
+class BlocksEnv(Env):
+    """Movable boxes (:attr:`movable`) on fixed places or the table. Subclasses define the
+    boxes, where a box may go (:meth:`skills`) and the random configurations."""
+
+    movable: tuple[str, ...] = ()
+    places: tuple[str, ...] = ()
+    """Fixed boxes things stand on (pegs); the table is the place ``"table"`` if listed."""
+    labels = ("MOVE",)
+
+    def __init__(self, seed: int | None = None, **kw: Any) -> None:
+        self.boxes: dict[str, Box] = {}
+        super().__init__(seed, **kw)
+
+    # --- geometry -----------------------------------------------------------------------
+    def half(self, name: str) -> np.ndarray:
+        return np.array(self.boxes[name].half)
+
+    def top(self, name: str) -> np.ndarray:
+        """The centre of the top face of a box or place (the table: its centre)."""
+        if name == TABLE:
+            return TABLE_OFFSET.copy()
+        pos, _ = self.scene.pose(name)
+        return pos + np.array([0.0, 0.0, self.half(name)[2]])
+
+    def _support(self, name: str, pos: np.ndarray) -> str | None:
+        bottom = pos[2] - self.half(name)[2]
+        best, gap = None, TOUCH
+        for other in self.movable + tuple(p for p in self.places if p != TABLE):
+            if other == name:
+                continue
+            opos, _ = self.scene.pose(other)
+            oh = self.half(other)
+            d = abs(bottom - (opos[2] + oh[2]))
+            if d < gap and np.all(np.abs(pos[:2] - opos[:2]) < oh[:2] + 0.005):
+                best, gap = other, d
+        if best is None and TABLE in self.places and abs(bottom - TABLE_OFFSET[2]) < TOUCH:
+            best = TABLE
+        return best
+
+    def detect(self) -> Config:
+        atoms: list[Atom] = []
+        for name in self.movable:
+            pos, quat = self.scene.pose(name)
+            # The angle between the box's z axis and the world's (quaternion x, y, z, w).
+            x, y = quat[0], quat[1]
+            if np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) > TILT:
+                atoms.append(("tilted", name))
+                continue
+            support = self._support(name, pos)
+            atoms.append(("on", name, support) if support else ("lifted", name))
+        return Config.of(atoms)
+
+    # --- resets ---------------------------------------------------------------------------
+    def place_xy(self, place: str) -> np.ndarray:
+        """Where a box placed directly on ``place`` stands (the table: a free spot)."""
+        pos, _ = self.scene.pose(place)
+        return pos[:2].copy()
+
+    def arrange(self, config: Config) -> None:
+        below = {a[1]: a[2] for a in config.atoms if a[0] == "on"}
+        missing = [m for m in self.movable if m not in below]
+        if missing:
+            raise ValueError(f"configuration puts {missing[0]!r} nowhere: {config}")
+        self._table_spots: list[np.ndarray] = []
+        placed: dict[str, np.ndarray] = {}
+
+        def put(name: str) -> np.ndarray:
+            if name in placed:
+                return placed[name]
+            support = below[name]
+            h = self.half(name)
+            if support in below:  # on another box
+                spos = put(support)
+                xy = spos[:2] + self.rng.uniform(-0.002, 0.002, 2)
+                z = spos[2] + self.half(support)[2] + h[2] + 0.001
+            elif support == TABLE:
+                xy = self.table_spot(h)
+                z = TABLE_OFFSET[2] + h[2] + 0.001
+            else:
+                xy = self.place_xy(support) + self.rng.uniform(-0.002, 0.002, 2)
+                z = self.top(support)[2] + h[2] + 0.001
+            placed[name] = np.array([xy[0], xy[1], z])
+            self.scene.place(name, placed[name])
+            return placed[name]
+
+        for name in self.movable:
+            put(name)
+
+    def table_spot(self, half: np.ndarray) -> np.ndarray:
+        """A free spot on the table, away from the other spots and places."""
+        for _ in range(1000):
+            xy = np.array([self.rng.uniform(-0.12, 0.12), self.rng.uniform(-0.2, 0.2)])
+            taken = self._table_spots + [self.place_xy(p) for p in self.places if p != TABLE]
+            if all(np.linalg.norm(xy - t) > 0.1 for t in taken):
+                self._table_spots.append(xy)
+                return xy
+        raise RuntimeError("no free spot on the table")
+
+    def expected(self, config: Config, skill: Skill) -> Config:
+        obj, _, to = skill.entities
+        atoms = {a for a in config.atoms if not (a[0] == "on" and a[1] == obj)}
+        return Config(frozenset(atoms | {("on", obj, to)}))
+
+    @staticmethod
+    def clear(config: Config, name: str) -> bool:
+        return not any(a[0] == "on" and a[2] == name for a in config.atoms)
+
+    @staticmethod
+    def below(config: Config, name: str) -> str:
+        for a in config.atoms:
+            if a[0] == "on" and a[1] == name:
+                return a[2]
+        raise ValueError(f"{name!r} stands on nothing in {config}")
+
+    def pick_place_targets(self, skill: Skill) -> tuple[str, str]:
+        return skill.entities[0], skill.entities[2]

@@ -1,0 +1,43 @@
+"""Creating robosuite scenes headless: the rendering backend and logging set before the
+first import of robosuite or mujoco, the Panda's BASIC composite controller (OSC_POSE
+delta actions)."""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Any
+
+
+def prepare() -> None:
+    """EGL renders offscreen on the CPU through Mesa; it must be chosen before mujoco is
+    imported. robosuite's import-time warnings (no private macros, controller parts this
+    robot lacks) are not the user's concern."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+    logging.getLogger("robosuite_logs").setLevel(logging.ERROR)
+    import robosuite  # noqa: F401
+
+    for name in ("robosuite_logs", "robosuite"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+        for h in logging.getLogger(name).handlers:
+            h.setLevel(logging.ERROR)
+
+
+def make_scene(spec: Any, control_freq: int = 20) -> Any:
+    prepare()
+    from robosuite.controllers import load_composite_controller_config
+
+    from nsil.envs.scene import BoxScene
+
+    return BoxScene(
+        spec,
+        controller_configs=load_composite_controller_config(controller="BASIC"),
+        has_renderer=False,
+        has_offscreen_renderer=False,
+        use_camera_obs=False,
+        ignore_done=True,
+        hard_reset=False,
+        control_freq=control_freq,
+        horizon=10**9,
+    )

@@ -1,0 +1,120 @@
+"""A robosuite table-top scene built from a list of boxes, some movable, some fixed.
+
+robosuite's own tasks each hard-code their objects; nsil's environments (stacking, Towers
+of Hanoi, the kitchen's pot and bread) differ only in which boxes stand where, so one
+``ManipulationEnv`` subclass builds any of them from :class:`Box` specs. Fixed boxes (pegs,
+the stove, the serving area) are bodies without joints; their places can still change per
+episode by writing ``model.body_pos``, which is how Hanoi's pegs are displaced without
+rebuilding the simulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from nsil.envs.robosuite_setup import prepare
+
+prepare()  # before robosuite and mujoco are imported: the rendering backend is chosen then
+
+from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
+from robosuite.models.arenas import TableArena
+from robosuite.models.objects import BoxObject
+from robosuite.models.tasks import ManipulationTask
+from robosuite.utils.mjcf_utils import array_to_string
+
+TABLE_OFFSET = np.array([0.0, 0.0, 0.8])
+"""The table top's centre in the world frame (robosuite's default table)."""
+TABLE_SIZE = (0.8, 1.0, 0.05)
+
+
+@dataclass(frozen=True)
+class Box:
+    """One box of the scene: ``half`` are its half extents (m), ``fixed`` boxes have no
+    joint, ``pos`` is a fixed box's nominal centre (world frame)."""
+
+    name: str
+    half: tuple[float, float, float]
+    rgba: tuple[float, float, float, float]
+    fixed: bool = False
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    density: float = 300.0
+    friction: tuple[float, float, float] = (1.5, 0.01, 0.001)
+
+
+@dataclass
+class SceneSpec:
+    boxes: list[Box]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class BoxScene(ManipulationEnv):
+    """A Panda at a table with the given boxes. Object placement is left to the caller
+    (:meth:`place`), so a reset can put the scene into any configuration."""
+
+    def __init__(self, spec: SceneSpec, **kwargs: Any) -> None:
+        self.spec = spec
+        self.objects: dict[str, BoxObject] = {}
+        super().__init__(robots="Panda", **kwargs)
+
+    def _load_model(self) -> None:
+        super()._load_model()
+        robot = self.robots[0].robot_model
+        robot.set_base_xpos(robot.base_xpos_offset["table"](TABLE_SIZE[0]))
+        arena = TableArena(table_full_size=TABLE_SIZE, table_offset=TABLE_OFFSET)
+        arena.set_origin([0, 0, 0])
+        self.objects = {}
+        for box in self.spec.boxes:
+            obj = BoxObject(
+                name=box.name,
+                size=list(box.half),
+                rgba=list(box.rgba),
+                density=box.density,
+                friction=list(box.friction),
+                joints=None if box.fixed else "default",
+            )
+            if box.fixed:
+                obj.get_obj().set("pos", array_to_string(np.array(box.pos)))
+            self.objects[box.name] = obj
+        self.model = ManipulationTask(
+            mujoco_arena=arena,
+            mujoco_robots=[robot],
+            mujoco_objects=list(self.objects.values()),
+        )
+
+    def _setup_references(self) -> None:
+        super()._setup_references()
+        self.body_ids = {
+            name: self.sim.model.body_name2id(obj.root_body) for name, obj in self.objects.items()
+        }
+
+    def _reset_internal(self) -> None:
+        super()._reset_internal()
+
+    def reward(self, action: Any = None) -> float:
+        return 0.0
+
+    def _check_success(self) -> bool:
+        return False
+
+    # --- placing objects -------------------------------------------------------------------
+    def place(self, name: str, pos: np.ndarray, yaw: float = 0.0) -> None:
+        """Moves a box: a movable one through its free joint, a fixed one through the model."""
+        obj = self.objects[name]
+        if obj.joints:
+            quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])  # w, x, y, z
+            self.sim.data.set_joint_qpos(obj.joints[0], np.concatenate([pos, quat]))
+            self.sim.data.set_joint_qvel(obj.joints[0], np.zeros(6))
+        else:
+            self.sim.model.body_pos[self.body_ids[name]] = pos
+
+    def pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position and quaternion (x, y, z, w) of a box (``"table"``: the centre of
+        the table top)."""
+        if name == "table":
+            return TABLE_OFFSET.copy(), np.array([0.0, 0.0, 0.0, 1.0])
+        bid = self.body_ids[name]
+        wxyz = self.sim.data.body_xquat[bid]
+        return np.array(self.sim.data.body_xpos[bid]), np.array([*wxyz[1:], wxyz[0]])

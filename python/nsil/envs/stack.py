@@ -1,0 +1,50 @@
+"""Stacking: three cubes on the table in random places; a skill stacks a clear cube on
+another clear cube (the paper's one-skill Stacking task)."""
+
+from __future__ import annotations
+
+from itertools import permutations
+from typing import Any
+
+from nsil.envs.base import Config, Skill
+from nsil.envs.blocks import TABLE, BlocksEnv
+from nsil.envs.scene import Box, SceneSpec
+
+
+class StackEnv(BlocksEnv):
+    name = "stack"
+
+    def __init__(self, cubes: int = 3, seed: int | None = None, **kw: Any) -> None:
+        if not 2 <= cubes <= 5:
+            raise ValueError(f"stack supports 2-5 cubes, not {cubes}")
+        self.movable = tuple(f"cube{i}" for i in range(1, cubes + 1))
+        self.places = (TABLE,)
+        self.entities = (*self.movable, TABLE)
+        super().__init__(seed, **kw)
+
+    def scene_spec(self) -> SceneSpec:
+        colours = [(0.9, 0.2, 0.2), (0.2, 0.7, 0.2), (0.2, 0.3, 0.9), (0.9, 0.8, 0.1),
+                   (0.8, 0.3, 0.8)]
+        boxes = [Box(n, (0.02, 0.02, 0.02), (*c, 1.0)) for n, c in zip(self.movable, colours,
+                                                                    strict=False)]
+        for b in boxes:
+            self.boxes[b.name] = b
+        return SceneSpec(boxes)
+
+    def initial_config(self) -> Config:
+        return Config.of(("on", c, TABLE) for c in self.movable)
+
+    def random_config(self) -> Config:
+        """All cubes on the table (random places); the task is a random stacking."""
+        return self.initial_config()
+
+    def random_task(self) -> Skill:
+        a, b = (str(x) for x in self.rng.permutation(self.movable)[:2])
+        return Skill("MOVE", (a, TABLE, b))
+
+    def skills(self, config: Config) -> list[Skill]:
+        return [
+            Skill("MOVE", (a, self.below(config, a), b))
+            for a, b in permutations(self.movable, 2)
+            if self.clear(config, a) and self.clear(config, b)
+        ]
