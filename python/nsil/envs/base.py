@@ -168,11 +168,13 @@ class Env:
         self.scene.sim.forward()
         return self._observe(self.scene._get_observations(force_update=True))
 
-    def snapshot(self, size: int = 128, camera: str = "frontview") -> bytes:
-        """A PNG image of the scene (offscreen rendering; the camera is off while acting)."""
+    def snapshot(self, size: int = 128, camera: str | None = None) -> bytes:
+        """A PNG image of the objects (offscreen rendering, only when asked: the camera is
+        off while acting; the arm is left out)."""
         from nsil.envs.render import render_png
+        from nsil.envs.scene import SNAPSHOT_CAMERA
 
-        return render_png(self, size, camera)
+        return render_png(self, size, camera or SNAPSHOT_CAMERA)
 
     def close_renderer(self) -> None:
         if self._renderer is not None:

@@ -8,8 +8,19 @@ from typing import Any
 
 import numpy as np
 
+from nsil.envs.scene import SNAPSHOT_CAMERA
 
-def render_rgb(env: Any, size: int = 128, camera: str = "frontview") -> np.ndarray:
+
+def _robot_geoms(model: Any) -> np.ndarray:
+    names = [model.geom_id2name(i) or "" for i in range(model.ngeom)]
+    return np.array([n.startswith(("robot0_", "gripper0_")) for n in names])
+
+
+def render_rgb(
+    env: Any, size: int = 128, camera: str = SNAPSHOT_CAMERA, hide_robot: bool = True
+) -> np.ndarray:
+    """An RGB image of the scene. ``hide_robot`` leaves the arm out: a snapshot shows the
+    configuration of the objects, and where the arm stopped is not part of it."""
     import atexit
 
     import mujoco
@@ -21,8 +32,15 @@ def render_rgb(env: Any, size: int = 128, camera: str = "frontview") -> np.ndarr
         env._renderer = mujoco.Renderer(sim.model._model, height=size, width=size)
         # Closed before the interpreter tears EGL down (else a noisy error at exit).
         atexit.register(env.close_renderer)
-    env._renderer.update_scene(sim.data._data, camera=camera)
-    return np.array(env._renderer.render())
+    rgba = sim.model._model.geom_rgba
+    saved = rgba.copy()
+    if hide_robot:
+        rgba[_robot_geoms(sim.model), 3] = 0.0
+    try:
+        env._renderer.update_scene(sim.data._data, camera=camera)
+        return np.array(env._renderer.render())
+    finally:
+        rgba[:] = saved
 
 
 def png_bytes(rgb: np.ndarray) -> bytes:
@@ -33,7 +51,7 @@ def png_bytes(rgb: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def render_png(env: Any, size: int = 128, camera: str = "frontview") -> bytes:
+def render_png(env: Any, size: int = 128, camera: str = SNAPSHOT_CAMERA) -> bytes:
     return png_bytes(render_rgb(env, size, camera))
 
 

@@ -30,6 +30,29 @@ TABLE_OFFSET = np.array([0.0, 0.0, 0.8])
 TABLE_SIZE = (0.8, 1.0, 0.05)
 
 
+SNAPSHOT_CAMERA = "nsil_front"
+"""A camera in front of the table, closer than robosuite's ``frontview``, that sees every
+place and the stacks on them from the side."""
+_CAMERA_POS = np.array([1.0, 0.0, 1.3])
+_CAMERA_TARGET = np.array([0.0, 0.0, 0.84])
+
+
+def _camera_quat() -> np.ndarray:
+    """MuJoCo cameras look along their -z axis with y up: the (w, x, y, z) quaternion of
+    the camera at ``_CAMERA_POS`` looking at ``_CAMERA_TARGET``."""
+    z = _CAMERA_POS - _CAMERA_TARGET
+    z /= np.linalg.norm(z)
+    x = np.cross([0.0, 0.0, 1.0], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.stack([x, y, z], axis=1)
+    w = np.sqrt(max(1e-12, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
+    return np.array(
+        [w, (m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w),
+         (m[1, 0] - m[0, 1]) / (4 * w)]
+    )
+
+
 @dataclass(frozen=True)
 class Box:
     """One box of the scene: ``half`` are its half extents (m), ``fixed`` boxes have no
@@ -65,6 +88,7 @@ class BoxScene(ManipulationEnv):
         robot.set_base_xpos(robot.base_xpos_offset["table"](TABLE_SIZE[0]))
         arena = TableArena(table_full_size=TABLE_SIZE, table_offset=TABLE_OFFSET)
         arena.set_origin([0, 0, 0])
+        arena.set_camera(SNAPSHOT_CAMERA, pos=list(_CAMERA_POS), quat=list(_camera_quat()))
         self.objects = {}
         for box in self.spec.boxes:
             obj = BoxObject(

@@ -1,0 +1,124 @@
+"""Deciding whether two snapshots show the same high-level state (the paper's matching).
+
+A :class:`Snapshot` is what one end of a demonstration leaves: its image and, for
+evaluation and the detector stand-in only, the simulator's configuration.
+
+- :class:`DetectorMatcher` compares configurations: the stand-in for a person.
+- :class:`ImageMatcher` compares the images: the share of pixels that differ clearly.
+- :class:`InteractiveMatcher` asks a person at the terminal, the two pictures saved side by
+  side.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsil.envs.base import Config
+
+
+@dataclass
+class Snapshot:
+    png: bytes
+    config: Config | None = None
+    """The detector's reading (never shown to the learner)."""
+
+    def rgb(self) -> np.ndarray:
+        from nsil.envs.render import decode_png
+
+        return decode_png(self.png)
+
+
+class Matcher:
+    """Finds the known state a snapshot shows, if any."""
+
+    def same(self, a: Snapshot, b: Snapshot) -> bool:
+        raise NotImplementedError
+
+    def find(self, s: Snapshot, known: Sequence[Snapshot]) -> int | None:
+        """The index of the first known snapshot showing the same state as ``s``."""
+        for i, k in enumerate(known):
+            if self.same(s, k):
+                return i
+        return None
+
+
+class DetectorMatcher(Matcher):
+    """Same state when the detector read the same configuration."""
+
+    def same(self, a: Snapshot, b: Snapshot) -> bool:
+        if a.config is None or b.config is None:
+            raise ValueError("the detector matcher needs snapshots with configurations")
+        return a.config == b.config
+
+
+class ImageMatcher(Matcher):
+    """Same state when at most ``max_changed`` of the pixels differ by more than
+    ``threshold`` (0-1, per channel, maximum over channels). Objects that did not move
+    render identically; a cube moved elsewhere changes a few hundred pixels at 128 x 128,
+    while the noise of placing a cube at the same spot changes its edges only."""
+
+    def __init__(self, threshold: float = 0.25, max_changed: float = 0.004) -> None:
+        self.threshold, self.max_changed = threshold, max_changed
+        self._cache: dict[int, np.ndarray] = {}
+
+    def _image(self, s: Snapshot) -> np.ndarray:
+        key = id(s)
+        if key not in self._cache:
+            self._cache[key] = s.rgb().astype(np.float32) / 255.0
+        return self._cache[key]
+
+    def distance(self, a: Snapshot, b: Snapshot) -> float:
+        """The share of clearly different pixels."""
+        x, y = self._image(a), self._image(b)
+        if x.shape != y.shape:
+            raise ValueError(f"snapshots of different sizes: {x.shape} and {y.shape}")
+        return float(np.mean(np.max(np.abs(x - y), axis=2) > self.threshold))
+
+    def same(self, a: Snapshot, b: Snapshot) -> bool:
+        return self.distance(a, b) <= self.max_changed
+
+
+class InteractiveMatcher(Matcher):
+    """Asks a person: the two snapshots are written side by side to ``folder`` and the
+    question goes to the terminal (``ask`` can replace ``input`` for other front ends)."""
+
+    def __init__(
+        self, folder: str | Path = "nsil-matching", ask: Callable[[str], str] = input
+    ) -> None:
+        self.folder = Path(folder)
+        self.ask = ask
+        self.asked = 0
+
+    def same(self, a: Snapshot, b: Snapshot) -> bool:
+        from PIL import Image
+
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.asked += 1
+        path = self.folder / f"pair-{self.asked:04d}.png"
+        x, y = a.rgb(), b.rgb()
+        gap = np.full((max(x.shape[0], y.shape[0]), 8, 3), 255, dtype=np.uint8)
+        Image.fromarray(np.concatenate([x, gap, y], axis=1)).save(path)
+        while True:
+            answer = self.ask(f"Same state? (left and right in {path}) [y/n] ").strip().lower()
+            if answer in ("y", "yes"):
+                return True
+            if answer in ("n", "no"):
+                return False
+            print("please answer y or n", file=sys.stderr)
+
+
+def matcher(name: str, **kw: Any) -> Matcher:
+    """``detector``, ``image`` or ``ask``."""
+    if name == "detector":
+        return DetectorMatcher()
+    if name == "image":
+        return ImageMatcher(**kw)
+    if name == "ask":
+        return InteractiveMatcher(**kw)
+    raise ValueError(f"unknown matcher {name!r}; choose detector, image or ask")
