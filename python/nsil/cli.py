@@ -279,6 +279,10 @@ def _parser() -> argparse.ArgumentParser:
     le.add_argument("-q", "--quiet", action="store_true", help="do not print the domain")
     le.set_defaults(func=_cmd_learn)
 
+    from nsil.cli_envs import add_parsers
+
+    add_parsers(sub)
+
     g = sub.add_parser("graph", help="inspect, minimise and compare state graphs")
     gs = g.add_subparsers(dest="graph_command", metavar="ACTION", required=True)
 
@@ -325,7 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DomainNotFound as e:
         print(f"nsil: no domain: {e}", file=sys.stderr)
         return 1
-    except (NsilError, OSError) as e:
+    except (NsilError, OSError, ValueError) as e:
         print(f"nsil: error: {e}", file=sys.stderr)
         return 2
 

@@ -47,8 +47,12 @@ class Dataset:
     appends; ``mode="r"`` only reads."""
 
     def __init__(
-        self, path: str | os.PathLike[str], *, env: str | None = None,
-        env_config: dict[str, Any] | None = None, mode: str = "r",
+        self,
+        path: str | os.PathLike[str],
+        *,
+        env: str | None = None,
+        env_config: dict[str, Any] | None = None,
+        mode: str = "r",
     ) -> None:
         import zarr
 
@@ -78,17 +82,19 @@ class Dataset:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.root = zarr.open_group(str(self.path), mode="w")
             self.root.attrs.update(
-                {"format": FORMAT, "version": VERSION, "env": env,
-                 "env_config": env_config or {}}
+                {"format": FORMAT, "version": VERSION, "env": env, "env_config": env_config or {}}
             )
             self.root.create_group("episodes")
         self.env = str(self.root.attrs["env"])
-        self.env_config = dict(self.root.attrs.get("env_config", {}))
+        config = self.root.attrs.get("env_config", {})
+        self.env_config: dict[str, Any] = dict(config) if isinstance(config, dict) else {}
 
     # --- reading ------------------------------------------------------------------------
     def names(self) -> list[str]:
         d = self.path / "episodes"
-        return sorted(p.name for p in d.iterdir() if (p / "zarr.json").exists()) if d.exists() else []
+        if not d.exists():
+            return []
+        return sorted(p.name for p in d.iterdir() if (p / "zarr.json").exists())
 
     def __len__(self) -> int:
         return len(self.names())
@@ -107,12 +113,15 @@ class Dataset:
         g = zarr.open_group(str(self.path / "episodes" / name), mode="r")
         out: dict[str, Any] = dict(g.attrs)
         out["name"] = name
-        out["obs"] = {k: np.asarray(a[:]) for k, a in g["obs"].arrays()}
-        out["actions"] = np.asarray(g["actions"][:])
+        obs = g["obs"]
+        assert isinstance(obs, zarr.Group)
+        out["obs"] = {k: np.asarray(a[:]) for k, a in obs.arrays()}
+        for k in ("actions", "start_png", "end_png", "start_state", "end_state"):
+            arr = g[k]
+            assert isinstance(arr, zarr.Array)
+            out[k] = np.asarray(arr[:])
         for k in ("start_png", "end_png"):
-            out[k] = np.asarray(g[k][:]).tobytes()
-        for k in ("start_state", "end_state"):
-            out[k] = np.asarray(g[k][:])
+            out[k] = out[k].tobytes()
         return out
 
     # --- writing ------------------------------------------------------------------------

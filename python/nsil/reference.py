@@ -26,6 +26,7 @@ __all__ = [
     "hanoi",
     "kitchen",
     "nut_assembly",
+    "stack",
 ]
 
 _HANOI = """\
@@ -56,6 +57,30 @@ def hanoi(disks: int = 3, pegs: int = 3) -> tuple[str, str]:
     goal_below = [*ds[1:], ps[-1]]
     goal = [f"(on {d} {b})" for d, b in zip(ds, goal_below, strict=True)]
     return _HANOI, _problem("hanoi", f"hanoi-{disks}x{pegs}", ds + ps, init, goal)
+
+
+_STACK = """\
+(define (domain stack)
+  (:requirements :strips :negative-preconditions)
+  (:predicates (clear ?x) (on ?x ?y) (cube ?x))
+  ; Stack the clear cube ?c, standing on ?from (a cube or the table), on the clear cube ?to.
+  (:action MOVE
+    :parameters (?c ?from ?to)
+    :precondition (and (cube ?c) (cube ?to) (clear ?c) (on ?c ?from) (clear ?to)
+                       (not (= ?c ?to)))
+    :effect (and (on ?c ?to) (clear ?from) (not (on ?c ?from)) (not (clear ?to)))))
+"""
+
+
+def stack(cubes: int = 3) -> tuple[str, str]:
+    """Stacking (the stack environment's skill): ``cube1`` .. ``cubeN`` on the table; a
+    move puts a clear cube on another clear cube. Goal: ``cube1`` on ``cube2``."""
+    if cubes < 2:
+        raise ValueError(f"need at least 2 cubes, not {cubes}")
+    cs = [f"cube{i}" for i in range(1, cubes + 1)]
+    init = [f"(cube {c})" for c in cs] + [f"(on {c} table)" for c in cs]
+    init += [f"(clear {c})" for c in cs]
+    return _STACK, _problem("stack", f"stack-{cubes}", [*cs, "table"], init, ["(on cube1 cube2)"])
 
 
 _FORKLIFT = """\

@@ -8,11 +8,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nsil.demos.noise import NO_NOISE, Noise
 from nsil.envs.base import Config, Env, Skill
 
-__all__ = ["Demo", "Noise", "NO_NOISE", "demonstrate", "MAX_STEPS"]
+__all__ = ["MAX_STEPS", "NO_NOISE", "Demo", "Noise", "demonstrate"]
 
 MAX_STEPS = 300
 """The paper's longest demonstration."""
@@ -26,8 +27,8 @@ class Demo:
 
     env: str
     skill: Skill
-    obs: dict[str, np.ndarray]
-    actions: np.ndarray
+    obs: dict[str, NDArray[Any]]
+    actions: NDArray[Any]
     phases: list[str]
     start: Config
     end: Config
@@ -36,8 +37,8 @@ class Demo:
     noise: Noise
     start_png: bytes = b""
     end_png: bytes = b""
-    start_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    end_state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    start_state: NDArray[Any] = field(default_factory=lambda: np.zeros(0))
+    end_state: NDArray[Any] = field(default_factory=lambda: np.zeros(0))
 
     @property
     def success(self) -> bool:
@@ -64,14 +65,15 @@ def demonstrate(
     skill: Skill,
     *,
     seed: int = 0,
-    noise: Noise = Noise(),
+    noise: Noise | None = None,
     start: Config | None = None,
-    state: np.ndarray | None = None,
+    state: NDArray[Any] | None = None,
     snapshots: bool = True,
     max_steps: int = MAX_STEPS,
 ) -> Demo:
     """Runs ``skill`` once: from ``state`` (a saved simulator state), else after a reset
     into ``start`` (default: the current configuration is kept as it is)."""
+    noise = noise if noise is not None else Noise()
     rng = np.random.default_rng(seed)
     env.rng = np.random.default_rng(seed + 1_000_003)
     if state is not None:
@@ -84,8 +86,9 @@ def demonstrate(
     expected = env.expected(config, skill)
     start_png = env.snapshot() if snapshots else b""
     start_state = env.state()
-    rows: dict[str, list[np.ndarray]] = {k: [v] for k, v in obs.items()}
-    actions, phases = [], []
+    rows: dict[str, list[NDArray[Any]]] = {k: [v] for k, v in obs.items()}
+    actions: list[NDArray[Any]] = []
+    phases: list[str] = []
     for command, phase in controller(env, skill).run(obs):
         if len(actions) >= max_steps:
             break

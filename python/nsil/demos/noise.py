@@ -5,8 +5,10 @@ its standard deviation 30 % of it (diverse trajectories that still reach their g
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 
 @dataclass(frozen=True)
@@ -16,7 +18,7 @@ class Noise:
     std: float = 0.3
     """Standard deviation as a fraction of the command's magnitude."""
 
-    def apply(self, command: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def apply(self, command: NDArray[Any], rng: np.random.Generator) -> NDArray[Any]:
         command = np.asarray(command, dtype=float)
         noise = rng.normal(self.mean * command, self.std * np.abs(command))
         out = np.where(command == 0.0, 0.0, command + noise)

@@ -11,14 +11,17 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 GAIN = 10.0
 """Command per metre of position error (1.0 = robosuite's 5 cm per step)."""
 ROT_GAIN = 2.0
 OPEN, CLOSE = -1.0, 1.0
+Steps = Iterator[tuple[NDArray[Any], str]]
+"""(command, phase) pairs."""
 
 
-def _rotation_error(ref_xyzw: np.ndarray, cur_xyzw: np.ndarray) -> np.ndarray:
+def _rotation_error(ref_xyzw: NDArray[Any], cur_xyzw: NDArray[Any]) -> NDArray[Any]:
     """The axis-angle rotation taking the current orientation to the reference one."""
     from robosuite.utils import transform_utils as T
 
@@ -33,9 +36,9 @@ class PickPlace:
 
     def __init__(self, env: Any, obj: str, target: str) -> None:
         self.env, self.obj, self.target = env, obj, target
-        self.ref_quat: np.ndarray | None = None
+        self.ref_quat: NDArray[Any] | None = None
 
-    def _move(self, obs: dict[str, np.ndarray], goal: np.ndarray, grip: float) -> np.ndarray:
+    def _move(self, obs: dict[str, NDArray[Any]], goal: NDArray[Any], grip: float) -> NDArray[Any]:
         a = np.zeros(7)
         a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -1.0, 1.0)
         assert self.ref_quat is not None
@@ -47,16 +50,16 @@ class PickPlace:
         """High enough above every other box's top to carry ``obj`` over it."""
         tops = [self.env.top(b)[2] for b in self.env.movable if b != self.obj]
         tops += [self.env.top(p)[2] for p in self.env.places]
-        return max(tops) + 2 * self.env.half(self.obj)[2] + 0.06
+        return float(max(tops) + 2 * self.env.half(self.obj)[2] + 0.06)
 
-    def run(self, obs: dict[str, np.ndarray]) -> Iterator[tuple[np.ndarray, str]]:
+    def run(self, obs: dict[str, NDArray[Any]]) -> Steps:
         """Yields (command, phase) until done; send each command and the next call sees the
         new observation through ``self.env.observation()``."""
         env = self.env
         self.ref_quat = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down (x, y, z, w)
         h = env.half(self.obj)[2]
 
-        def reach(goal_fn: Any, grip: float, tol: float, limit: int, phase: str) -> Iterator:
+        def reach(goal_fn: Any, grip: float, tol: float, limit: int, phase: str) -> Steps:
             for _ in range(limit):
                 o = env.observation()
                 goal = goal_fn()
@@ -64,18 +67,24 @@ class PickPlace:
                     return
                 yield self._move(o, goal, grip), phase
 
-        def hold(goal_fn: Any, grip: float, steps: int, phase: str) -> Iterator:
+        def hold(goal_fn: Any, grip: float, steps: int, phase: str) -> Steps:
             for _ in range(steps):
                 yield self._move(env.observation(), goal_fn(), grip), phase
 
-        def obj_pos() -> np.ndarray:
-            return env.scene.pose(self.obj)[0]
+        def obj_pos() -> NDArray[Any]:
+            pos: NDArray[Any] = env.scene.pose(self.obj)[0]
+            return pos
 
-        safe = max(self._safe_height(), obs["eef_pos"][2] - 0.05)
-        above_obj = lambda: np.array([*obj_pos()[:2], max(obj_pos()[2] + h + 0.06, safe - 0.1)])  # noqa: E731
-        yield from reach(above_obj, OPEN, 0.015, 80, "reach-pick")
+        # Transit at a safe height only: rise first, cross, then descend straight down, so
+        # neither the hand nor the carried box sweeps through a stack.
+        safe = max(self._safe_height(), obs["eef_pos"][2])
+        start = obs["eef_pos"].copy()
+        rise = np.array([start[0], start[1], safe])
+        yield from reach(lambda: rise, OPEN, 0.02, 40, "reach-pick")
+        over_obj = lambda: np.array([*obj_pos()[:2], safe])  # noqa: E731
+        yield from reach(over_obj, OPEN, 0.012, 80, "reach-pick")
         grasp = obj_pos() + np.array([0.0, 0.0, 0.004])
-        yield from reach(lambda: grasp, OPEN, 0.006, 40, "reach-pick")
+        yield from reach(lambda: grasp, OPEN, 0.006, 60, "reach-pick")
         yield from hold(lambda: grasp, CLOSE, 12, "pick")
         offset = env.observation()["eef_pos"][2] - obj_pos()[2]
         lift = np.array([*grasp[:2], safe])
@@ -85,7 +94,7 @@ class PickPlace:
         yield from reach(lambda: above_tgt, CLOSE, 0.012, 80, "reach-drop")
         tgt = env.top(self.target)
         drop = np.array([tgt[0], tgt[1], tgt[2] + h + offset + 0.004])
-        yield from reach(lambda: drop, CLOSE, 0.005, 40, "reach-drop")
+        yield from reach(lambda: drop, CLOSE, 0.005, 60, "reach-drop")
         yield from hold(lambda: drop, OPEN, 10, "drop")
         up = drop + np.array([0.0, 0.0, 0.06])
         yield from reach(lambda: up, OPEN, 0.015, 20, "drop")

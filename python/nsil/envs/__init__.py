@@ -1,15 +1,17 @@
 """Simulated domains on robosuite (MuJoCo), headless.
 
-``nsil.envs.make(name, **cfg)`` builds one; robosuite and mujoco are imported only then.
+``nsil.envs.make(name, **cfg)`` builds one; numpy, robosuite and mujoco are imported only
+then (the CLI lists the names without them).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from nsil.envs.base import Config, Env, Skill
+if TYPE_CHECKING:
+    from nsil.envs.base import Config, Env, Skill
 
-__all__ = ["Config", "Env", "Skill", "ENVIRONMENTS", "make"]
+__all__ = ["ENVIRONMENTS", "Config", "Env", "Skill", "make"]
 
 ENVIRONMENTS = ("stack", "hanoi")
 
@@ -26,3 +28,11 @@ def make(name: str, **cfg: Any) -> Env:
 
         return StackEnv(**cfg)
     raise ValueError(f"unknown environment {name!r}; choose from {', '.join(ENVIRONMENTS)}")
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("Config", "Env", "Skill"):
+        from nsil.envs import base
+
+        return getattr(base, name)
+    raise AttributeError(name)

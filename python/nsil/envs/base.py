@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 Atom = tuple[str, ...]
 """A ground fact of the detector, e.g. ``("on", "cube1", "peg2")``."""
@@ -71,7 +72,7 @@ class Env:
         self.scene.reset()
         self.steps = 0
         self.step_seconds = 0.0
-        self._last: dict[str, np.ndarray] = {}
+        self._last: dict[str, NDArray[Any]] = {}
         self._renderer: Any = None
 
     # --- to implement -------------------------------------------------------------------
@@ -111,9 +112,9 @@ class Env:
         keys = []
         for e in self.entities:
             keys += [(f"{e}_pos", 3), (f"{e}_quat", 4)]
-        return keys + [("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
+        return [*keys, ("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
 
-    def reset(self, config: Config | None = None) -> dict[str, np.ndarray]:
+    def reset(self, config: Config | None = None) -> dict[str, NDArray[Any]]:
         """Resets the robot to its home pose and the objects into ``config`` (default: a
         random legal configuration), and returns the first observation."""
         raw = self.scene.reset()
@@ -130,7 +131,7 @@ class Env:
         for _ in range(steps):
             self.scene.step(hold)
 
-    def step(self, action: np.ndarray) -> dict[str, np.ndarray]:
+    def step(self, action: NDArray[Any]) -> dict[str, NDArray[Any]]:
         """One control step with a 7-d OSC_POSE delta action (xyz, axis-angle, gripper)."""
         t0 = time.perf_counter()
         raw, _, _, _ = self.scene.step(np.asarray(action, dtype=float))
@@ -138,11 +139,11 @@ class Env:
         self.steps += 1
         return self._observe(raw)
 
-    def observation(self) -> dict[str, np.ndarray]:
+    def observation(self) -> dict[str, NDArray[Any]]:
         return dict(self._last)
 
-    def _observe(self, raw: Mapping[str, Any]) -> dict[str, np.ndarray]:
-        obs: dict[str, np.ndarray] = {}
+    def _observe(self, raw: Mapping[str, Any]) -> dict[str, NDArray[Any]]:
+        obs: dict[str, NDArray[Any]] = {}
         for e in self.entities:
             pos, quat = self.scene.pose(e)
             obs[f"{e}_pos"], obs[f"{e}_quat"] = pos, quat
@@ -152,18 +153,18 @@ class Env:
         self._last = obs
         return obs
 
-    def flat(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+    def flat(self, obs: Mapping[str, NDArray[Any]]) -> NDArray[Any]:
         """The observation as one vector in :attr:`obs_keys` order."""
         return np.concatenate([np.asarray(obs[k], dtype=np.float32) for k, _ in self.obs_keys])
 
     def steps_per_second(self) -> float:
         return self.steps / self.step_seconds if self.step_seconds else 0.0
 
-    def state(self) -> np.ndarray:
+    def state(self) -> NDArray[Any]:
         """The full simulator state (to come back to a reached state exactly)."""
         return np.array(self.scene.sim.get_state().flatten())
 
-    def restore(self, state: np.ndarray) -> dict[str, np.ndarray]:
+    def restore(self, state: NDArray[Any]) -> dict[str, NDArray[Any]]:
         self.scene.sim.set_state_from_flattened(state)
         self.scene.sim.forward()
         return self._observe(self.scene._get_observations(force_update=True))

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nsil.envs.base import Atom, Config, Env, Skill
 from nsil.envs.scene import TABLE_OFFSET, Box
@@ -35,17 +36,18 @@ class BlocksEnv(Env):
         super().__init__(seed, **kw)
 
     # --- geometry -----------------------------------------------------------------------
-    def half(self, name: str) -> np.ndarray:
+    def half(self, name: str) -> NDArray[Any]:
         return np.array(self.boxes[name].half)
 
-    def top(self, name: str) -> np.ndarray:
+    def top(self, name: str) -> NDArray[Any]:
         """The centre of the top face of a box or place (the table: its centre)."""
         if name == TABLE:
             return TABLE_OFFSET.copy()
         pos, _ = self.scene.pose(name)
-        return pos + np.array([0.0, 0.0, self.half(name)[2]])
+        top: NDArray[Any] = pos + np.array([0.0, 0.0, self.half(name)[2]])
+        return top
 
-    def _support(self, name: str, pos: np.ndarray) -> str | None:
+    def _support(self, name: str, pos: NDArray[Any]) -> str | None:
         bottom = pos[2] - self.half(name)[2]
         best, gap = None, TOUCH
         for other in self.movable + tuple(p for p in self.places if p != TABLE):
@@ -74,20 +76,21 @@ class BlocksEnv(Env):
         return Config.of(atoms)
 
     # --- resets ---------------------------------------------------------------------------
-    def place_xy(self, place: str) -> np.ndarray:
+    def place_xy(self, place: str) -> NDArray[Any]:
         """Where a box placed directly on ``place`` stands (the table: a free spot)."""
         pos, _ = self.scene.pose(place)
-        return pos[:2].copy()
+        xy: NDArray[Any] = pos[:2].copy()
+        return xy
 
     def arrange(self, config: Config) -> None:
         below = {a[1]: a[2] for a in config.atoms if a[0] == "on"}
         missing = [m for m in self.movable if m not in below]
         if missing:
             raise ValueError(f"configuration puts {missing[0]!r} nowhere: {config}")
-        self._table_spots: list[np.ndarray] = []
-        placed: dict[str, np.ndarray] = {}
+        self._table_spots: list[NDArray[Any]] = []
+        placed: dict[str, NDArray[Any]] = {}
 
-        def put(name: str) -> np.ndarray:
+        def put(name: str) -> NDArray[Any]:
             if name in placed:
                 return placed[name]
             support = below[name]
@@ -109,7 +112,7 @@ class BlocksEnv(Env):
         for name in self.movable:
             put(name)
 
-    def table_spot(self, half: np.ndarray) -> np.ndarray:
+    def table_spot(self, half: NDArray[Any]) -> NDArray[Any]:
         """A free spot on the table, away from the other spots and places."""
         for _ in range(1000):
             xy = np.array([self.rng.uniform(-0.12, 0.12), self.rng.uniform(-0.2, 0.2)])

@@ -23,7 +23,11 @@ class HanoiEnv(BlocksEnv):
     name = "hanoi"
 
     def __init__(
-        self, disks: int = 3, pegs: int = 3, peg_jitter: float = 0.05, seed: int | None = None,
+        self,
+        disks: int = 3,
+        pegs: int = 3,
+        peg_jitter: float = 0.05,
+        seed: int | None = None,
         **kw: Any,
     ) -> None:
         if not (1 <= disks <= 7 and 2 <= pegs <= 5):
@@ -44,13 +48,21 @@ class HanoiEnv(BlocksEnv):
     def scene_spec(self) -> SceneSpec:
         boxes = []
         halves = np.linspace(0.018, 0.034, self.disks) if self.disks > 1 else [0.025]
-        colours = [(0.9, 0.2, 0.2), (0.2, 0.7, 0.2), (0.2, 0.3, 0.9), (0.9, 0.8, 0.1),
-                   (0.8, 0.3, 0.8), (0.1, 0.8, 0.8), (0.9, 0.5, 0.1)]
+        colours = [
+            (0.9, 0.2, 0.2),
+            (0.2, 0.7, 0.2),
+            (0.2, 0.3, 0.9),
+            (0.9, 0.8, 0.1),
+            (0.8, 0.3, 0.8),
+            (0.1, 0.8, 0.8),
+            (0.9, 0.5, 0.1),
+        ]
         for name, h, c in zip(self.movable, halves, colours, strict=False):
             boxes.append(Box(name, (float(h), float(h), float(h)), (*c, 1.0)))
         for p in self.places:
-            boxes.append(Box(p, PEG_HALF, (0.35, 0.3, 0.25, 1.0), fixed=True,
-                             pos=tuple(self.nominal[p])))
+            boxes.append(
+                Box(p, PEG_HALF, (0.35, 0.3, 0.25, 1.0), fixed=True, pos=tuple(self.nominal[p]))
+            )
         for b in boxes:
             self.boxes[b.name] = b
         return SceneSpec(boxes)
@@ -63,8 +75,11 @@ class HanoiEnv(BlocksEnv):
                 a = self.rng.uniform(0, 2 * np.pi)
                 pos[p] = self.nominal[p] + np.array([r * np.cos(a), r * np.sin(a), 0.0])
             centres = [v[:2] for v in pos.values()]
-            if all(np.linalg.norm(a - b) > 0.14 for i, a in enumerate(centres)
-                   for b in centres[i + 1 :]):
+            if all(
+                np.linalg.norm(a - b) > 0.14
+                for i, a in enumerate(centres)
+                for b in centres[i + 1 :]
+            ):
                 break
         for p, v in pos.items():
             self.scene.place(p, v)

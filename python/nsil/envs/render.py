@@ -7,18 +7,19 @@ import io
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nsil.envs.scene import SNAPSHOT_CAMERA
 
 
-def _robot_geoms(model: Any) -> np.ndarray:
+def _robot_geoms(model: Any) -> NDArray[Any]:
     names = [model.geom_id2name(i) or "" for i in range(model.ngeom)]
     return np.array([n.startswith(("robot0_", "gripper0_")) for n in names])
 
 
 def render_rgb(
     env: Any, size: int = 128, camera: str = SNAPSHOT_CAMERA, hide_robot: bool = True
-) -> np.ndarray:
+) -> NDArray[Any]:
     """An RGB image of the scene. ``hide_robot`` leaves the arm out: a snapshot shows the
     configuration of the objects, and where the arm stopped is not part of it."""
     import atexit
@@ -43,7 +44,7 @@ def render_rgb(
         rgba[:] = saved
 
 
-def png_bytes(rgb: np.ndarray) -> bytes:
+def png_bytes(rgb: NDArray[Any]) -> bytes:
     from PIL import Image
 
     buf = io.BytesIO()
@@ -55,7 +56,7 @@ def render_png(env: Any, size: int = 128, camera: str = SNAPSHOT_CAMERA) -> byte
     return png_bytes(render_rgb(env, size, camera))
 
 
-def decode_png(data: bytes) -> np.ndarray:
+def decode_png(data: bytes) -> NDArray[Any]:
     from PIL import Image
 
     return np.array(Image.open(io.BytesIO(data)).convert("RGB"))

@@ -14,16 +14,17 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nsil.envs.robosuite_setup import prepare
 
 prepare()  # before robosuite and mujoco are imported: the rendering backend is chosen then
 
-from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
-from robosuite.models.arenas import TableArena
-from robosuite.models.objects import BoxObject
-from robosuite.models.tasks import ManipulationTask
-from robosuite.utils.mjcf_utils import array_to_string
+from robosuite.environments.manipulation.manipulation_env import ManipulationEnv  # noqa: E402
+from robosuite.models.arenas import TableArena  # noqa: E402
+from robosuite.models.objects import BoxObject  # noqa: E402
+from robosuite.models.tasks import ManipulationTask  # noqa: E402
+from robosuite.utils.mjcf_utils import array_to_string  # noqa: E402
 
 TABLE_OFFSET = np.array([0.0, 0.0, 0.8])
 """The table top's centre in the world frame (robosuite's default table)."""
@@ -37,7 +38,7 @@ _CAMERA_POS = np.array([1.0, 0.0, 1.3])
 _CAMERA_TARGET = np.array([0.0, 0.0, 0.84])
 
 
-def _camera_quat() -> np.ndarray:
+def _camera_quat() -> NDArray[Any]:
     """MuJoCo cameras look along their -z axis with y up: the (w, x, y, z) quaternion of
     the camera at ``_CAMERA_POS`` looking at ``_CAMERA_TARGET``."""
     z = _CAMERA_POS - _CAMERA_TARGET
@@ -48,8 +49,12 @@ def _camera_quat() -> np.ndarray:
     m = np.stack([x, y, z], axis=1)
     w = np.sqrt(max(1e-12, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
     return np.array(
-        [w, (m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w),
-         (m[1, 0] - m[0, 1]) / (4 * w)]
+        [
+            w,
+            (m[2, 1] - m[1, 2]) / (4 * w),
+            (m[0, 2] - m[2, 0]) / (4 * w),
+            (m[1, 0] - m[0, 1]) / (4 * w),
+        ]
     )
 
 
@@ -73,7 +78,7 @@ class SceneSpec:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-class BoxScene(ManipulationEnv):
+class BoxScene(ManipulationEnv):  # type: ignore[misc]
     """A Panda at a table with the given boxes. Object placement is left to the caller
     (:meth:`place`), so a reset can put the scene into any configuration."""
 
@@ -124,7 +129,7 @@ class BoxScene(ManipulationEnv):
         return False
 
     # --- placing objects -------------------------------------------------------------------
-    def place(self, name: str, pos: np.ndarray, yaw: float = 0.0) -> None:
+    def place(self, name: str, pos: NDArray[Any], yaw: float = 0.0) -> None:
         """Moves a box: a movable one through its free joint, a fixed one through the model."""
         obj = self.objects[name]
         if obj.joints:
@@ -134,7 +139,7 @@ class BoxScene(ManipulationEnv):
         else:
             self.sim.model.body_pos[self.body_ids[name]] = pos
 
-    def pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+    def pose(self, name: str) -> tuple[NDArray[Any], NDArray[Any]]:
         """World position and quaternion (x, y, z, w) of a box (``"table"``: the centre of
         the table top)."""
         if name == "table":

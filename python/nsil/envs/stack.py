@@ -23,10 +23,17 @@ class StackEnv(BlocksEnv):
         super().__init__(seed, **kw)
 
     def scene_spec(self) -> SceneSpec:
-        colours = [(0.9, 0.2, 0.2), (0.2, 0.7, 0.2), (0.2, 0.3, 0.9), (0.9, 0.8, 0.1),
-                   (0.8, 0.3, 0.8)]
-        boxes = [Box(n, (0.02, 0.02, 0.02), (*c, 1.0)) for n, c in zip(self.movable, colours,
-                                                                    strict=False)]
+        colours = [
+            (0.9, 0.2, 0.2),
+            (0.2, 0.7, 0.2),
+            (0.2, 0.3, 0.9),
+            (0.9, 0.8, 0.1),
+            (0.8, 0.3, 0.8),
+        ]
+        boxes = [
+            Box(n, (0.02, 0.02, 0.02), (*c, 1.0))
+            for n, c in zip(self.movable, colours, strict=False)
+        ]
         for b in boxes:
             self.boxes[b.name] = b
         return SceneSpec(boxes)

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from nsil.datasets import Dataset
-from nsil.demos import NO_NOISE, Noise, demonstrate
-from nsil.envs.base import Config, Env
+from nsil.demos import Noise, demonstrate
+from nsil.envs.base import Env
 from nsil.explore.matchers import Matcher, Snapshot
 from nsil.graph import Graph
 
@@ -53,7 +53,7 @@ def explore(
     env: Env,
     matcher: Matcher,
     *,
-    noise: Noise = Noise(),
+    noise: Noise | None = None,
     seed: int = 0,
     retries: int = 3,
     max_nodes: int = 10_000,
@@ -64,6 +64,7 @@ def explore(
     starts from the saved simulator state of the node it leaves, so the scene is exactly
     as the demonstration that first reached it left it. A demonstration that misses its
     intended configuration is repeated with another seed, up to ``retries`` times."""
+    noise = noise if noise is not None else Noise()
     t0 = time.monotonic()
     env.rng.bit_generator.state = type(env.rng.bit_generator)(seed).state
     env.reset(env.initial_config())
@@ -82,8 +83,9 @@ def explore(
             demo = None
             for _ in range(retries):
                 run += 1
-                demo = demonstrate(env, skill, seed=seed * 1_000_003 + run, noise=noise,
-                                   state=states[i])
+                demo = demonstrate(
+                    env, skill, seed=seed * 1_000_003 + run, noise=noise, state=states[i]
+                )
                 out.demos += 1
                 out.steps += demo.steps
                 if demo.success:
@@ -108,8 +110,15 @@ def explore(
                 attrs["episode"] = episode
             g.add_edge(f"s{i}", node, skill.label, **attrs)
             if progress:
-                progress({"event": "edge", "nodes": g.num_nodes, "edges": g.num_edges,
-                          "frontier": len(frontier), "demos": out.demos})
+                progress(
+                    {
+                        "event": "edge",
+                        "nodes": g.num_nodes,
+                        "edges": g.num_edges,
+                        "frontier": len(frontier),
+                        "demos": out.demos,
+                    }
+                )
     out.seconds = time.monotonic() - t0
     return out
 
@@ -132,8 +141,7 @@ def graph_from_dataset(
             snap = Snapshot(ep[f"{which}_png"], Config.of(ep[which]))
             j = matcher.find(snap, snaps)
             ends.append(f"s{j}" if j is not None else _add_node(g, snaps, snap, init=not snaps))
-        g.add_edge(ends[0], ends[1], ep["label"], entities=list(ep["entities"]),
-                   episode=ep["name"])
+        g.add_edge(ends[0], ends[1], ep["label"], entities=list(ep["entities"]), episode=ep["name"])
         out.demos += 1
         out.steps += int(ep["steps"])
     return out
@@ -147,4 +155,4 @@ def finish(graph: Graph) -> Graph:
     return minimise(graph, initial={n: n for n in graph.nodes}).graph
 
 
-__all__ = ["Exploration", "explore", "finish", "graph_from_dataset", "NO_NOISE", "Config"]
+__all__ = ["Exploration", "explore", "finish", "graph_from_dataset"]

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nsil.envs.base import Config
 
@@ -27,8 +28,10 @@ class Snapshot:
     png: bytes
     config: Config | None = None
     """The detector's reading (never shown to the learner)."""
+    pixels: NDArray[Any] | None = field(default=None, repr=False, compare=False)
+    """The decoded image (0-1), kept once an image matcher has looked at it."""
 
-    def rgb(self) -> np.ndarray:
+    def rgb(self) -> NDArray[Any]:
         from nsil.envs.render import decode_png
 
         return decode_png(self.png)
@@ -59,19 +62,19 @@ class DetectorMatcher(Matcher):
 
 class ImageMatcher(Matcher):
     """Same state when at most ``max_changed`` of the pixels differ by more than
-    ``threshold`` (0-1, per channel, maximum over channels). Objects that did not move
-    render identically; a cube moved elsewhere changes a few hundred pixels at 128 x 128,
-    while the noise of placing a cube at the same spot changes its edges only."""
+    ``threshold`` (0-1, the largest channel difference). Snapshots leave the arm out, so
+    objects that did not move render alike; measured on Hanoi 2x3 at 128 x 128, snapshots
+    of one state differed in at most 0.13 % of their pixels and those of different states
+    in at least 0.52 %."""
 
-    def __init__(self, threshold: float = 0.25, max_changed: float = 0.004) -> None:
+    def __init__(self, threshold: float = 0.1, max_changed: float = 0.0025) -> None:
         self.threshold, self.max_changed = threshold, max_changed
-        self._cache: dict[int, np.ndarray] = {}
 
-    def _image(self, s: Snapshot) -> np.ndarray:
-        key = id(s)
-        if key not in self._cache:
-            self._cache[key] = s.rgb().astype(np.float32) / 255.0
-        return self._cache[key]
+    @staticmethod
+    def _image(s: Snapshot) -> NDArray[Any]:
+        if s.pixels is None:
+            s.pixels = s.rgb().astype(np.float32) / 255.0
+        return s.pixels
 
     def distance(self, a: Snapshot, b: Snapshot) -> float:
         """The share of clearly different pixels."""

@@ -1,0 +1,120 @@
+"""Success rates of the scripted demonstrators, per environment and skill, in robosuite.
+
+Each trial resets the environment into a random legal configuration, picks a random skill
+application the demonstrator may perform there, runs it with the paper's action noise
+(mean 0.5, standard deviation 0.3 of the command) and checks the configuration it reached
+with the detector. Prints a table, writes JSON and a bar chart.
+
+    python benches/demonstrators.py                       # 50 trials per skill
+    python benches/demonstrators.py --trials 10 --only hanoi-3x3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsil.demos import Noise, demonstrate
+from nsil.envs import make
+
+SETUPS: dict[str, tuple[str, dict[str, Any]]] = {
+    "stack": ("stack", {}),
+    "hanoi-3x3": ("hanoi", {"disks": 3, "pegs": 3}),
+    "hanoi-7x5": ("hanoi", {"disks": 7, "pegs": 5, "peg_jitter": 0.1}),
+}
+
+
+def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
+    from rich.progress import Progress
+
+    kind, cfg = SETUPS[name]
+    env = make(kind, seed=seed, **cfg)
+    rng = np.random.default_rng(seed)
+    rows = []
+    for label in env.labels:
+        ok, steps, failures = 0, [], []
+        t0 = time.monotonic()
+        env.steps, env.step_seconds = 0, 0.0
+        with Progress() as bar:
+            task = bar.add_task(f"{name} {label}", total=trials)
+            for i in range(trials):
+                env.reset(env.random_config())
+                skills = [s for s in env.skills(env.detect()) if s.label == label]
+                skill = skills[int(rng.integers(len(skills)))]
+                demo = demonstrate(
+                    env, skill, seed=seed * 100_003 + i, noise=Noise(), snapshots=False
+                )
+                ok += demo.success
+                steps.append(demo.steps)
+                if not demo.success:
+                    failures.append(f"{skill}: reached {demo.end}")
+                bar.advance(task)
+        rows.append(
+            {
+                "setup": name,
+                "skill": label,
+                "trials": trials,
+                "successes": ok,
+                "rate": ok / trials,
+                "mean_steps": float(np.mean(steps)),
+                "max_steps": int(np.max(steps)),
+                "steps_per_second": env.steps_per_second(),
+                "seconds": time.monotonic() - t0,
+                "failures": failures,
+            }
+        )
+    env.close()
+    return rows
+
+
+def plot(rows: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(1.2 + 1.1 * len(rows), 3.2))
+    names = [f"{r['setup']}\n{r['skill']}" for r in rows]
+    ax.bar(names, [100 * r["rate"] for r in rows], color="#4c72b0")
+    ax.axhline(95, color="#c44e52", linestyle="--", linewidth=1, label="target 95 %")
+    ax.set_ylim(0, 100)
+    ax.set_ylabel("success (%)")
+    ax.set_title(f"scripted skills, {rows[0]['trials']} trials each")
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("--only", help="comma-separated setups: " + ", ".join(SETUPS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="bench-results", help="folder for JSON and the plot")
+    args = ap.parse_args()
+    names = args.only.split(",") if args.only else list(SETUPS)
+    rows = [r for n in names for r in run(n, args.trials, args.seed)]
+    print("\n| setup | skill | success | mean steps | max steps | control steps/s |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['setup']} | {r['skill']} | {r['successes']}/{r['trials']} "
+            f"({100 * r['rate']:.0f} %) | {r['mean_steps']:.0f} | {r['max_steps']} | "
+            f"{r['steps_per_second']:.0f} |"
+        )
+        for f in r["failures"]:
+            print(f"    failed: {f}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "demonstrators.json").write_text(json.dumps(rows, indent=1))
+    plot(rows, out / "demonstrators.png")
+    print(f"wrote {out / 'demonstrators.json'} and {out / 'demonstrators.png'}")
+
+
+if __name__ == "__main__":
+    main()

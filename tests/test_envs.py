@@ -1,0 +1,181 @@
+"""The simulated environments, scripted demonstrators, datasets and the explorer, run in
+robosuite (MuJoCo) at small sizes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nsil
+from nsil import reference
+from nsil.datasets import Dataset, DatasetError
+from nsil.demos import Noise, demonstrate
+from nsil.envs import make
+from nsil.envs.base import Config, Skill
+from nsil.explore import (
+    DetectorMatcher,
+    ImageMatcher,
+    InteractiveMatcher,
+    Snapshot,
+    explore,
+    finish,
+    graph_from_dataset,
+)
+
+
+@pytest.fixture(scope="module")
+def hanoi23():  # type: ignore[no-untyped-def]
+    env = make("hanoi", disks=2, pegs=3, seed=0)
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def stack3():  # type: ignore[no-untyped-def]
+    env = make("stack", seed=0)
+    yield env
+    env.close()
+
+
+def test_observation_layout_is_stable_and_documented(stack3) -> None:  # type: ignore[no-untyped-def]
+    obs = stack3.reset()
+    keys = [k for k, _ in stack3.obs_keys]
+    assert keys[:2] == ["cube1_pos", "cube1_quat"] and keys[-3:] == [
+        "eef_pos",
+        "eef_quat",
+        "gripper_qpos",
+    ]
+    assert set(obs) == set(keys)
+    assert all(obs[k].shape == (w,) for k, w in stack3.obs_keys)
+    assert stack3.flat(obs).shape == (sum(w for _, w in stack3.obs_keys),)
+    assert stack3.entities == ("cube1", "cube2", "cube3", "table")
+
+
+def test_detector_reads_back_every_configuration_it_was_reset_into() -> None:
+    env = make("hanoi", disks=7, pegs=5, peg_jitter=0.1, seed=3)
+    try:
+        for _ in range(4):
+            config = env.random_config()
+            env.reset(config)
+            assert env.detect() == config
+        assert len(env.entities) == 12
+    finally:
+        env.close()
+
+
+def test_bad_environment_options_are_refused() -> None:
+    with pytest.raises(ValueError, match="1-7 disks"):
+        make("hanoi", disks=8)
+    with pytest.raises(ValueError, match="peg_jitter"):
+        make("hanoi", peg_jitter=0.2)
+    with pytest.raises(ValueError, match="unknown environment"):
+        make("kitchenette")
+
+
+def test_scripted_moves_reach_their_configuration(hanoi23, stack3) -> None:  # type: ignore[no-untyped-def]
+    for env, seed in ((hanoi23, 1), (stack3, 2)):
+        env.reset(env.initial_config())
+        start = env.detect()
+        skill = env.skills(start)[0]
+        demo = demonstrate(env, skill, seed=seed)
+        assert demo.success, (skill, demo.end)
+        assert demo.end == env.expected(start, skill) != start
+        assert demo.steps <= 300 and demo.actions.shape == (demo.steps, 7)
+        assert demo.obs["eef_pos"].shape == (demo.steps + 1, 3)
+        assert demo.start_png.startswith(b"\x89PNG") and demo.end_png != demo.start_png
+        assert {"reach-pick", "pick", "reach-drop", "drop"} <= set(demo.phases)
+
+
+def test_noise_follows_the_paper_and_spares_zero_commands() -> None:
+    rng = np.random.default_rng(0)
+    cmd = np.array([0.4, -0.2, 0.0, 0.0, 0.0, 0.1, -1.0])
+    out = np.array([Noise().apply(cmd, rng) for _ in range(4000)])
+    assert np.all(out[:, 2:5] == 0.0)
+    assert abs(out[:, 0].mean() - 0.6) < 0.01 and abs(out[:, 0].std() - 0.12) < 0.01
+    # The gripper command stays open (noise pushes it past -1, where it is clipped).
+    assert np.all(out[:, 6] < -0.5) and np.mean(out[:, 6] == -1.0) > 0.9
+
+
+def test_dataset_round_trip_append_and_interrupted_write(  # type: ignore[no-untyped-def]
+    stack3, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    stack3.reset(stack3.initial_config())
+    demo = demonstrate(stack3, Skill("MOVE", ("cube1", "table", "cube2")), seed=5)
+    path = tmp_path / "demos.zarr"
+    data = Dataset(path, env="stack", mode="a")
+    assert data.append(demo) == "ep_000000"
+    # Appending later, from another handle, continues the numbering.
+    assert Dataset(path, env="stack", mode="a").append(demo) == "ep_000001"
+    read = Dataset(path)
+    assert len(read) == 2
+    ep = read.episode(1)
+    assert ep["label"] == "MOVE" and ep["entities"] == ["cube1", "table", "cube2"]
+    for k, v in demo.obs.items():
+        assert np.array_equal(ep["obs"][k], v)
+    assert np.array_equal(ep["actions"], demo.actions)
+    assert ep["start_png"] == demo.start_png and ep["end_png"] == demo.end_png
+    assert Config.of(ep["end"]) == demo.end and ep["success"] is True
+    # A write that fails halfway (after the observations, at the actions) leaves no
+    # episode behind and the others intact.
+    import zarr
+
+    real = zarr.Group.create_array
+
+    def create_array(self: zarr.Group, name: str, **kw: object) -> object:
+        if name == "actions":
+            raise KeyboardInterrupt
+        return real(self, name, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(zarr.Group, "create_array", create_array)
+    with pytest.raises(KeyboardInterrupt):
+        data.append(demo)
+    monkeypatch.undo()
+    assert Dataset(path).names() == ["ep_000000", "ep_000001"]
+    assert not any((path / ".partial").iterdir())
+    with pytest.raises(DatasetError, match="stack"):
+        Dataset(path, env="hanoi", mode="a")
+    with pytest.raises(DatasetError, match="no dataset"):
+        Dataset(tmp_path / "nothing.zarr")
+
+
+def test_explored_hanoi_is_the_reference_state_graph_and_images_agree(
+    hanoi23,
+    tmp_path: Path,  # type: ignore[no-untyped-def]
+) -> None:
+    data = Dataset(tmp_path / "hanoi.zarr", env="hanoi", mode="a")
+    ex = explore(hanoi23, DetectorMatcher(), seed=0, dataset=data)
+    assert not ex.failures
+    graph = finish(ex.graph)
+    ref = reference.anonymous_graph(reference.hanoi(2, 3))
+    assert (graph.num_nodes, graph.num_edges) == (9, 24)
+    assert nsil.isomorphic(graph, ref)
+    # The edges carry the manipulated entities, and the learner finds a domain from them.
+    learned = nsil.learn_domain(graph, timeout=120)
+    assert learned.stats.proven_optimal
+    # The same graph from the recorded demonstrations, matched by their images alone.
+    by_image = graph_from_dataset(Dataset(tmp_path / "hanoi.zarr"), ImageMatcher())
+    assert nsil.isomorphic(finish(by_image.graph), graph)
+
+
+def test_explored_stack_is_the_reference_state_graph(stack3) -> None:  # type: ignore[no-untyped-def]
+    ex = explore(stack3, DetectorMatcher(), seed=1)
+    assert not ex.failures
+    ref = reference.anonymous_graph(reference.stack(3))
+    assert nsil.isomorphic(finish(ex.graph), ref)
+
+
+def test_interactive_matcher_asks_with_both_pictures(hanoi23, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    hanoi23.reset(hanoi23.initial_config())
+    a = Snapshot(hanoi23.snapshot(), hanoi23.detect())
+    questions: list[str] = []
+    answers = iter(["maybe", "y"])
+
+    def ask(q: str) -> str:
+        questions.append(q)
+        return next(answers)
+
+    m = InteractiveMatcher(tmp_path / "pairs", ask=ask)
+    assert m.same(a, a)
+    assert len(questions) == 2 and (tmp_path / "pairs" / "pair-0001.png").exists()
