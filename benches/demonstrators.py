@@ -26,6 +26,7 @@ SETUPS: dict[str, tuple[str, dict[str, Any]]] = {
     "stack": ("stack", {}),
     "hanoi-3x3": ("hanoi", {"disks": 3, "pegs": 3}),
     "hanoi-7x5": ("hanoi", {"disks": 7, "pegs": 5, "peg_jitter": 0.1}),
+    "nut-assembly-2x2": ("nut-assembly", {"nuts": 2, "pegs": 2}),
 }
 
 

@@ -179,3 +179,16 @@ def test_interactive_matcher_asks_with_both_pictures(hanoi23, tmp_path: Path) ->
     m = InteractiveMatcher(tmp_path / "pairs", ask=ask)
     assert m.same(a, a)
     assert len(questions) == 2 and (tmp_path / "pairs" / "pair-0001.png").exists()
+
+
+def test_explored_nut_assembly_is_its_reference_state_graph() -> None:
+    env = make("nut-assembly", seed=0)
+    try:
+        env.reset(env.initial_config())
+        assert env.detect() == env.initial_config()
+        ex = explore(env, DetectorMatcher(), seed=2)
+        assert not ex.failures
+        ref = reference.anonymous_graph(reference.nut_stacks(2, 2))
+        assert nsil.isomorphic(finish(ex.graph), ref)
+    finally:
+        env.close()

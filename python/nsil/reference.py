@@ -26,6 +26,7 @@ __all__ = [
     "hanoi",
     "kitchen",
     "nut_assembly",
+    "nut_stacks",
     "stack",
 ]
 
@@ -143,6 +144,34 @@ def nut_assembly(nuts: int = 2, pegs: int = 2) -> tuple[str, str]:
     goal = [f"(on {n} {ps[i % pegs]})" for i, n in enumerate(ns)]
     objects = [f"{n} - nut" for n in ns] + [f"{p} - peg" for p in ps]
     return _NUTS, _problem("nut-assembly", f"nuts-{nuts}x{pegs}", objects, init, goal)
+
+
+_NUT_STACKS = """\
+(define (domain nut-stacks)
+  (:requirements :strips :negative-preconditions :equality)
+  (:predicates (clear ?x) (on ?x ?y) (nut ?x))
+  ; Take the top nut ?n off its support ?from (a peg or a nut) and drop it over the top ?to
+  ; of another peg's stack.
+  (:action MOVE
+    :parameters (?n ?from ?to)
+    :precondition (and (nut ?n) (clear ?n) (on ?n ?from) (clear ?to) (not (= ?n ?to)))
+    :effect (and (on ?n ?to) (clear ?from) (not (on ?n ?from)) (not (clear ?to)))))
+"""
+
+
+def nut_stacks(nuts: int = 2, pegs: int = 2) -> tuple[str, str]:
+    """Nut assembly as the simulated pegs behave: nuts on one peg stack, and only the top
+    one comes off (the nut-assembly environment's state graph). All nuts start on
+    ``peg1``, ``nut1`` on top; goal: the stack on the last peg."""
+    if nuts < 1 or pegs < 2:
+        raise ValueError(f"need at least 1 nut and 2 pegs, not {nuts} x {pegs}")
+    ns = [f"nut{i}" for i in range(1, nuts + 1)]
+    ps = [f"peg{i}" for i in range(1, pegs + 1)]
+    init = [f"(nut {n})" for n in ns]
+    init += [f"(on {n} {b})" for n, b in zip(ns, [*ns[1:], ps[0]], strict=True)]
+    init += ["(clear nut1)"] + [f"(clear {p})" for p in ps[1:]]
+    goal = [f"(on {n} {b})" for n, b in zip(ns, [*ns[1:], ps[-1]], strict=True)]
+    return _NUT_STACKS, _problem("nut-stacks", f"nuts-{nuts}x{pegs}", ns + ps, init, goal)
 
 
 _KITCHEN = """\

@@ -48,16 +48,13 @@ class PickPlace:
 
     def _safe_height(self) -> float:
         """High enough above every other box's top to carry ``obj`` over it."""
-        tops = [self.env.top(b)[2] for b in self.env.movable if b != self.obj]
-        tops += [self.env.top(p)[2] for p in self.env.places]
-        return float(max(tops) + 2 * self.env.half(self.obj)[2] + 0.06)
+        return float(self.env.highest(self.obj) + 2 * self.env.half(self.obj)[2] + 0.06)
 
     def run(self, obs: dict[str, NDArray[Any]]) -> Steps:
         """Yields (command, phase) until done; send each command and the next call sees the
         new observation through ``self.env.observation()``."""
         env = self.env
         self.ref_quat = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down (x, y, z, w)
-        h = env.half(self.obj)[2]
 
         def reach(goal_fn: Any, grip: float, tol: float, limit: int, phase: str) -> Steps:
             for _ in range(limit):
@@ -81,20 +78,24 @@ class PickPlace:
         start = obs["eef_pos"].copy()
         rise = np.array([start[0], start[1], safe])
         yield from reach(lambda: rise, OPEN, 0.02, 40, "reach-pick")
-        over_obj = lambda: np.array([*obj_pos()[:2], safe])  # noqa: E731
+        grip_at = env.grasp_offset(self.obj)
+        over_obj = lambda: np.array([*(obj_pos() + grip_at)[:2], safe])  # noqa: E731
         yield from reach(over_obj, OPEN, 0.012, 80, "reach-pick")
-        grasp = obj_pos() + np.array([0.0, 0.0, 0.004])
+        grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
         yield from reach(lambda: grasp, OPEN, 0.006, 60, "reach-pick")
         yield from hold(lambda: grasp, CLOSE, 12, "pick")
         offset = env.observation()["eef_pos"][2] - obj_pos()[2]
         lift = np.array([*grasp[:2], safe])
         yield from reach(lambda: lift, CLOSE, 0.02, 60, "reach-drop")
-        tgt = env.top(self.target)
-        above_tgt = np.array([tgt[0], tgt[1], safe])
-        yield from reach(lambda: above_tgt, CLOSE, 0.012, 80, "reach-drop")
-        tgt = env.top(self.target)
-        drop = np.array([tgt[0], tgt[1], tgt[2] + h + offset + 0.004])
-        yield from reach(lambda: drop, CLOSE, 0.005, 60, "reach-drop")
+        def carried_to(z: float) -> NDArray[Any]:
+            # Aim the carried box, not the hand: correct for how it sits in the grasp now.
+            held = env.observation()["eef_pos"] - obj_pos()
+            return np.array([*(env.top(self.target)[:2] + held[:2]), z])
+
+        yield from reach(lambda: carried_to(safe), CLOSE, 0.007, 90, "reach-drop")
+        release = env.release_height(self.obj, self.target) + offset
+        yield from reach(lambda: carried_to(release), CLOSE, 0.005, 60, "reach-drop")
+        drop = carried_to(release)
         yield from hold(lambda: drop, OPEN, 10, "drop")
         up = drop + np.array([0.0, 0.0, 0.06])
         yield from reach(lambda: up, OPEN, 0.015, 20, "drop")

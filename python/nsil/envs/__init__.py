@@ -13,7 +13,7 @@ if TYPE_CHECKING:
 
 __all__ = ["ENVIRONMENTS", "Config", "Env", "Skill", "make"]
 
-ENVIRONMENTS = ("stack", "hanoi")
+ENVIRONMENTS = ("stack", "hanoi", "nut-assembly")
 
 
 def make(name: str, **cfg: Any) -> Env:
@@ -27,6 +27,10 @@ def make(name: str, **cfg: Any) -> Env:
         from nsil.envs.stack import StackEnv
 
         return StackEnv(**cfg)
+    if name == "nut-assembly":
+        from nsil.envs.nuts import NutAssemblyEnv
+
+        return NutAssemblyEnv(**cfg)
     raise ValueError(f"unknown environment {name!r}; choose from {', '.join(ENVIRONMENTS)}")
 
 

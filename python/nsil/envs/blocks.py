@@ -47,6 +47,19 @@ class BlocksEnv(Env):
         top: NDArray[Any] = pos + np.array([0.0, 0.0, self.half(name)[2]])
         return top
 
+    def highest(self, carried: str) -> float:
+        """The top of the highest thing a carried box must pass over."""
+        tops = [self.top(b)[2] for b in self.movable if b != carried]
+        return float(max(tops + [self.top(p)[2] for p in self.places]))
+
+    def grasp_offset(self, name: str) -> NDArray[Any]:
+        """Where the gripper holds a box, relative to its centre (a cube: the centre)."""
+        return np.zeros(3)
+
+    def release_height(self, name: str, target: str) -> float:
+        """The height of ``name``'s centre when the gripper lets go over ``target``."""
+        return float(self.top(target)[2] + self.half(name)[2] + 0.004)
+
     def _support(self, name: str, pos: NDArray[Any]) -> str | None:
         bottom = pos[2] - self.half(name)[2]
         best, gap = None, TOUCH

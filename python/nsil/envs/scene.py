@@ -70,12 +70,44 @@ class Box:
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     density: float = 300.0
     friction: tuple[float, float, float] = (1.5, 0.01, 0.001)
+    parts: tuple[Part, ...] = ()
+    """For a composite body (a nut, a pot): its boxes, relative to the body's origin;
+    ``half`` is then the extent that matters for standing on things (the ring without the
+    handle)."""
+
+
+@dataclass(frozen=True)
+class Part:
+    """One box of a composite body: centre offset and half extents (m)."""
+
+    offset: tuple[float, float, float]
+    half: tuple[float, float, float]
+    rgba: tuple[float, float, float, float] | None = None
 
 
 @dataclass
 class SceneSpec:
     boxes: list[Box]
     extra: dict[str, Any] = field(default_factory=dict)
+
+
+def _composite(box: Box) -> Any:
+    from robosuite.models.objects import CompositeObject
+
+    extent = np.max([np.abs(p.offset) + np.array(p.half) for p in box.parts], axis=0)
+    return CompositeObject(
+        name=box.name,
+        total_size=list(extent),
+        geom_types=["box"] * len(box.parts),
+        geom_sizes=[list(p.half) for p in box.parts],
+        geom_locations=[list(p.offset) for p in box.parts],
+        geom_names=[f"part{i}" for i in range(len(box.parts))],
+        geom_rgbas=[list(p.rgba or box.rgba) for p in box.parts],
+        geom_frictions=[list(box.friction)] * len(box.parts),
+        density=box.density,
+        locations_relative_to_center=True,
+        joints=None if box.fixed else "default",
+    )
 
 
 class BoxScene(ManipulationEnv):  # type: ignore[misc]
@@ -96,7 +128,7 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
         arena.set_camera(SNAPSHOT_CAMERA, pos=list(_CAMERA_POS), quat=list(_camera_quat()))
         self.objects = {}
         for box in self.spec.boxes:
-            obj = BoxObject(
+            obj = _composite(box) if box.parts else BoxObject(
                 name=box.name,
                 size=list(box.half),
                 rgba=list(box.rgba),
