@@ -27,6 +27,7 @@ SETUPS: dict[str, tuple[str, dict[str, Any]]] = {
     "hanoi-3x3": ("hanoi", {"disks": 3, "pegs": 3}),
     "hanoi-7x5": ("hanoi", {"disks": 7, "pegs": 5, "peg_jitter": 0.1}),
     "nut-assembly-2x2": ("nut-assembly", {"nuts": 2, "pegs": 2}),
+    "kitchen": ("kitchen", {}),
 }
 
 
@@ -44,7 +45,11 @@ def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
         with Progress() as bar:
             task = bar.add_task(f"{name} {label}", total=trials)
             for i in range(trials):
-                env.reset(env.random_config())
+                skills = []
+                while not skills:  # a configuration where the skill applies
+                    config = env.random_config()
+                    skills = [s for s in env.skills(config) if s.label == label]
+                env.reset(config)
                 skills = [s for s in env.skills(env.detect()) if s.label == label]
                 skill = skills[int(rng.integers(len(skills)))]
                 demo = demonstrate(

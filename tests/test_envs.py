@@ -192,3 +192,47 @@ def test_explored_nut_assembly_is_its_reference_state_graph() -> None:
         assert nsil.isomorphic(finish(ex.graph), ref)
     finally:
         env.close()
+
+
+def test_kitchen_skills_cook_the_bread_only_by_waiting() -> None:
+    env = make("kitchen", seed=0)
+    try:
+        env.reset(env.initial_config())
+        steps = [
+            Skill("MOVE", ("bread", "table", "pot")),
+            Skill("MOVE", ("pot", "table", "stove")),
+            Skill("TURNON", ("stove",)),
+            Skill("WAIT", ("bread",)),
+            Skill("TURNOFF", ("stove",)),
+        ]
+        for i, skill in enumerate(steps):
+            before = env.detect()
+            assert skill in env.skills(before)
+            demo = demonstrate(env, skill, seed=i, snapshots=False)
+            assert demo.success, (skill, demo.end)
+            assert env.detect().holds("cooked", "bread") == (i >= 3)
+        # Cooking shows in the observation (the bread's colour, the burner's light).
+        obs = env.observation()
+        assert obs["bread_doneness"][0] == 1.0 and obs["stove_on"][0] == 0.0
+        assert ("bread_doneness", 1) in env.obs_keys
+        # The saved state carries the stove and the timer.
+        state = env.state()
+        env.reset(env.initial_config())
+        assert not env.detect().holds("cooked", "bread")
+        env.restore(state)
+        assert env.detect().holds("cooked", "bread")
+    finally:
+        env.close()
+
+
+def test_cli_records_demonstrations_and_builds_their_graph(tmp_path: Path) -> None:
+    from nsil.cli import main
+
+    data = tmp_path / "stack.zarr"
+    assert main(["demos", "stack", "--skill", "MOVE", "-n", "2", "-o", str(data)]) == 0
+    assert len(Dataset(data)) == 2 and Dataset(data).summary()["MOVE"]["successes"] == 2
+    out = tmp_path / "graph.json"
+    assert main(["explore", "--from-dataset", str(data), "-o", str(out)]) == 0
+    g = nsil.Graph.load(out)
+    assert g.num_edges == 2 and all(e.label == "MOVE" for e in g.edges)
+    assert main(["demos", "stack", "--skill", "TURNON", "-n", "1", "-o", str(data)]) == 2

@@ -57,6 +57,14 @@ def controller(env: Env, skill: Skill) -> Any:
 
         obj, target = env.pick_place_targets(skill)  # type: ignore[attr-defined]
         return PickPlace(env, obj, target)
+    if skill.label in ("TURNON", "TURNOFF") and hasattr(env, "button_top"):
+        from nsil.demos.press import PressButton
+
+        return PressButton(env, "button")
+    if skill.label == "WAIT" and hasattr(env, "awaited"):
+        from nsil.demos.wait import Wait
+
+        return Wait(env, env.awaited(skill))
     raise ValueError(f"{env.name} has no scripted skill {skill.label!r}")
 
 

@@ -3,11 +3,12 @@
 A closed-loop waypoint controller on the Panda's OSC_POSE delta actions. Its phases are the
 paper's action steps (reach-pick, pick, reach-drop, drop); they are recorded with each step
 for evaluation, never given to the learner, which must find the steps from the actions.
+The waypoint helpers :func:`reach` and :func:`hold` serve the other scripted skills too.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -17,8 +18,11 @@ GAIN = 10.0
 """Command per metre of position error (1.0 = robosuite's 5 cm per step)."""
 ROT_GAIN = 2.0
 OPEN, CLOSE = -1.0, 1.0
+DOWN = np.array([1.0, 0.0, 0.0, 0.0])
+"""The gripper pointing down (quaternion x, y, z, w)."""
 Steps = Iterator[tuple[NDArray[Any], str]]
 """(command, phase) pairs."""
+Goal = Callable[[], NDArray[Any]]
 
 
 def _rotation_error(ref_xyzw: NDArray[Any], cur_xyzw: NDArray[Any]) -> NDArray[Any]:
@@ -28,7 +32,33 @@ def _rotation_error(ref_xyzw: NDArray[Any], cur_xyzw: NDArray[Any]) -> NDArray[A
     err = T.quat_multiply(ref_xyzw, T.quat_inverse(cur_xyzw))
     if err[3] < 0:
         err = -err
-    return np.asarray(T.quat2axisangle(err))
+    out: NDArray[Any] = np.asarray(T.quat2axisangle(err))
+    return out
+
+
+def command(obs: dict[str, NDArray[Any]], goal: NDArray[Any], grip: float) -> NDArray[Any]:
+    """The action moving the hand toward ``goal``, pointing down, with ``grip``."""
+    a = np.zeros(7)
+    a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -1.0, 1.0)
+    a[3:6] = np.clip(ROT_GAIN * _rotation_error(DOWN, obs["eef_quat"]), -1.0, 1.0)
+    a[6] = grip
+    return a
+
+
+def reach(env: Any, goal: Goal, grip: float, tol: float, limit: int, phase: str) -> Steps:
+    """Moves until the hand is within ``tol`` of ``goal()`` (at most ``limit`` steps)."""
+    for _ in range(limit):
+        o = env.observation()
+        g = goal()
+        if np.linalg.norm(g - o["eef_pos"]) < tol:
+            return
+        yield command(o, g, grip), phase
+
+
+def hold(env: Any, goal: Goal, grip: float, steps: int, phase: str) -> Steps:
+    """Keeps moving toward ``goal()`` for ``steps`` steps (to grasp, release, wait)."""
+    for _ in range(steps):
+        yield command(env.observation(), goal(), grip), phase
 
 
 class PickPlace:
@@ -36,37 +66,15 @@ class PickPlace:
 
     def __init__(self, env: Any, obj: str, target: str) -> None:
         self.env, self.obj, self.target = env, obj, target
-        self.ref_quat: NDArray[Any] | None = None
-
-    def _move(self, obs: dict[str, NDArray[Any]], goal: NDArray[Any], grip: float) -> NDArray[Any]:
-        a = np.zeros(7)
-        a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -1.0, 1.0)
-        assert self.ref_quat is not None
-        a[3:6] = np.clip(ROT_GAIN * _rotation_error(self.ref_quat, obs["eef_quat"]), -1.0, 1.0)
-        a[6] = grip
-        return a
 
     def _safe_height(self) -> float:
         """High enough above every other box's top to carry ``obj`` over it."""
         return float(self.env.highest(self.obj) + 2 * self.env.half(self.obj)[2] + 0.06)
 
     def run(self, obs: dict[str, NDArray[Any]]) -> Steps:
-        """Yields (command, phase) until done; send each command and the next call sees the
-        new observation through ``self.env.observation()``."""
+        """Yields (command, phase) until done; each command is sent before the next is
+        computed from ``env.observation()``."""
         env = self.env
-        self.ref_quat = np.array([1.0, 0.0, 0.0, 0.0])  # gripper pointing down (x, y, z, w)
-
-        def reach(goal_fn: Any, grip: float, tol: float, limit: int, phase: str) -> Steps:
-            for _ in range(limit):
-                o = env.observation()
-                goal = goal_fn()
-                if np.linalg.norm(goal - o["eef_pos"]) < tol:
-                    return
-                yield self._move(o, goal, grip), phase
-
-        def hold(goal_fn: Any, grip: float, steps: int, phase: str) -> Steps:
-            for _ in range(steps):
-                yield self._move(env.observation(), goal_fn(), grip), phase
 
         def obj_pos() -> NDArray[Any]:
             pos: NDArray[Any] = env.scene.pose(self.obj)[0]
@@ -76,26 +84,29 @@ class PickPlace:
         # neither the hand nor the carried box sweeps through a stack.
         safe = max(self._safe_height(), obs["eef_pos"][2])
         start = obs["eef_pos"].copy()
-        rise = np.array([start[0], start[1], safe])
-        yield from reach(lambda: rise, OPEN, 0.02, 40, "reach-pick")
+        yield from reach(
+            env, lambda: np.array([start[0], start[1], safe]), OPEN, 0.02, 40, "reach-pick"
+        )
         grip_at = env.grasp_offset(self.obj)
-        over_obj = lambda: np.array([*(obj_pos() + grip_at)[:2], safe])  # noqa: E731
-        yield from reach(over_obj, OPEN, 0.012, 80, "reach-pick")
+        yield from reach(
+            env, lambda: np.array([*(obj_pos() + grip_at)[:2], safe]), OPEN, 0.012, 80, "reach-pick"
+        )
         grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
-        yield from reach(lambda: grasp, OPEN, 0.006, 60, "reach-pick")
-        yield from hold(lambda: grasp, CLOSE, 12, "pick")
+        yield from reach(env, lambda: grasp, OPEN, 0.006, 60, "reach-pick")
+        yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
         offset = env.observation()["eef_pos"][2] - obj_pos()[2]
         lift = np.array([*grasp[:2], safe])
-        yield from reach(lambda: lift, CLOSE, 0.02, 60, "reach-drop")
+        yield from reach(env, lambda: lift, CLOSE, 0.02, 60, "reach-drop")
+
         def carried_to(z: float) -> NDArray[Any]:
             # Aim the carried box, not the hand: correct for how it sits in the grasp now.
             held = env.observation()["eef_pos"] - obj_pos()
             return np.array([*(env.top(self.target)[:2] + held[:2]), z])
 
-        yield from reach(lambda: carried_to(safe), CLOSE, 0.007, 90, "reach-drop")
+        yield from reach(env, lambda: carried_to(safe), CLOSE, 0.007, 90, "reach-drop")
         release = env.release_height(self.obj, self.target) + offset
-        yield from reach(lambda: carried_to(release), CLOSE, 0.005, 60, "reach-drop")
+        yield from reach(env, lambda: carried_to(release), CLOSE, 0.005, 60, "reach-drop")
         drop = carried_to(release)
-        yield from hold(lambda: drop, OPEN, 10, "drop")
+        yield from hold(env, lambda: drop, OPEN, 10, "drop")
         up = drop + np.array([0.0, 0.0, 0.06])
-        yield from reach(lambda: up, OPEN, 0.015, 20, "drop")
+        yield from reach(env, lambda: up, OPEN, 0.015, 20, "drop")

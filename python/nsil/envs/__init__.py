@@ -13,7 +13,7 @@ if TYPE_CHECKING:
 
 __all__ = ["ENVIRONMENTS", "Config", "Env", "Skill", "make"]
 
-ENVIRONMENTS = ("stack", "hanoi", "nut-assembly")
+ENVIRONMENTS = ("stack", "hanoi", "nut-assembly", "kitchen")
 
 
 def make(name: str, **cfg: Any) -> Env:
@@ -31,6 +31,10 @@ def make(name: str, **cfg: Any) -> Env:
         from nsil.envs.nuts import NutAssemblyEnv
 
         return NutAssemblyEnv(**cfg)
+    if name == "kitchen":
+        from nsil.envs.kitchen import KitchenEnv
+
+        return KitchenEnv(**cfg)
     raise ValueError(f"unknown environment {name!r}; choose from {', '.join(ENVIRONMENTS)}")
 
 

@@ -103,6 +103,20 @@ class Env:
         """The configuration ``skill`` should reach from ``config`` (scores demonstrations)."""
         raise NotImplementedError
 
+    def after_step(self) -> None:
+        """Environment logic the physics does not do (a button's switch, a cook timer)."""
+
+    def extra_obs(self) -> dict[str, NDArray[Any]]:
+        """Observations besides the poses (the kitchen: stove lit, how done the bread is)."""
+        return {}
+
+    def extra_state(self) -> NDArray[Any]:
+        """State besides the simulator's (saved and restored with it)."""
+        return np.zeros(0)
+
+    def set_extra_state(self, values: NDArray[Any]) -> None:
+        """Restores what :meth:`extra_state` saved."""
+
     # --- shared ---------------------------------------------------------------------------
     @property
     def obs_keys(self) -> list[tuple[str, int]]:
@@ -112,6 +126,7 @@ class Env:
         keys = []
         for e in self.entities:
             keys += [(f"{e}_pos", 3), (f"{e}_quat", 4)]
+        keys += [(k, len(v)) for k, v in self.extra_obs().items()]
         return [*keys, ("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
 
     def reset(self, config: Config | None = None) -> dict[str, NDArray[Any]]:
@@ -135,6 +150,7 @@ class Env:
         """One control step with a 7-d OSC_POSE delta action (xyz, axis-angle, gripper)."""
         t0 = time.perf_counter()
         raw, _, _, _ = self.scene.step(np.asarray(action, dtype=float))
+        self.after_step()
         self.step_seconds += time.perf_counter() - t0
         self.steps += 1
         return self._observe(raw)
@@ -147,6 +163,7 @@ class Env:
         for e in self.entities:
             pos, quat = self.scene.pose(e)
             obs[f"{e}_pos"], obs[f"{e}_quat"] = pos, quat
+        obs.update(self.extra_obs())
         obs["eef_pos"] = np.array(raw["robot0_eef_pos"])
         obs["eef_quat"] = np.array(raw["robot0_eef_quat"])
         obs["gripper_qpos"] = np.array(raw["robot0_gripper_qpos"])
@@ -162,10 +179,25 @@ class Env:
 
     def state(self) -> NDArray[Any]:
         """The full simulator state (to come back to a reached state exactly)."""
-        return np.array(self.scene.sim.get_state().flatten())
+        fixed = [self.scene.sim.model.body_pos[i].copy() for i in self._fixed_ids()]
+        parts = [np.array(self.scene.sim.get_state().flatten()), *fixed, self.extra_state()]
+        return np.concatenate([*parts, [len(fixed), len(self.extra_state())]])
+
+    def _fixed_ids(self) -> list[int]:
+        return [self.scene.body_ids[b.name] for b in self.scene.spec.boxes if b.fixed]
 
     def restore(self, state: NDArray[Any]) -> dict[str, NDArray[Any]]:
-        self.scene.sim.set_state_from_flattened(state)
+        """Back to a state saved by :meth:`state`, fixed boxes' places included."""
+        n_fixed, n_extra = int(state[-2]), int(state[-1])
+        body = state[:-2]
+        extra = body[len(body) - n_extra :]
+        body = body[: len(body) - n_extra]
+        sim = body[: len(body) - 3 * n_fixed]
+        for k, i in enumerate(self._fixed_ids()):
+            off = len(sim) + 3 * k
+            self.scene.sim.model.body_pos[i] = body[off : off + 3]
+        self.set_extra_state(extra)
+        self.scene.sim.set_state_from_flattened(sim)
         self.scene.sim.forward()
         return self._observe(self.scene._get_observations(force_update=True))
 

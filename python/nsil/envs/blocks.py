@@ -29,7 +29,7 @@ class BlocksEnv(Env):
     movable: tuple[str, ...] = ()
     places: tuple[str, ...] = ()
     """Fixed boxes things stand on (pegs); the table is the place ``"table"`` if listed."""
-    labels = ("MOVE",)
+    labels: tuple[str, ...] = ("MOVE",)
 
     def __init__(self, seed: int | None = None, **kw: Any) -> None:
         self.boxes: dict[str, Box] = {}

@@ -61,8 +61,9 @@ class NutAssemblyEnv(BlocksEnv):
     def scene_spec(self) -> SceneSpec:
         colours = [(0.85, 0.65, 0.15), (0.55, 0.55, 0.6), (0.7, 0.3, 0.2)]
         boxes = [
-            Box(n, (INNER + WALL, INNER + WALL, HEIGHT), (*c, 1.0), parts=nut_parts(),
-                density=250.0)
+            Box(
+                n, (INNER + WALL, INNER + WALL, HEIGHT), (*c, 1.0), parts=nut_parts(), density=250.0
+            )
             for n, c in zip(self.movable, colours, strict=False)
         ]
         boxes += [
@@ -105,8 +106,10 @@ class NutAssemblyEnv(BlocksEnv):
                 continue
             bottom = pos[2] - HEIGHT
             below = [
-                m for m in self.movable
-                if m != n and self._peg_of(m) == peg
+                m
+                for m in self.movable
+                if m != n
+                and self._peg_of(m) == peg
                 and abs(self.scene.pose(m)[0][2] + HEIGHT - bottom) < 0.006
             ]
             if below:

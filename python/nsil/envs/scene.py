@@ -70,6 +70,8 @@ class Box:
     pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     density: float = 300.0
     friction: tuple[float, float, float] = (1.5, 0.01, 0.001)
+    button: bool = False
+    """A fixed box on a vertical spring-loaded slide (a push button)."""
     parts: tuple[Part, ...] = ()
     """For a composite body (a nut, a pot): its boxes, relative to the body's origin;
     ``half`` is then the extent that matters for standing on things (the ring without the
@@ -89,6 +91,19 @@ class Part:
 class SceneSpec:
     boxes: list[Box]
     extra: dict[str, Any] = field(default_factory=dict)
+
+
+BUTTON_JOINT = {
+    "name": "press",
+    "type": "slide",
+    "axis": "0 0 1",
+    "limited": "true",
+    "range": "-0.012 0.0",
+    "stiffness": "80",
+    "springref": "0",
+    "damping": "3",
+}
+"""A push button travels 12 mm down against a spring."""
 
 
 def _composite(box: Box) -> Any:
@@ -128,15 +143,22 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
         arena.set_camera(SNAPSHOT_CAMERA, pos=list(_CAMERA_POS), quat=list(_camera_quat()))
         self.objects = {}
         for box in self.spec.boxes:
-            obj = _composite(box) if box.parts else BoxObject(
-                name=box.name,
-                size=list(box.half),
-                rgba=list(box.rgba),
-                density=box.density,
-                friction=list(box.friction),
-                joints=None if box.fixed else "default",
+            joints: Any = None if box.fixed else "default"
+            if box.button:
+                joints = [BUTTON_JOINT]
+            obj = (
+                _composite(box)
+                if box.parts
+                else BoxObject(
+                    name=box.name,
+                    size=list(box.half),
+                    rgba=list(box.rgba),
+                    density=box.density,
+                    friction=list(box.friction),
+                    joints=joints,
+                )
             )
-            if box.fixed:
+            if box.fixed or box.button:
                 obj.get_obj().set("pos", array_to_string(np.array(box.pos)))
             self.objects[box.name] = obj
         self.model = ManipulationTask(
@@ -164,12 +186,25 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
     def place(self, name: str, pos: NDArray[Any], yaw: float = 0.0) -> None:
         """Moves a box: a movable one through its free joint, a fixed one through the model."""
         obj = self.objects[name]
-        if obj.joints:
+        if obj.joints and not any(b.button for b in self.spec.boxes if b.name == name):
             quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])  # w, x, y, z
             self.sim.data.set_joint_qpos(obj.joints[0], np.concatenate([pos, quat]))
             self.sim.data.set_joint_qvel(obj.joints[0], np.zeros(6))
         else:
             self.sim.model.body_pos[self.body_ids[name]] = pos
+
+    def joint_position(self, name: str) -> float:
+        """The position of a box's own joint (a button: how far it is pressed, <= 0)."""
+        return float(self.sim.data.get_joint_qpos(self.objects[name].joints[0]))
+
+    def set_rgba(self, name: str, rgba: tuple[float, float, float, float]) -> None:
+        """Recolours a box's visible geoms (a burner that is lit, cooked bread)."""
+        model = self.sim.model
+        prefix = self.objects[name].naming_prefix
+        for i in range(model.ngeom):
+            g = model.geom_id2name(i) or ""
+            if g.startswith(prefix) and g.endswith("_vis"):
+                model.geom_rgba[i] = rgba
 
     def pose(self, name: str) -> tuple[NDArray[Any], NDArray[Any]]:
         """World position and quaternion (x, y, z, w) of a box (``"table"``: the centre of
