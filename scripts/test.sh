@@ -5,6 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 python -m pip install --quiet ".[test]"
+bash scripts/setup_rendering.sh  # snapshots: MuJoCo renders offscreen through EGL (Mesa)
 
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings

@@ -190,14 +190,30 @@ class KitchenEnv(BlocksEnv):
         xy: NDArray[Any] = self.fixed_pos[place][:2].copy()
         return xy
 
-    def table_spot(self, half: NDArray[Any]) -> NDArray[Any]:
-        """Free spots in the middle of the table, clear of the stove, serving area and button."""
-        for _ in range(1000):
-            xy = np.array([self.rng.uniform(-0.16, 0.06), self.rng.uniform(-0.09, 0.09)])
-            if all(np.linalg.norm(xy - t) > 0.125 for t in self._table_spots):
-                self._table_spots.append(xy)
+    def _footprint(self, name: str, xy: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any]]:
+        """The table area an object covers at ``xy`` (the pot's handle included)."""
+        if name == "pot":
+            full = POT_INNER + POT_WALL
+            lo, hi = np.array([-full, -full]), np.array([full + 2 * POT_HANDLE[0], full])
+        else:
+            lo, hi = -np.array(BREAD_HALF[:2]), np.array(BREAD_HALF[:2])
+        return xy + lo, xy + hi
+
+    def spot_for(self, name: str, others: dict[str, NDArray[Any]]) -> NDArray[Any]:
+        """A free spot in the middle of the table for ``name``, 2 cm clear of the others'
+        footprints (the hand must reach the bread without touching the pot's handle)."""
+        # The pot's handle (its grasp) stays within easy reach of the arm.
+        # Each has its own area, so that one never blocks the other: the pot's (its handle
+        # within easy reach, off the stove's and serving area's edges) and, nearer the
+        # robot, the bread's.
+        x_range, y_half = ((-0.12, 0.0), 0.05) if name == "pot" else ((-0.28, -0.22), 0.1)
+        for _ in range(2000):
+            xy = np.array([self.rng.uniform(*x_range), self.rng.uniform(-y_half, y_half)])
+            lo, hi = self._footprint(name, xy)
+            if all(np.any(hi + 0.02 < olo) or np.any(ohi + 0.02 < lo)
+                   for olo, ohi in (self._footprint(o, oxy) for o, oxy in others.items())):
                 return xy
-        raise RuntimeError("no free spot on the table")
+        raise RuntimeError(f"no free spot on the table for {name!r}")
 
     # --- the detector ---------------------------------------------------------------------
     def _places(self) -> dict[str, str]:
@@ -241,7 +257,6 @@ class KitchenEnv(BlocksEnv):
 
     # --- resets and skills ----------------------------------------------------------------
     def arrange(self, config: Config) -> None:
-        self._table_spots = []
         on = {a[1]: a[2] for a in config.atoms if a[0] == "on"}
         for name in self.movable:
             if name not in on:
@@ -250,7 +265,7 @@ class KitchenEnv(BlocksEnv):
         if on["pot"] == "stove":
             pot = np.array([*self.fixed_pos["stove"][:2], z + 2 * STOVE_HALF[2] + POT_HALF_H])
         else:
-            pot = np.array([*self.table_spot(self.half("pot")), z + POT_HALF_H])
+            pot = np.array([*self.spot_for("pot", {}), z + POT_HALF_H])
         self.scene.place("pot", pot + np.array([0, 0, 0.001]))
         if on["bread"] == "pot":
             bread = pot + np.array([0.0, 0.0, -POT_HALF_H + POT_WALL + BREAD_HALF[2]])
@@ -258,7 +273,8 @@ class KitchenEnv(BlocksEnv):
             p = self.fixed_pos["serving-area"]
             bread = np.array([p[0], p[1], p[2] + SERVING_HALF[2] + BREAD_HALF[2]])
         else:
-            bread = np.array([*self.table_spot(self.half("bread")), z + BREAD_HALF[2]])
+            others = {"pot": pot[:2]} if on["pot"] == TABLE else {}
+            bread = np.array([*self.spot_for("bread", others), z + BREAD_HALF[2]])
         self.scene.place("bread", bread + np.array([0, 0, 0.002]))
         self._set_stove(config.holds("stove-on"))
         self._set_cooked(config.holds("cooked", "bread"))
@@ -322,6 +338,7 @@ class KitchenEnv(BlocksEnv):
     def pick_place_targets(self, skill: Skill) -> tuple[str, str]:
         obj, _, to = skill.entities
         if to == TABLE:
-            self._table_spots = [self.scene.pose(m)[0][:2] for m in self.movable if m != obj]
-            self._table_spot_for_drop = self.table_spot(self.half(obj))
+            others = {m: self.scene.pose(m)[0][:2] for m in self.movable if m != obj}
+            others = {m: xy for m, xy in others.items() if self._places()[m] == TABLE}
+            self._table_spot_for_drop = self.spot_for(obj, others)
         return obj, to

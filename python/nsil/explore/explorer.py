@@ -20,6 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from numpy.typing import NDArray
+
 from nsil.datasets import Dataset
 from nsil.demos import Noise, demonstrate
 from nsil.envs.base import Env
@@ -40,6 +42,8 @@ class Exploration:
     """Skills that failed every try (``"s3: MOVE(disk1, peg1, peg2)"``)."""
     seconds: float = 0.0
     steps: int = 0
+    states: list[NDArray[Any]] = field(default_factory=list)
+    """The simulator state each node was first reached in (``Env.restore`` goes back)."""
 
 
 def _add_node(g: Graph, snaps: list[Snapshot], snap: Snapshot, init: bool = False) -> str:
@@ -72,7 +76,7 @@ def explore(
     snaps: list[Snapshot] = []
     states = [env.state()]
     _add_node(g, snaps, Snapshot(env.snapshot(), env.detect()), init=True)
-    out = Exploration(g, snaps)
+    out = Exploration(g, snaps, states=states)
     frontier = [0]
     run = 0
     while frontier:
