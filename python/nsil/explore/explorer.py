@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from numpy.typing import NDArray
 
 from nsil.datasets import Dataset
@@ -70,7 +71,7 @@ def explore(
     intended configuration is repeated with another seed, up to ``retries`` times."""
     noise = noise if noise is not None else Noise()
     t0 = time.monotonic()
-    env.rng.bit_generator.state = type(env.rng.bit_generator)(seed).state
+    env.rng = np.random.default_rng(seed)
     env.reset(env.initial_config())
     g = Graph(attrs={"env": env.name, "matcher": type(matcher).__name__})
     snaps: list[Snapshot] = []
