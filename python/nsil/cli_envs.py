@@ -72,10 +72,14 @@ def _cmd_demos(args: argparse.Namespace) -> int:
             attempt += 1
             if attempt > 3 * args.n + 10:
                 raise RuntimeError(f"only {saved} of {args.n} demonstrations succeeded")
-            config = env.random_config()
+            for _ in range(10_000):  # a random configuration where the skill applies
+                config = env.random_config()
+                if any(s.label == args.skill for s in env.skills(config)):
+                    break
             env.reset(config)
             skills = [s for s in env.skills(env.detect()) if s.label == args.skill]
             if not skills:
+                failed += 1
                 continue
             skill = skills[int(rng.integers(len(skills)))]
             demo = demonstrate(env, skill, seed=int(rng.integers(2**31)), noise=noise)

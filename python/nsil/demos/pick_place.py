@@ -36,23 +36,36 @@ def _rotation_error(ref_xyzw: NDArray[Any], cur_xyzw: NDArray[Any]) -> NDArray[A
     return out
 
 
-def command(obs: dict[str, NDArray[Any]], goal: NDArray[Any], grip: float) -> NDArray[Any]:
-    """The action moving the hand toward ``goal``, pointing down, with ``grip``."""
+def command(
+    obs: dict[str, NDArray[Any]], goal: NDArray[Any], grip: float, speed: float = 1.0
+) -> NDArray[Any]:
+    """The action moving the hand toward ``goal``, pointing down, with ``grip``; position
+    commands are capped at ``speed`` (1.0: robosuite's full 5 cm per step)."""
     a = np.zeros(7)
-    a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -1.0, 1.0)
+    a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -speed, speed)
     a[3:6] = np.clip(ROT_GAIN * _rotation_error(DOWN, obs["eef_quat"]), -1.0, 1.0)
     a[6] = grip
     return a
 
 
-def reach(env: Any, goal: Goal, grip: float, tol: float, limit: int, phase: str) -> Steps:
+def reach(
+    env: Any, goal: Goal, grip: float, tol: float, limit: int, phase: str, speed: float = 1.0
+) -> Steps:
     """Moves until the hand is within ``tol`` of ``goal()`` (at most ``limit`` steps)."""
     for _ in range(limit):
         o = env.observation()
         g = goal()
         if np.linalg.norm(g - o["eef_pos"]) < tol:
             return
-        yield command(o, g, grip), phase
+        yield command(o, g, grip, speed), phase
+
+
+def descend(env: Any, goal: Goal, grip: float, tol: float, phase: str) -> Steps:
+    """Down onto ``goal()``: fast to 3 cm above it, then slowly (a fast arrival overshoots
+    sideways by a centimetre or two, enough to drop a cube beside its target)."""
+    above = lambda: goal() + np.array([0.0, 0.0, 0.03])  # noqa: E731
+    yield from reach(env, above, grip, 0.01, 60, phase)
+    yield from reach(env, goal, grip, tol, 40, phase, speed=0.3)
 
 
 def hold(env: Any, goal: Goal, grip: float, steps: int, phase: str) -> Steps:
@@ -92,7 +105,7 @@ class PickPlace:
             env, lambda: np.array([*(obj_pos() + grip_at)[:2], safe]), OPEN, 0.012, 80, "reach-pick"
         )
         grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
-        yield from reach(env, lambda: grasp, OPEN, 0.006, 60, "reach-pick")
+        yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
         yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
         offset = env.observation()["eef_pos"][2] - obj_pos()[2]
         lift = np.array([*grasp[:2], safe])
@@ -105,7 +118,7 @@ class PickPlace:
 
         yield from reach(env, lambda: carried_to(safe), CLOSE, 0.007, 90, "reach-drop")
         release = env.release_height(self.obj, self.target) + offset
-        yield from reach(env, lambda: carried_to(release), CLOSE, 0.005, 60, "reach-drop")
+        yield from descend(env, lambda: carried_to(release), CLOSE, 0.005, "reach-drop")
         drop = carried_to(release)
         yield from hold(env, lambda: drop, OPEN, 10, "drop")
         up = drop + np.array([0.0, 0.0, 0.06])

@@ -1,0 +1,105 @@
+"""The oracle (the paper's gamma and alpha): what a grounded operator's policy observes.
+
+gamma keeps the objects bound to the operator's parameters whose symbolic state it changes
+(the parameters its learned schema adds or deletes atoms of); alpha expresses their poses
+relative to the end effector: the position in the hand's frame and the orientation relative
+to the hand's, so a policy learned on one peg or cube transfers to another. Observations
+that belong to a kept object (keys ``<object>_...`` besides its pose, e.g. the kitchen's
+``bread_doneness``) are kept too, and the hand's own gripper state. Everything is derived
+from the learned schema and the observation layout: no per-environment code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nsil.asp.model import Schema
+
+
+def changed_parameters(schema: Schema) -> list[int]:
+    """Parameters (from 1) that some add or delete effect of ``schema`` mentions."""
+    used = {a for _, args in schema.add + schema.delete for a in args}
+    return sorted(used)
+
+
+def gamma(schema: Schema, binding: Sequence[str]) -> tuple[str, ...]:
+    """The objects whose symbolic state the grounded operator changes, in parameter order
+    (an object bound to two such parameters appears once)."""
+    if len(binding) != schema.arity:
+        raise ValueError(
+            f"{schema.label} takes {schema.arity} objects, not {len(binding)}: {list(binding)}"
+        )
+    out: list[str] = []
+    for p in changed_parameters(schema):
+        if binding[p - 1] not in out:
+            out.append(binding[p - 1])
+    return tuple(out)
+
+
+def _conj(q: NDArray[Any]) -> NDArray[Any]:
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def _mul(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+    """Hamilton product of (x, y, z, w) quaternions."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
+
+
+def _rotate(q: NDArray[Any], v: NDArray[Any]) -> NDArray[Any]:
+    """``v`` rotated by the unit quaternion ``q`` (x, y, z, w)."""
+    out: NDArray[Any] = _mul(_mul(q, np.array([*v, 0.0])), _conj(q))[:3]
+    return out
+
+
+@dataclass(frozen=True)
+class View:
+    """alpha for one grounded operator: which objects, and the vector layout."""
+
+    objects: tuple[str, ...]
+    extras: tuple[str, ...]
+    """Other observation keys kept (an object's own state, e.g. ``bread_doneness``)."""
+
+    @staticmethod
+    def of(schema: Schema, binding: Sequence[str], obs_keys: Sequence[tuple[str, int]]) -> View:
+        objects = gamma(schema, binding)
+        poses = {f"{o}_pos" for o in objects} | {f"{o}_quat" for o in objects}
+        extras = tuple(
+            k for k, _ in obs_keys if k not in poses and any(k.startswith(f"{o}_") for o in objects)
+        )
+        return View(objects, extras)
+
+    @property
+    def width(self) -> int:
+        return 7 * len(self.objects) + len(self.extras) + 2
+
+    def __call__(self, obs: Mapping[str, NDArray[Any]]) -> NDArray[Any]:
+        """The filtered, hand-relative observation: per object its position (3) and
+        quaternion (4) in the hand's frame; the kept extras; the two finger joints."""
+        eef_p = np.asarray(obs["eef_pos"], dtype=float)
+        eef_q = np.asarray(obs["eef_quat"], dtype=float)
+        inv = _conj(eef_q / np.linalg.norm(eef_q))
+        parts: list[NDArray[Any]] = []
+        for o in self.objects:
+            rel_p = _rotate(inv, np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p)
+            rel_q = _mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
+            if rel_q[3] < 0:  # one of the two equal quaternions, for a continuous input
+                rel_q = -rel_q
+            parts += [rel_p, rel_q]
+        parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]
+        parts.append(np.asarray(obs["gripper_qpos"], dtype=float))
+        out: NDArray[Any] = np.concatenate(parts).astype(np.float32)
+        return out

@@ -1,0 +1,96 @@
+"""The diffusion policy on tiny data: it trains, acts, checkpoints atomically and resumes
+exactly. Sizes are small so this runs in seconds on a CPU."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from nsil.policy import DiffusionPolicy, MinMax, PolicyConfig, Schedule, windows
+
+TINY = dict(
+    horizon=8,
+    n_obs=2,
+    n_action=4,
+    width=32,
+    layers=1,
+    heads=2,
+    batch=32,
+    iterations=300,
+    warmup=20,
+    checkpoint_every=100,
+    dropout=0.0,
+    sampling_steps=8,
+)
+
+
+@pytest.fixture(autouse=True)
+def one_thread() -> None:
+    torch.set_num_threads(1)
+
+
+def _episodes(n: int = 6) -> list[tuple[np.ndarray, np.ndarray]]:
+    # A reaching task: the action is the clipped step toward a goal given in the observation.
+    rng = np.random.default_rng(0)
+    out = []
+    for _ in range(n):
+        goal, pos = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+        obs, act = [], []
+        for _ in range(20):
+            a = np.clip(goal - pos, -0.2, 0.2)
+            obs.append(np.concatenate([pos, goal]))
+            act.append(a)
+            pos = pos + a
+        out.append((np.array(obs), np.array(act)))
+    return out
+
+
+def test_schedule_and_normaliser() -> None:
+    s = Schedule(100)
+    assert s.betas.shape == (100,) and np.all(np.diff(s.alphas_cumprod) < 0)
+    assert s.alphas_cumprod[-1] < 1e-3 < s.alphas_cumprod[0]
+    assert s.sampling_steps(10)[0] == 99 and s.sampling_steps(10)[-1] == 0
+    x = np.array([[0.0, 5.0, 1.0], [2.0, 5.0, 3.0]])
+    n = MinMax.fit(x)
+    assert np.allclose(n.normalise(x), [[-1, 0, -1], [1, 0, 1]])
+    assert np.allclose(n.unnormalise(n.normalise(x)), x)
+
+
+def test_windows_pad_at_the_edges() -> None:
+    obs = np.arange(5)[:, None].astype(float)
+    act = np.arange(5)[:, None].astype(float) * 10
+    o, a = windows([(obs, act)], n_obs=3, horizon=4)
+    assert o.shape == (5, 3, 1) and a.shape == (5, 4, 1)
+    assert o[0, :, 0].tolist() == [0, 0, 0] and a[-1, :, 0].tolist() == [40, 40, 40, 40]
+
+
+def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> None:
+    eps = _episodes()
+    cfg = PolicyConfig(**TINY)  # type: ignore[arg-type]
+    policy = DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "a")
+    assert np.mean(policy.losses[-50:]) < 0.5 * np.mean(policy.losses[:50])
+    obs, act = eps[0]
+    chunk = policy.act(obs[:2])
+    assert chunk.shape == (4, 2)
+    # It points the right way (the training data's first action), unlike noise.
+    assert float(np.dot(chunk[0], act[1])) > 0
+    again = DiffusionPolicy.load(tmp_path / "a")
+    assert np.allclose(again.act(obs[:2]), chunk, atol=1e-5)
+
+    # Interrupted after its checkpoint at step 200 and resumed, training ends with the same
+    # weights as without the interruption.
+    def stop(event: dict[str, float]) -> None:
+        if event["step"] == 250:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "b", progress=stop)
+    assert DiffusionPolicy.load(tmp_path / "b").step == 200
+    resumed = DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "b")
+    assert resumed.step == 300
+    for p, q in zip(resumed.ema.parameters(), policy.ema.parameters(), strict=True):
+        assert torch.allclose(p, q, atol=1e-5)
+    assert not list((tmp_path / "b").glob("*.tmp"))

@@ -1,0 +1,81 @@
+"""Action steps found in real scripted demonstrations, and the oracle on a learned domain."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import nsil
+from nsil import reference
+from nsil.demos import demonstrate
+from nsil.envs import make
+from nsil.skills import SegmentationError, View, gamma, segment
+
+
+@pytest.fixture(scope="module")
+def stack_demos():  # type: ignore[no-untyped-def]
+    env = make("stack", seed=0)
+    demos = []
+    for i in range(4):
+        env.reset(env.initial_config())
+        skills = env.skills(env.detect())
+        demos.append(demonstrate(env, skills[i % len(skills)], seed=10 + i, snapshots=False))
+    env.close()
+    assert all(d.success for d in demos)
+    return demos
+
+
+def test_moves_split_into_reach_grasp_carry_release_from_the_actions(stack_demos) -> None:  # type: ignore[no-untyped-def]
+    seg = segment([d.actions for d in stack_demos])
+    assert seg.level_dims == [6]  # the gripper command sits at its extremes
+    assert seg.motion_dims == [0, 1, 2]  # xyz; the orientation corrections are small
+    patterns = [(s.pattern.moving, s.pattern.levels) for s in seg.steps]
+    # reach-pick (moving, open), pick (still, closing), reach-drop (moving, closed),
+    # drop (still, opening), then the retreat (moving, open).
+    assert patterns[:4] == [(True, (-1,)), (False, (1,)), (True, (1,)), (False, (-1,))]
+    assert seg.consistent >= 0.75
+    # Found boundaries agree with the scripted phases (never shown to the segmenter).
+    for d, bounds in zip(stack_demos, seg.bounds, strict=True):
+        pick_start = d.phases.index("pick")
+        drop_start = d.phases.index("drop")
+        assert abs(bounds[1][0] - pick_start) <= 3
+        assert abs(bounds[3][0] - drop_start) <= 3
+        assert bounds[-1][1] == len(d.actions)
+    # The gripper is held in every step; a still step's policy outputs nothing moving.
+    assert all(6 in s.held for s in seg.steps)
+    assert seg.steps[0].held[6] == pytest.approx(-1.0)
+    assert not set(seg.steps[1].free) & {0, 1, 2}
+
+
+def test_segmenting_nothing_is_an_error() -> None:
+    with pytest.raises(SegmentationError):
+        segment([])
+    with pytest.raises(SegmentationError):
+        segment([np.zeros((0, 7))])
+
+
+def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
+    graph = reference.anonymous_graph(reference.hanoi(2, 3))
+    learned = nsil.learn_domain(graph, timeout=120)
+    move = learned.actions[0]
+    binding = ("disk1", "disk2", "peg2")
+    assert gamma(move, binding) == binding  # a move changes the disk, its old and new support
+    keys = [
+        (f"{o}_{k}", w)
+        for o in ("disk1", "disk2", "peg1", "peg2", "peg3")
+        for k, w in (("pos", 3), ("quat", 4))
+    ] + [("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
+    view = View.of(move, binding, keys)
+    down = np.array([1.0, 0.0, 0.0, 0.0])  # the hand pointing down: 180 degrees about x
+    obs = {k: np.zeros(w) for k, w in keys}
+    for o in ("disk1", "disk2", "peg2"):
+        obs[f"{o}_quat"] = np.array([0.0, 0.0, 0.0, 1.0])
+    obs["disk1_pos"] = np.array([0.1, 0.2, 0.8])
+    obs["eef_pos"], obs["eef_quat"] = np.array([0.0, 0.0, 1.0]), down
+    obs["gripper_qpos"] = np.array([0.04, -0.04])
+    x = view(obs)
+    assert x.shape == (view.width,) == (7 * 3 + 2,)
+    # 10 cm along x, 20 cm along y and 20 cm below the hand: in the hand's frame y and z flip.
+    assert np.allclose(x[:3], [0.1, -0.2, 0.2], atol=1e-6)
+    with pytest.raises(ValueError, match="takes 3 objects"):
+        gamma(move, ("disk1",))
