@@ -20,6 +20,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import nsil
 from nsil import reference
 from nsil.datasets import Dataset
@@ -58,12 +60,19 @@ def run(name: str, folder: Path, seed: int) -> dict[str, Any]:
         for ep in Dataset(data.path)
         for w in ("start", "end")
     ]
-    im = ImageMatcher()
-    agree = total = 0
-    for a, b in itertools.combinations(snaps, 2):
-        total += 1
-        agree += im.same(a, b) == (a.config == b.config)
-    by_image = finish(graph_from_dataset(Dataset(data.path), ImageMatcher()).graph)
+    pairs = list(itertools.combinations(snaps, 2))
+    # The image matcher as shipped, and calibrated on 10 % of the pairs (at least 20, at
+    # most 500) labelled by the detector, as a person's first answers would calibrate it.
+    rng = np.random.default_rng(seed)
+    k = min(len(pairs), max(20, min(500, len(pairs) // 10)))
+    sample = [pairs[i] for i in rng.choice(len(pairs), size=k, replace=False)]
+    calibrated = ImageMatcher.calibrated([(a, b, a.config == b.config) for a, b in sample])
+    agreement = {}
+    graphs = {}
+    for key, im in (("default", ImageMatcher()), ("calibrated", calibrated)):
+        agree = sum(im.same(a, b) == (a.config == b.config) for a, b in pairs)
+        agreement[key] = agree / len(pairs) if pairs else 1.0
+        graphs[key] = finish(graph_from_dataset(Dataset(data.path), im).graph)
     row = {
         "setup": name,
         "states": graph.num_nodes,
@@ -75,10 +84,12 @@ def run(name: str, folder: Path, seed: int) -> dict[str, Any]:
         "seconds": seconds,
         "steps": ex.steps,
         "steps_per_second": env.steps_per_second(),
-        "image_agreement": agree / total if total else 1.0,
-        "pairs": total,
-        "image_graph": [by_image.num_nodes, by_image.num_edges],
-        "image_graph_isomorphic": nsil.isomorphic(by_image, graph),
+        "pairs": len(pairs),
+        "calibration_pairs": k,
+        "max_changed_calibrated": calibrated.max_changed,
+        **{f"image_agreement_{key}": v for key, v in agreement.items()},
+        **{f"image_graph_{key}": [g.num_nodes, g.num_edges] for key, g in graphs.items()},
+        **{f"image_graph_isomorphic_{key}": nsil.isomorphic(g, graph) for key, g in graphs.items()},
     }
     graph.save(folder / f"{name}.json")
     env.close()
@@ -106,17 +117,21 @@ def main() -> None:
             )
     print(
         "\n| setup | states / transitions | reference | isomorphic | demos (retries) "
-        "| time | steps/s | image matcher: agreement, graph |"
+        "| time | steps/s | image matcher as shipped | calibrated |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         retries = r["demos"] - r["transitions"]
         print(
             f"| {r['setup']} | {r['states']} / {r['transitions']} | {r['reference'][0]} / "
             f"{r['reference'][1]} | {r['isomorphic']} | {r['demos']} ({retries}) | "
             f"{r['seconds']:.0f} s | {r['steps_per_second']:.0f} | "
-            f"{100 * r['image_agreement']:.2f} % of {r['pairs']} pairs, "
-            f"{'same graph' if r['image_graph_isomorphic'] else 'different graph'} |"
+            + " | ".join(
+                f"{100 * r[f'image_agreement_{key}']:.2f} % of {r['pairs']} pairs, "
+                + ("same graph" if r[f"image_graph_isomorphic_{key}"] else "other graph")
+                for key in ("default", "calibrated")
+            )
+            + " |"
         )
         for f in r["failures"]:
             print(f"    failed every try: {f}")

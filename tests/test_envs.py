@@ -157,6 +157,17 @@ def test_explored_hanoi_is_the_reference_state_graph_and_images_agree(
     # The same graph from the recorded demonstrations, matched by their images alone.
     by_image = graph_from_dataset(Dataset(tmp_path / "hanoi.zarr"), ImageMatcher())
     assert nsil.isomorphic(finish(by_image.graph), graph)
+    # Calibrated on a few pairs a person (here the detector) labelled, it agrees as well.
+    snaps = [
+        Snapshot(ep[f"{w}_png"], Config.of(ep[w]))
+        for ep in Dataset(tmp_path / "hanoi.zarr")
+        for w in ("start", "end")
+    ]
+    pairs = [(a, b, a.config == b.config) for a, b in zip(snaps[::2], snaps[1::2], strict=True)]
+    pairs += [(snaps[0], s, snaps[0].config == s.config) for s in snaps[1:25]]
+    calibrated = ImageMatcher.calibrated(pairs)
+    rebuilt = graph_from_dataset(Dataset(tmp_path / "hanoi.zarr"), calibrated)
+    assert nsil.isomorphic(finish(rebuilt.graph), graph)
 
 
 def test_explored_stack_is_the_reference_state_graph(stack3) -> None:  # type: ignore[no-untyped-def]

@@ -77,10 +77,12 @@ class KitchenEnv(BlocksEnv):
         z = TABLE_OFFSET[2]
         self.fixed_pos = {
             # Close to the robot: reaching far and high stretches the Panda's elbow to its
-            # joint limit, where the OSC controller cannot pull the hand back.
+            # joint limit, where the OSC controller cannot pull the hand back. The button is
+            # on the stove's side away from the pot's handle: the hand is 20 cm wide, and
+            # pressing a button next to the handle knocked the pot over.
             "stove": np.array([-0.04, 0.23, z + STOVE_HALF[2]]),
             "serving-area": np.array([-0.04, -0.23, z + SERVING_HALF[2]]),
-            "button": np.array([0.095, 0.23, z + BUTTON_HALF[2]]),
+            "button": np.array([-0.19, 0.24, z + BUTTON_HALF[2]]),
         }
         super().__init__(seed, **kw)
 

@@ -86,6 +86,31 @@ class ImageMatcher(Matcher):
     def same(self, a: Snapshot, b: Snapshot) -> bool:
         return self.distance(a, b) <= self.max_changed
 
+    @staticmethod
+    def calibrated(
+        pairs: Sequence[tuple[Snapshot, Snapshot, bool]], threshold: float = 0.1
+    ) -> ImageMatcher:
+        """A matcher whose ``max_changed`` fits labelled pairs (a person's first answers):
+        the cut with the fewest errors, midway (geometrically) between the neighbouring
+        distances. How much a state's pictures vary depends on the scene (a nut dropped over
+        a peg turns; a cube on a platform does not), so one fixed cut does not fit all."""
+        m = ImageMatcher(threshold)
+        scored = sorted((m.distance(a, b), same) for a, b, same in pairs)
+        if not scored:
+            raise ValueError("no labelled pairs to calibrate on")
+        best, cut = len(scored) + 1, m.max_changed
+        # Cut after position i: pairs 0..i are "same", the rest "different".
+        errors = sum(1 for _, s in scored if s)  # cut before everything
+        if errors < best:
+            best, cut = errors, scored[0][0] / 2
+        for i, (d, s) in enumerate(scored):
+            errors += -1 if s else 1
+            nxt = scored[i + 1][0] if i + 1 < len(scored) else d * 2 + 1e-6
+            if errors < best:
+                best, cut = errors, float(np.sqrt(max(d, 1e-9) * max(nxt, 1e-9)))
+        m.max_changed = cut
+        return m
+
 
 class InteractiveMatcher(Matcher):
     """Asks a person: the two snapshots are written side by side to ``folder`` and the

@@ -1,0 +1,63 @@
+"""Training data for one operator's action steps, from recorded demonstrations.
+
+Each demonstration of a label is filtered by the oracle for its own grounding (the entities
+it manipulated, bound to the learned schema's parameters) and cut at the action steps found
+by :func:`nsil.skills.segment`; every step then gets ``(observations, free actions)``
+episodes for its policy and the observation stretches for its termination classifier.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nsil.asp.model import Schema
+from nsil.skills.oracle import View
+from nsil.skills.segment import Segmentation, segment
+
+
+@dataclass
+class StepData:
+    """What one action step's policy and termination classifier learn from."""
+
+    index: int
+    free: list[int]
+    held: dict[int, float]
+    episodes: list[tuple[NDArray[Any], NDArray[Any]]]
+    """(filtered observations (T, Do), free actions (T, Df)) per demonstration."""
+
+
+def filtered(view: View, obs: Mapping[str, NDArray[Any]], steps: int) -> NDArray[Any]:
+    """The oracle's observation at each of the first ``steps`` time steps."""
+    return np.stack(
+        [view({k: np.asarray(v)[t] for k, v in obs.items()}) for t in range(steps)]
+    )
+
+
+def step_data(
+    schema: Schema,
+    episodes: Sequence[Mapping[str, Any]],
+    obs_keys: Sequence[tuple[str, int]],
+    **segment_options: Any,
+) -> tuple[Segmentation, list[StepData]]:
+    """``episodes``: dataset episodes of ``schema``'s label (``obs``, ``actions``,
+    ``entities``). Returns the segmentation and the data of every step."""
+    if not episodes:
+        raise ValueError(f"no demonstrations of {schema.label}")
+    actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
+    seg = segment(actions, **segment_options)
+    views = [View.of(schema, list(ep["entities"]), obs_keys) for ep in episodes]
+    obs = [filtered(v, ep["obs"], len(a)) for v, ep, a in zip(views, episodes, actions,
+                                                               strict=True)]
+    out = []
+    for k, step in enumerate(seg.steps):
+        eps = []
+        for o, a, bounds in zip(obs, actions, seg.bounds, strict=True):
+            lo, hi = bounds[k]
+            eps.append((o[lo:hi], a[lo:hi][:, step.free]))
+        out.append(StepData(k, step.free, step.held, eps))
+    return seg, out
