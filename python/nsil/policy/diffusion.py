@@ -174,13 +174,13 @@ class DiffusionPolicy:
                 for pe, pm in zip(self.ema.parameters(), self.model.parameters(), strict=True):
                     pe.mul_(decay).add_(pm.detach(), alpha=1 - decay)
             self.step += 1
-            self.losses.append(float(loss))
+            self.losses.append(float(loss.detach()))
             if progress and (self.step % 10 == 0 or self.step == c.iterations):
                 progress(
                     {
                         "step": self.step,
                         "of": c.iterations,
-                        "loss": float(loss),
+                        "loss": self.losses[-1],
                         "seconds": time.monotonic() - t0,
                     }
                 )

@@ -10,7 +10,9 @@ closed). Everything is read from the actions themselves:
    (orientation corrections) never count as motion.
 2. Each time step gets a pattern: moving or still (the norm of the significant rate
    dimensions against a share of their typical size) and the sign of every level dimension.
-   Runs of one pattern shorter than ``min_steps`` are merged into the run before them.
+   Runs of one pattern shorter than ``min_steps`` are merged into a neighbour: the one
+   with the same levels if there is one (a gripper switch is an event, a flicker between
+   moving and still is not), else the one before.
 3. The most common sequence of patterns over the demonstrations is the operator's sequence of
    steps; a demonstration with a different sequence is aligned to it by dynamic programming
    (each run goes to one step, in order, mismatching as few time steps as possible).
@@ -95,16 +97,22 @@ def _runs(patterns: list[Pattern], min_steps: int) -> list[tuple[Pattern, int, i
             runs[-1] = (p, runs[-1][1], t + 1)
         else:
             runs.append((p, t, t + 1))
-    # Merge short runs into the run before them (the first into the one after it), then
-    # join neighbours that became equal.
+    # Merge each short run into a neighbour, then join neighbours that became equal.
     changed = True
     while changed and len(runs) > 1:
         changed = False
-        for i, (_, a, b) in enumerate(runs):
+        for i, (p, a, b) in enumerate(runs):
             if b - a < min_steps:
-                if i == 0:
-                    q, _, b2 = runs[1]
-                    runs[0:2] = [(q, a, b2)]
+                # Into the neighbour with the same levels (a gripper switch is an event,
+                # a flicker of moving/still is not), else into the one before.
+                nxt = runs[i + 1][0] if i + 1 < len(runs) else None
+                prev = runs[i - 1][0] if i > 0 else None
+                forward = nxt is not None and nxt.levels == p.levels and (
+                    prev is None or prev.levels != p.levels
+                )
+                if i == 0 or forward:
+                    q, _, b2 = runs[i + 1]
+                    runs[i : i + 2] = [(q, a, b2)]
                 else:
                     q, a0, _ = runs[i - 1]
                     runs[i - 1 : i + 1] = [(q, a0, b)]
@@ -122,7 +130,7 @@ def _runs(patterns: list[Pattern], min_steps: int) -> list[tuple[Pattern, int, i
 
 def _align(runs: list[tuple[Pattern, int, int]], steps: list[Pattern]) -> list[tuple[int, int]]:
     """Each run to one step, in order, every step at least one run, fewest mismatched time
-    steps; returns each step's time range."""
+    steps (a level mismatch counting double); returns each step's time range."""
     m, k = len(runs), len(steps)
     if m < k:
         raise SegmentationError(
@@ -135,7 +143,9 @@ def _align(runs: list[tuple[Pattern, int, int]], steps: list[Pattern]) -> list[t
     for i in range(1, m + 1):
         p, a, b = runs[i - 1]
         for j in range(1, k + 1):
-            miss = 0.0 if p == steps[j - 1] else float(b - a)
+            q = steps[j - 1]
+            # A wrong level (the gripper) is a worse fit than a wrong moving/still.
+            miss = float(b - a) * (2.0 * (p.levels != q.levels) + (p.moving != q.moving))
             stay, advance = cost[i - 1, j], cost[i - 1, j - 1]
             if advance <= stay:
                 cost[i, j], back[i, j] = advance + miss, 1
@@ -158,14 +168,14 @@ def segment(
     actions: Sequence[NDArray[Any]],
     *,
     min_steps: int = 4,
-    still: float = 0.15,
+    still: float = 0.05,
     held_spread: float = 0.05,
 ) -> Segmentation:
     """Splits demonstrations (one ``(T, D)`` action array each) of one operator into steps.
 
     ``still``: the arm is still when the norm of its motion dimensions is below this share of
     their typical (95th percentile) norm. ``held_spread``: a dimension is held in a step when
-    the spread (5th to 95th percentile) of its values there is below this share of its range
+    the spread (10th to 90th percentile) of its values there is below this share of its range
     over all data.
     """
     if not actions:
@@ -203,12 +213,16 @@ def segment(
     steps = []
     for k, p in enumerate(common):
         values = np.concatenate([a[b[k][0] : b[k][1]] for a, b in zip(arrays, bounds, strict=True)])
-        spread = np.percentile(values, 95, axis=0) - np.percentile(values, 5, axis=0)
+        spread = np.percentile(values, 90, axis=0) - np.percentile(values, 10, axis=0)
         held = {
             d: float(np.median(values[:, d]))
             for d in range(dims)
-            if spread[d] < held_spread * spread_ref[d] or d not in motion + level
+            if d not in level and (spread[d] < held_spread * spread_ref[d] or d not in motion)
         }
+        # A level dimension is constant within a step by construction: its level there.
+        for d, sign in zip(level, p.levels, strict=True):
+            side = values[:, d][np.sign(values[:, d]) == sign]
+            held[d] = float(np.median(side)) if len(side) else float(sign * peak[d])
         free = [d for d in range(dims) if d not in held]
         steps.append(Step(k, p, free, held, name=f"step{k + 1}"))
     return Segmentation(
