@@ -246,4 +246,9 @@ def test_cli_records_demonstrations_and_builds_their_graph(tmp_path: Path) -> No
     assert main(["explore", "--from-dataset", str(data), "-o", str(out)]) == 0
     g = nsil.Graph.load(out)
     assert g.num_edges == 2 and all(e.label == "MOVE" for e in g.edges)
+    # Each state's picture is saved next to the graph, and the node says where.
+    for n in g.nodes:
+        picture = tmp_path / g.node_attrs(n)["snapshot"]
+        assert picture.read_bytes().startswith(b"\x89PNG")
+        assert "init" in g.node_attrs(n)
     assert main(["demos", "stack", "--skill", "TURNON", "-n", "1", "-o", str(data)]) == 2

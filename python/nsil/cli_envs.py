@@ -150,9 +150,17 @@ def _cmd_explore(args: argparse.Namespace) -> int:
         )
         for f in ex.failures:
             print(f"failed every try: {f}")
+    from pathlib import Path
+
+    from nsil.explore import save_snapshots
+
+    out = Path(args.output)
+    pictures = out.with_name(out.stem + "-snapshots")
+    save_snapshots(ex, pictures, out.parent)
     g = finish(ex.graph)
-    g.save(args.output)
-    print(f"wrote {args.output}: {g.num_nodes} states, {g.num_edges} transitions")
+    g.save(out)
+    print(f"wrote {out}: {g.num_nodes} states, {g.num_edges} transitions; "
+          f"node pictures in {pictures}/")
     return 0
 
 

@@ -12,6 +12,17 @@ from numpy.typing import NDArray
 from nsil.envs.scene import SNAPSHOT_CAMERA
 
 
+def _load_triton_first() -> None:
+    """Mesa's software renderer (llvmpipe) and triton (which torch's optimisers import) each
+    bring their own LLVM; importing triton after Mesa is loaded crashes the process
+    (segmentation fault), importing it before works. So it is loaded, if installed, before
+    the first offscreen context."""
+    import importlib.util
+
+    if importlib.util.find_spec("triton") is not None:
+        import triton  # noqa: F401
+
+
 def _robot_geoms(model: Any) -> NDArray[Any]:
     names = [model.geom_id2name(i) or "" for i in range(model.ngeom)]
     return np.array([n.startswith(("robot0_", "gripper0_")) for n in names])
@@ -28,6 +39,7 @@ def render_rgb(
 
     sim = env.scene.sim
     if env._renderer is None or env._renderer.height != size:
+        _load_triton_first()
         if env._renderer is not None:
             env._renderer.close()
         env._renderer = mujoco.Renderer(sim.model._model, height=size, width=size)

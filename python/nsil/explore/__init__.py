@@ -1,6 +1,12 @@
 """Building transition graphs from demonstrations: matchers and the explorer."""
 
-from nsil.explore.explorer import Exploration, explore, finish, graph_from_dataset
+from nsil.explore.explorer import (
+    Exploration,
+    explore,
+    finish,
+    graph_from_dataset,
+    save_snapshots,
+)
 from nsil.explore.matchers import (
     DetectorMatcher,
     ImageMatcher,
@@ -21,4 +27,5 @@ __all__ = [
     "finish",
     "graph_from_dataset",
     "matcher",
+    "save_snapshots",
 ]

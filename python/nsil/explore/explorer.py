@@ -15,9 +15,11 @@ state is bisimilar to every other, so an unpartitioned minimisation would collap
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -152,6 +154,22 @@ def graph_from_dataset(
     return out
 
 
+def save_snapshots(ex: Exploration, folder: str | os.PathLike[str], relative_to: Path) -> None:
+    """Writes each node's snapshot as ``folder/<node>.png`` (atomically) and records its
+    path, relative to ``relative_to`` (the graph file's folder), as the node's ``snapshot``
+    attribute: the pictures a person or the executor's matcher compares against."""
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    for i, snap in enumerate(ex.snapshots):
+        node = f"s{i}"
+        path = out / f"{node}.png"
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_bytes(snap.png)
+        os.replace(tmp, path)
+        attrs = ex.graph.node_attrs(node)  # set_node_attrs replaces: keep init, detected
+        ex.graph.set_node_attrs(node, **attrs, snapshot=os.path.relpath(path, relative_to))
+
+
 def finish(graph: Graph) -> Graph:
     """Minimises with every matched state its own class: repeated transitions (the same
     skill between the same two states) become one edge."""
@@ -160,4 +178,4 @@ def finish(graph: Graph) -> Graph:
     return minimise(graph, initial={n: n for n in graph.nodes}).graph
 
 
-__all__ = ["Exploration", "explore", "finish", "graph_from_dataset"]
+__all__ = ["Exploration", "explore", "finish", "graph_from_dataset", "save_snapshots"]
