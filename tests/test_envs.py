@@ -252,3 +252,21 @@ def test_cli_records_demonstrations_and_builds_their_graph(tmp_path: Path) -> No
         assert picture.read_bytes().startswith(b"\x89PNG")
         assert "init" in g.node_attrs(n)
     assert main(["demos", "stack", "--skill", "TURNON", "-n", "1", "-o", str(data)]) == 2
+
+
+def test_training_after_rendering_does_not_crash() -> None:
+    # Mesa's llvmpipe and triton (imported by torch's optimisers) each bring an LLVM;
+    # triton imported after the first render used to kill the process. In a subprocess, so
+    # a crash is a failure here rather than the end of the test run.
+    import subprocess
+    import sys
+
+    code = (
+        "from nsil.envs import make\n"
+        "env = make('stack', seed=0); env.reset(); env.snapshot()\n"
+        "import torch\n"
+        "torch.optim.AdamW(torch.nn.Linear(2, 2).parameters())\n"
+        "print('ok')\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stderr[-2000:]
