@@ -52,7 +52,8 @@ class Exploration:
 def _add_node(g: Graph, snaps: list[Snapshot], snap: Snapshot, init: bool = False) -> str:
     node = f"s{len(snaps)}"
     snaps.append(snap)
-    g.add_node(node, init=init, detected=str(snap.config) if snap.config else "")
+    detected = [list(a) for a in snap.config.sorted()] if snap.config else []
+    g.add_node(node, init=init, detected=detected)
     return node
 
 

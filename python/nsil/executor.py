@@ -1,0 +1,184 @@
+"""Plan and act (the paper's step 9): plan with the learned domain, run each grounded
+operator's action steps with their learned policies until their termination fires, check
+the operator's effect with the matcher, and replan from wherever the scene really is.
+
+The executor works on the explored graph the domain was learned from: its nodes are the
+known high-level states (with the pictures, or the detector's readings, a matcher compares
+against), the learned instance gives each node's symbolic state, and each edge's grounding
+says which node an operator should lead to.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsil.asp.model import LearnedDomain
+from nsil.envs.base import Config, Env
+from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
+from nsil.graph import Graph
+from nsil.skills.library import SkillLibrary
+from nsil.skills.oracle import View
+
+
+@dataclass
+class OperatorRun:
+    label: str
+    args: tuple[str, ...]
+    steps: list[int] = field(default_factory=list)
+    """Control steps spent in each action step."""
+    expected: str = ""
+    reached: str | None = None
+    """The node the scene matched afterwards (None: no known state)."""
+
+    @property
+    def success(self) -> bool:
+        return self.reached == self.expected
+
+
+@dataclass
+class Episode:
+    goal: str
+    success: bool = False
+    operators: list[OperatorRun] = field(default_factory=list)
+    plans: int = 0
+    seconds: float = 0.0
+    reason: str = ""
+
+    @property
+    def failed_step(self) -> str | None:
+        """Which operator went wrong first (for the failure table)."""
+        for op in self.operators:
+            if not op.success:
+                return f"{op.label} step {len(op.steps)}"
+        return None
+
+
+def _parse_config(value: Any) -> Config | None:
+    if isinstance(value, list):
+        return Config.of(value)
+    if isinstance(value, str) and value:
+        return Config.of(tuple(m.split()) for m in re.findall(r"\(([^()]*)\)", value))
+    return None
+
+
+class Executor:
+    def __init__(
+        self,
+        env: Env,
+        learned: LearnedDomain,
+        library: SkillLibrary,
+        graph: Graph,
+        *,
+        matcher: Matcher | None = None,
+        graph_index: int = 0,
+        pictures: str | Path | None = None,
+        max_plans: int = 4,
+        seed: int = 0,
+    ) -> None:
+        self.env, self.learned, self.library, self.graph = env, learned, library, graph
+        self.matcher = matcher or DetectorMatcher()
+        self.gi = graph_index
+        self.max_plans = max_plans
+        self.seed = seed
+        base = Path(pictures) if pictures is not None else None
+        self.nodes = list(graph.nodes)
+        self.snapshots = []
+        for n in self.nodes:
+            attrs = graph.node_attrs(n)
+            png = b""
+            if base is not None and attrs.get("snapshot"):
+                png = (base / str(attrs["snapshot"])).read_bytes()
+            self.snapshots.append(Snapshot(png, _parse_config(attrs.get("detected"))))
+        inst = learned.instances[graph_index]
+        by_name = {a.name.lower(): a for a in learned.actions}
+        self.schemas = by_name
+        self.next: dict[tuple[str, str, tuple[str, ...]], str] = {}
+        for k, e in enumerate(graph.edges):
+            name = next(a.name.lower() for a in learned.actions if a.label == e.label)
+            self.next[(e.source, name, tuple(inst.groundings[k]))] = e.target
+
+    def where(self) -> str | None:
+        """The known state the scene shows now (matched against every node)."""
+        snap = Snapshot(self.env.snapshot(), self.env.detect())
+        i = self.matcher.find(snap, self.snapshots)
+        return self.nodes[i] if i is not None else None
+
+    def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
+        """Runs one grounded operator's action steps in the environment."""
+        from nsil.policy import Stopper
+
+        schema = self.schemas[name.lower()]
+        skill = self.library.skills[schema.label]
+        view = View.of(schema, args, self.env.obs_keys)
+        run = OperatorRun(schema.label, args)
+        for step in skill.steps:
+            stop = Stopper(step.stop)
+            n_obs = step.policy.cfg.n_obs if step.policy is not None else 1
+            history: deque[Any] = deque(maxlen=n_obs)
+            x = view(self.env.observation())
+            history.append(x)
+            taken, done = 0, stop(x)
+            while not done:
+                if step.policy is not None:
+                    chunk = step.policy.act(np.stack(history), seed=self.seed + taken)
+                else:
+                    chunk = np.zeros((1, 0))
+                for free in chunk:
+                    action = np.zeros(self.library.action_dim)
+                    for d, v in step.held.items():
+                        action[d] = v
+                    action[step.free] = free
+                    self.env.step(action)
+                    taken += 1
+                    x = view(self.env.observation())
+                    history.append(x)
+                    done = stop(x)
+                    if done:
+                        break
+            run.steps.append(taken)
+        return run
+
+    def solve(self, goal: str, start: str | None = None) -> Episode:
+        """Plans from the state the scene is in (or ``start``) to node ``goal`` and acts,
+        replanning after an operator that missed its effect, up to ``max_plans`` plans."""
+        from nsil.planning import plan as make_plan
+
+        t0 = time.monotonic()
+        ep = Episode(goal)
+        current = start or self.where()
+        while ep.plans < self.max_plans:
+            if current is None:
+                ep.reason = "the scene matches no known state"
+                break
+            if current == goal:
+                ep.success = True
+                break
+            ep.plans += 1
+            problem = self.learned.problem_pddl(self.gi, init_node=current, goal_node=goal)
+            steps = make_plan(self.learned.domain_pddl, problem)
+            for action in steps:
+                assert current is not None  # a miss ends the plan below
+                expected = self.next.get((current, action.name.lower(), tuple(action.args)))
+                op = self.run_operator(action.name, tuple(action.args))
+                op.expected = expected or ""
+                op.reached = self.where()
+                ep.operators.append(op)
+                current = op.reached
+                if not op.success:
+                    break
+            else:
+                ep.success = current == goal
+                if not ep.success:
+                    ep.reason = "the plan ended elsewhere"
+                break
+        else:
+            ep.reason = f"no success within {self.max_plans} plans"
+        ep.seconds = time.monotonic() - t0
+        return ep

@@ -1,0 +1,185 @@
+"""Trained skills: for every operator label, its action steps, each with a diffusion policy
+(over the step's free action dimensions) and a termination classifier.
+
+:func:`train_skills` builds them from a demonstration dataset and the learned domain; a
+:class:`SkillLibrary` is saved as one folder per label and step (``MOVE/step1/policy.pt``,
+``termination.pt``) plus ``skills.json``, each file written atomically, and training
+resumes from what an interrupted run already saved.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from nsil.asp.model import LearnedDomain, Schema
+from nsil.skills.steps import step_data
+
+Progress = Callable[[dict[str, Any]], None]
+
+
+@dataclass
+class TrainedStep:
+    index: int
+    free: list[int]
+    held: dict[int, float]
+    policy: Any  # DiffusionPolicy, or None when the step holds every dimension
+    stop: Any  # Termination
+    seconds: float = 0.0
+
+
+@dataclass
+class TrainedSkill:
+    label: str
+    steps: list[TrainedStep]
+    demos: int = 0
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class SkillLibrary:
+    skills: dict[str, TrainedSkill]
+    action_dim: int = 7
+
+    def save(self, folder: str | os.PathLike[str]) -> Path:
+        out = Path(folder)
+        out.mkdir(parents=True, exist_ok=True)
+        meta: dict[str, Any] = {"action_dim": self.action_dim, "skills": {}}
+        for label, skill in self.skills.items():
+            steps = []
+            for st in skill.steps:
+                d = out / label / f"step{st.index + 1}"
+                if st.policy is not None:
+                    st.policy.save(d)
+                st.stop.save(d)
+                steps.append(
+                    {
+                        "index": st.index,
+                        "free": st.free,
+                        "held": {str(k): v for k, v in st.held.items()},
+                        "policy": st.policy is not None,
+                        "seconds": st.seconds,
+                    }
+                )
+            meta["skills"][label] = {"steps": steps, "demos": skill.demos, "info": skill.info}
+        tmp = out / "skills.json.tmp"
+        tmp.write_text(json.dumps(meta, indent=1))
+        os.replace(tmp, out / "skills.json")
+        return out / "skills.json"
+
+    @staticmethod
+    def load(folder: str | os.PathLike[str], device: str = "auto") -> SkillLibrary:
+        from nsil.policy import DiffusionPolicy, Termination
+
+        root = Path(folder)
+        meta = json.loads((root / "skills.json").read_text())
+        skills = {}
+        for label, s in meta["skills"].items():
+            steps = []
+            for st in s["steps"]:
+                d = root / label / f"step{st['index'] + 1}"
+                policy = DiffusionPolicy.load(d, device) if st["policy"] else None
+                steps.append(
+                    TrainedStep(
+                        st["index"],
+                        list(st["free"]),
+                        {int(k): float(v) for k, v in st["held"].items()},
+                        policy,
+                        Termination.load(d),
+                        st.get("seconds", 0.0),
+                    )
+                )
+            skills[label] = TrainedSkill(label, steps, s.get("demos", 0), s.get("info", {}))
+        return SkillLibrary(skills, int(meta.get("action_dim", 7)))
+
+
+def _relay(progress: Progress | None, label: str, index: int) -> Progress | None:
+    """Training events of one step, tagged with the skill and step."""
+    if progress is None:
+        return None
+    report = progress
+
+    def relay(ev: dict[str, Any]) -> None:
+        report({**ev, "event": "train", "label": label, "step": index + 1})
+
+    return relay
+
+
+def schema_for(learned: LearnedDomain, label: str) -> Schema:
+    for a in learned.actions:
+        if a.label == label:
+            return a
+    raise KeyError(f"the learned domain has no operator for {label!r}")
+
+
+def train_skills(
+    episodes: Sequence[dict[str, Any]],
+    learned: LearnedDomain,
+    *,
+    labels: Sequence[str] | None = None,
+    policy_config: Any = None,
+    termination_config: Any = None,
+    folder: str | os.PathLike[str] | None = None,
+    progress: Progress | None = None,
+) -> SkillLibrary:
+    """Trains every action step of every label (default: all labels in ``episodes``) from
+    successful dataset episodes. With ``folder``, each step is saved as soon as it is
+    trained and steps already saved there are loaded instead of retrained."""
+    from nsil.policy import DiffusionPolicy, PolicyConfig, Termination, TerminationConfig
+
+    pcfg = policy_config or PolicyConfig()
+    tcfg = termination_config or TerminationConfig()
+    good = [ep for ep in episodes if ep.get("success", True)]
+    wanted = list(labels) if labels is not None else sorted({ep["label"] for ep in good})
+    library = SkillLibrary({})
+    for label in wanted:
+        eps = [ep for ep in good if ep["label"] == label]
+        if not eps:
+            raise ValueError(f"no successful demonstrations of {label!r}")
+        schema = schema_for(learned, label)
+        keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
+        seg, data = step_data(schema, eps, keys)
+        steps = []
+        for sd in data:
+            d = Path(folder) / label / f"step{sd.index + 1}" if folder is not None else None
+            t0 = time.monotonic()
+            if progress:
+                progress(
+                    {
+                        "event": "step",
+                        "label": label,
+                        "step": sd.index + 1,
+                        "of": len(data),
+                        "free": sd.free,
+                    }
+                )
+            policy = None
+            if sd.free:
+                obs_dim = sd.episodes[0][0].shape[1]
+                policy = DiffusionPolicy(obs_dim, len(sd.free), pcfg)
+                policy.fit(sd.episodes, folder=d, progress=_relay(progress, label, sd.index))
+            if d is not None and (d / "termination.pt").exists():
+                stop = Termination.load(d)
+            else:
+                stop = Termination(sd.episodes[0][0].shape[1], tcfg).fit(
+                    [o for o, _ in sd.episodes]
+                )
+                if d is not None:
+                    stop.save(d)
+            steps.append(
+                TrainedStep(sd.index, sd.free, sd.held, policy, stop, time.monotonic() - t0)
+            )
+        library.skills[label] = TrainedSkill(
+            label,
+            steps,
+            len(eps),
+            {"consistent": seg.consistent, "patterns": [asdict(s.pattern) for s in seg.steps]},
+        )
+        if folder is not None:
+            library.save(folder)
+    return library

@@ -1,0 +1,68 @@
+"""The whole loop on tiny data: explore nut assembly, learn its domain, train every action
+step for a few iterations, then plan and act one short episode in the simulator."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+import nsil
+from nsil.datasets import Dataset
+from nsil.envs import make
+from nsil.executor import Executor
+from nsil.explore import DetectorMatcher, explore, finish
+from nsil.policy import PolicyConfig, TerminationConfig
+from nsil.skills.library import SkillLibrary, train_skills
+
+
+def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> None:
+    torch.set_num_threads(1)
+    env = make("nut-assembly", seed=0)
+    try:
+        data = Dataset(tmp_path / "nuts.zarr", env=env.name, mode="a")
+        ex = explore(env, DetectorMatcher(), seed=0, dataset=data)
+        graph = finish(ex.graph)
+        learned = nsil.learn_domain(graph, timeout=120)
+        tiny = PolicyConfig(
+            horizon=8,
+            n_obs=2,
+            n_action=4,
+            width=32,
+            layers=1,
+            heads=2,
+            iterations=20,
+            warmup=5,
+            batch=16,
+            checkpoint_every=10,
+        )
+        lib = train_skills(
+            list(Dataset(data.path)),
+            learned,
+            policy_config=tiny,
+            termination_config=TerminationConfig(iterations=20),
+            folder=tmp_path / "skills",
+        )
+        move = lib.skills["MOVE"]
+        assert len(move.steps) >= 4 and move.demos == 4
+        assert any(st.policy is not None for st in move.steps)
+        # Saved step by step and loaded back.
+        again = SkillLibrary.load(tmp_path / "skills")
+        assert [s.free for s in again.skills["MOVE"].steps] == [s.free for s in move.steps]
+        # One short episode from the initial state to the farthest node.
+        env.reset(env.initial_config())
+        runner = Executor(env, learned, again, graph, max_plans=1)
+        assert runner.where() == "s0"
+        goal = graph.nodes[-1]
+        episode = runner.solve(goal)
+        assert episode.plans == 1 and episode.operators
+        op = episode.operators[0]
+        assert op.label == "MOVE" and len(op.steps) == len(move.steps)
+        # Each step stopped by its termination or its step limit.
+        assert all(0 <= n <= st.stop.limit for n, st in zip(op.steps, move.steps, strict=True))
+        assert op.expected in graph.nodes
+        assert episode.success == (op.reached == goal) or not op.success
+        if not episode.success:
+            assert episode.failed_step is not None or episode.reason
+    finally:
+        env.close()
