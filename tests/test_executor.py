@@ -3,6 +3,7 @@ step for a few iterations, then plan and act one short episode in the simulator.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import torch
@@ -64,5 +65,46 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         assert episode.success == (op.reached == goal) or not op.success
         if not episode.success:
             assert episode.failed_step is not None or episode.reason
+        # The same through the command line: train (resuming the saved steps) and run.
+        from nsil.cli import main
+
+        learned.save(tmp_path / "learned")
+        graph.save(tmp_path / "graph.json")
+        train = ["train", str(data.path), "--domain", str(tmp_path / "learned")]
+        train += ["--iterations", "20"]
+        # Resuming with other settings is refused, with the settings named.
+        assert main([*train, "-o", str(tmp_path / "skills")]) == 2
+        tiny_cli = [
+            f"--policy={k}={v}"
+            for k, v in (
+                ("horizon", 8),
+                ("n_obs", 2),
+                ("n_action", 4),
+                ("width", 32),
+                ("layers", 1),
+                ("heads", 2),
+            )
+        ]
+        assert main([*train, "-o", str(tmp_path / "skills2"), *tiny_cli]) == 0
+        status = main(
+            [
+                "run",
+                "nut-assembly",
+                "--domain",
+                str(tmp_path / "learned"),
+                "--graph",
+                str(tmp_path / "graph.json"),
+                "--skills",
+                str(tmp_path / "skills"),
+                "--task",
+                goal,
+                "--episodes",
+                "1",
+                "--json",
+                str(tmp_path / "run.json"),
+            ]
+        )
+        ran = json.loads((tmp_path / "run.json").read_text())
+        assert len(ran) == 1 and status == (0 if ran[0]["success"] else 1)
     finally:
         env.close()

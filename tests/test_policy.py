@@ -83,7 +83,7 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     # Interrupted after its checkpoint at step 200 and resumed, training ends with the same
     # weights as without the interruption.
     def stop(event: dict[str, float]) -> None:
-        if event["step"] == 250:
+        if event["iteration"] == 250:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):

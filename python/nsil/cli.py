@@ -279,9 +279,10 @@ def _parser() -> argparse.ArgumentParser:
     le.add_argument("-q", "--quiet", action="store_true", help="do not print the domain")
     le.set_defaults(func=_cmd_learn)
 
-    from nsil.cli_envs import add_parsers
+    from nsil import cli_envs, cli_skills
 
-    add_parsers(sub)
+    cli_envs.add_parsers(sub)
+    cli_skills.add_parsers(sub)
 
     g = sub.add_parser("graph", help="inspect, minimise and compare state graphs")
     gs = g.add_subparsers(dest="graph_command", metavar="ACTION", required=True)

@@ -196,6 +196,47 @@ class LearnedDomain:
             "stats": self.stats.__dict__,
         }
 
+    @staticmethod
+    def from_json(d: dict[str, Any]) -> LearnedDomain:
+        """The inverse of :meth:`to_json`."""
+
+        def atoms(xs: list[Any]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+            return tuple((str(p), tuple(a)) for p, a in xs)
+
+        actions = [
+            Schema(
+                a["label"],
+                a["name"],
+                int(a["arity"]),
+                atoms(a["pre"]),
+                atoms(a["pre_not"]),
+                atoms(a["add"]),
+                atoms(a["delete"]),
+                tuple((int(i), int(j)) for i, j in a["distinct"]),
+            )
+            for a in d["actions"]
+        ]
+        instances = [
+            Instance(
+                list(i["objects"]),
+                list(i["statics"]),
+                {k: list(v) for k, v in i["valuations"].items()},
+                [tuple(g) for g in i["groundings"]],
+                i["root"],
+            )
+            for i in d["instances"]
+        ]
+        known = set(LearnStats.__dataclass_fields__)
+        stats = LearnStats(**{k: v for k, v in d.get("stats", {}).items() if k in known})
+        preds = [Predicate(p["name"], int(p["arity"]), bool(p["static"])) for p in d["predicates"]]
+        return LearnedDomain(d["name"], preds, actions, instances, stats)
+
+    @staticmethod
+    def load(directory: str | os.PathLike[str]) -> LearnedDomain:
+        """Reads what :meth:`save` wrote (``learned.json``)."""
+        path = Path(directory) / "learned.json"
+        return LearnedDomain.from_json(json.loads(path.read_text(encoding="utf-8")))
+
     def save(self, directory: str | os.PathLike[str]) -> list[Path]:
         """Writes ``domain.pddl``, ``problem-<i>.pddl`` (each graph from its initial node)
         and ``learned.json``, each atomically; returns the paths."""

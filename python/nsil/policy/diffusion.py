@@ -59,6 +59,10 @@ class PolicyConfig:
     """``auto``: a GPU when one is present, else the CPU."""
 
 
+_RESUMABLE = {"iterations", "checkpoint_every", "device"}
+"""Settings a resumed training may change (it then runs to the new iteration count)."""
+
+
 def _device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -144,7 +148,16 @@ class DiffusionPolicy:
         gen = torch.Generator().manual_seed(c.seed)
         ckpt = Path(folder) / "policy.pt" if folder is not None else None
         if ckpt is not None and ckpt.exists():
-            self._load_state(torch.load(ckpt, map_location=self.device, weights_only=False), opt)
+            state = torch.load(ckpt, map_location=self.device, weights_only=False)
+            mine, theirs = asdict(c), dict(state["config"])
+            differ = [k for k in mine if k not in _RESUMABLE and mine[k] != theirs.get(k)]
+            if differ or (state["obs_dim"], state["action_dim"]) != (self.obs_dim, self.action_dim):
+                raise ValueError(
+                    f"{ckpt} was trained with other settings ("
+                    + ", ".join(f"{k}: {theirs.get(k)} there, {mine[k]} here" for k in differ)
+                    + "); train into another folder or with the same settings"
+                )
+            self._load_state(state, opt)
             if self._gen_state is not None:
                 gen.set_state(self._gen_state)
         else:
@@ -178,7 +191,7 @@ class DiffusionPolicy:
             if progress and (self.step % 10 == 0 or self.step == c.iterations):
                 progress(
                     {
-                        "step": self.step,
+                        "iteration": self.step,
                         "of": c.iterations,
                         "loss": self.losses[-1],
                         "seconds": time.monotonic() - t0,

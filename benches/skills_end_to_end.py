@@ -1,0 +1,126 @@
+"""The whole pipeline in the simulator: explore, learn the domain, record demonstrations,
+train every action step, then plan and act on random tasks (the issue's results table).
+
+    python benches/skills_end_to_end.py stack --demos 5 --episodes 30
+    python benches/skills_end_to_end.py hanoi --demos 5 --episodes 30 --iterations 3000
+
+Writes the explored graph, the learned domain, the dataset, the trained skills and
+``results.json`` (per episode: success, operators, which step failed) into ``--out``, plus a
+bar chart of the success rate and the training loss curves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("env", choices=["stack", "hanoi", "nut-assembly", "kitchen"])
+    ap.add_argument("--demos", type=int, default=5, help="demonstrations per label")
+    ap.add_argument("--episodes", type=int, default=30)
+    ap.add_argument("--iterations", type=int, default=3000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="bench-results/e2e")
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+
+    import torch
+
+    torch.set_num_threads(args.threads)
+    import nsil
+    from nsil.datasets import Dataset
+    from nsil.demos import demonstrate
+    from nsil.envs import make
+    from nsil.executor import Executor
+    from nsil.explore import DetectorMatcher, explore, finish
+    from nsil.policy import PolicyConfig
+    from nsil.skills.library import SkillLibrary, train_skills
+
+    out = Path(args.out) / args.env
+    out.mkdir(parents=True, exist_ok=True)
+    env = make(args.env, seed=args.seed)
+    t0 = time.monotonic()
+    graph_path = out / "graph.json"
+    if graph_path.exists():
+        graph = nsil.Graph.load(graph_path)
+    else:
+        graph = finish(explore(env, DetectorMatcher(), seed=args.seed).graph)
+        graph.save(graph_path)
+    explore_s = time.monotonic() - t0
+    t0 = time.monotonic()
+    learned = nsil.learn_domain(graph, timeout=600)
+    learned.save(out / "learned")
+    learn_s = time.monotonic() - t0
+    print(f"graph {graph.num_nodes}/{graph.num_edges} ({explore_s:.0f} s), domain learned "
+          f"in {learn_s:.1f} s", flush=True)
+
+    data = Dataset(out / "demos.zarr", env=env.name, mode="a")
+    rng = np.random.default_rng(args.seed)
+    for label in env.labels:
+        have = sum(1 for ep in data if ep["label"] == label and ep["success"])
+        while have < args.demos:
+            for _ in range(10_000):
+                config = env.random_config()
+                if any(s.label == label for s in env.skills(config)):
+                    break
+            env.reset(config)
+            options = [s for s in env.skills(env.detect()) if s.label == label]
+            demo = demonstrate(env, options[int(rng.integers(len(options)))],
+                               seed=int(rng.integers(2**31)))
+            if demo.success:
+                data.append(demo)
+                have += 1
+    episodes = [ep for ep in Dataset(data.path)]
+
+    def progress(ev: dict[str, Any]) -> None:
+        if ev["event"] == "step":
+            print(f"training {ev['label']} step {ev['step']}/{ev['of']} (outputs "
+                  f"{ev['free']})", flush=True)
+        elif ev["event"] == "train" and ev["iteration"] % 500 == 0:
+            print(f"  {ev['label']} step {ev['step']}: iteration {ev['iteration']}/{ev['of']}, "
+                  f"loss {ev['loss']:.4f}, {ev['seconds']:.0f} s", flush=True)
+
+    t0 = time.monotonic()
+    lib = train_skills(episodes, learned, policy_config=PolicyConfig(
+        iterations=args.iterations, seed=args.seed), folder=out / "skills", progress=progress)
+    train_s = time.monotonic() - t0
+    lib = SkillLibrary.load(out / "skills")
+    per_step = {f"{lab}/step{st.index + 1}": {"seconds": st.seconds, "free": st.free,
+                                             "termination_accuracy": st.stop.accuracy}
+                for lab, sk in lib.skills.items() for st in sk.steps}
+    print(f"trained {len(per_step)} steps in {train_s:.0f} s", flush=True)
+
+    runner = Executor(env, learned, lib, graph, seed=args.seed)
+    results = []
+    erng = np.random.default_rng(args.seed + 1)
+    start = graph.nodes[0]
+    for i in range(args.episodes):
+        goal = graph.nodes[int(erng.integers(1, graph.num_nodes))]
+        env.rng = np.random.default_rng(args.seed * 1000 + i)
+        env.reset(env.initial_config())
+        ep = runner.solve(goal, start=start)
+        results.append({"goal": goal, "success": ep.success, "plans": ep.plans,
+                        "failed": ep.failed_step, "reason": ep.reason,
+                        "operators": [[op.label, list(op.args), op.steps, op.success]
+                                      for op in ep.operators], "seconds": ep.seconds})
+        rate = np.mean([r["success"] for r in results])
+        print(f"episode {i + 1}/{args.episodes}: {'ok' if ep.success else 'FAIL'} "
+              f"({ep.failed_step or ep.reason or ''}) running success {100 * rate:.0f} %",
+              flush=True)
+    summary = {"env": args.env, "explore_seconds": explore_s, "learn_seconds": learn_s,
+               "train_seconds": train_s, "steps": per_step,
+               "success_rate": float(np.mean([r["success"] for r in results])),
+               "episodes": results}
+    (out / "results.json").write_text(json.dumps(summary, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k != "episodes"}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,173 @@
+"""The skill commands of the ``nsil`` CLI: ``nsil train`` learns every action step's policy
+and termination from a dataset, ``nsil run`` plans and acts in a simulated environment.
+torch and robosuite are imported only when they run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_parsers"]
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from nsil.asp.model import LearnedDomain
+    from nsil.datasets import Dataset
+    from nsil.policy import PolicyConfig, TerminationConfig
+    from nsil.skills.library import train_skills
+
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    learned = LearnedDomain.load(args.domain)
+    episodes = list(Dataset(args.dataset))
+    from nsil.cli_envs import _env_options
+
+    cfg = PolicyConfig(
+        **{
+            "iterations": args.iterations,
+            "seed": args.seed,
+            "device": args.device,
+            **_env_options(args.policy),
+        }
+    )
+    columns = [
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    ]
+    with Progress(*columns) as bar:
+        task = bar.add_task("training", total=cfg.iterations, info="")
+
+        def progress(ev: dict[str, Any]) -> None:
+            if ev["event"] == "step":
+                bar.reset(
+                    task,
+                    total=cfg.iterations,
+                    description=f"{ev['label']} step {ev['step']}/{ev['of']}",
+                    info="",
+                )
+            elif ev["event"] == "train":
+                rate = ev["iteration"] / max(1e-9, ev["seconds"])
+                bar.update(
+                    task, completed=ev["iteration"], info=f"loss {ev['loss']:.4f}, {rate:.0f} it/s"
+                )
+
+        lib = train_skills(
+            episodes,
+            learned,
+            labels=args.labels,
+            policy_config=cfg,
+            termination_config=TerminationConfig(seed=args.seed),
+            folder=args.output,
+            progress=progress,
+        )
+    for label, skill in lib.skills.items():
+        for st in skill.steps:
+            what = f"outputs {st.free}" if st.policy is not None else "holds every dimension"
+            print(
+                f"{label} step {st.index + 1}: {what}; termination accuracy "
+                f"{100 * st.stop.accuracy:.0f} %; {st.seconds:.0f} s"
+            )
+    print(f"wrote {args.output}/skills.json")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from nsil import envs
+    from nsil.asp.model import LearnedDomain
+    from nsil.cli_envs import _env_options
+    from nsil.executor import Executor
+    from nsil.explore import matcher
+    from nsil.graph import Graph
+    from nsil.skills.library import SkillLibrary
+
+    env = envs.make(args.env, seed=args.seed, **_env_options(args.set))
+    graph = Graph.load(args.graph)
+    if args.task not in graph:
+        raise ValueError(f"--task must be a node of {args.graph}, not {args.task!r}")
+    runner = Executor(
+        env,
+        LearnedDomain.load(args.domain),
+        SkillLibrary.load(args.skills),
+        graph,
+        matcher=matcher(args.matcher),
+        pictures=Path(args.graph).parent,
+        seed=args.seed,
+    )
+    results: list[dict[str, Any]] = []
+    successes = 0
+    for i in range(args.episodes):
+        env.rng = np.random.default_rng(args.seed * 1000 + i)
+        env.reset(env.initial_config())
+        t0 = time.monotonic()
+        ep = runner.solve(args.task)
+        ops = " ".join(
+            f"{o.label}({','.join(o.args)}){'' if o.success else '!'}" for o in ep.operators
+        )
+        print(
+            f"episode {i + 1}: {'success' if ep.success else 'failure'} in "
+            f"{time.monotonic() - t0:.1f} s, {ep.plans} plan(s): {ops}"
+            + ("" if ep.success else f" [{ep.failed_step or ep.reason}]")
+        )
+        results.append({"success": ep.success, "failed": ep.failed_step, "reason": ep.reason})
+        successes += ep.success
+    rate = successes / max(1, len(results))
+    print(f"success {successes}/{len(results)} ({100 * rate:.0f} %)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1))
+    return 0 if rate > 0 else 1
+
+
+def add_parsers(sub: Any) -> None:
+    from nsil.envs import ENVIRONMENTS
+
+    tr = sub.add_parser("train", help="train every action step's policy from a dataset")
+    tr.add_argument("dataset", help="demonstration dataset (X.zarr)")
+    tr.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    tr.add_argument("-o", "--output", required=True, help="skills folder (resumed if present)")
+    tr.add_argument("--labels", nargs="+", help="only these skills (default: all)")
+    tr.add_argument("--iterations", type=int, default=3000, help="per policy")
+    tr.add_argument("--device", default="auto", help="auto (a GPU if present), cpu, cuda")
+    tr.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument(
+        "--policy",
+        action="append",
+        metavar="KEY=VALUE",
+        help="policy setting, e.g. --policy width=64 --policy layers=2",
+    )
+    tr.set_defaults(func=_cmd_train)
+
+    ru = sub.add_parser(
+        "run",
+        help="plan and act with learned skills in an environment (exit 1 if no episode succeeded)",
+    )
+    ru.add_argument("env", choices=ENVIRONMENTS)
+    ru.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    ru.add_argument("--graph", required=True, help="the explored graph the domain came from")
+    ru.add_argument("--skills", required=True, help="folder written by `nsil train`")
+    ru.add_argument("--task", required=True, metavar="NODE", help="the goal state (a node)")
+    ru.add_argument("--episodes", type=int, default=1)
+    ru.add_argument("--matcher", choices=["detector", "image"], default="detector")
+    ru.add_argument("--set", action="append", metavar="KEY=VALUE")
+    ru.add_argument("--seed", type=int, default=0)
+    ru.add_argument("--json", help="also write the per-episode results here")
+    ru.set_defaults(func=_cmd_run)
