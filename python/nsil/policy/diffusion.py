@@ -36,15 +36,16 @@ Progress = Callable[[dict[str, Any]], None]
 
 @dataclass
 class PolicyConfig:
-    """Sizes and training settings; the defaults train on a 2-core CPU in minutes."""
+    """Sizes and training settings. The defaults train one policy in about 3.5 minutes on
+    one CPU thread here (71 ms per iteration; width 128 with 4 layers took 330 ms)."""
 
     horizon: int = 16
     n_obs: int = 4
     n_action: int = 8
     diffusion_steps: int = 100
     sampling_steps: int = 10
-    width: int = 128
-    layers: int = 4
+    width: int = 64
+    layers: int = 2
     heads: int = 4
     dropout: float = 0.1
     lr: float = 3e-4
