@@ -20,6 +20,23 @@ TABLE = "table"
 TOUCH = 0.012
 """How far (m) a bottom face may be from a top face and still stand on it."""
 TILT = np.deg2rad(20.0)
+COLOURS = [
+    (0.9, 0.2, 0.2),
+    (0.2, 0.7, 0.2),
+    (0.2, 0.3, 0.9),
+    (0.9, 0.8, 0.1),
+    (0.8, 0.3, 0.8),
+    (0.1, 0.8, 0.8),
+    (0.9, 0.5, 0.1),
+]
+"""Distinct colours for numbered boxes (a person tells them apart in the snapshots)."""
+
+
+def tilted(quat: NDArray[Any]) -> bool:
+    """Whether a body's z axis leans more than :data:`TILT` from the world's (quaternion
+    x, y, z, w): a box or a nut that fell over."""
+    x, y = quat[0], quat[1]
+    return bool(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) > TILT)
 
 
 class BlocksEnv(Env):
@@ -79,9 +96,7 @@ class BlocksEnv(Env):
         atoms: list[Atom] = []
         for name in self.movable:
             pos, quat = self.scene.pose(name)
-            # The angle between the box's z axis and the world's (quaternion x, y, z, w).
-            x, y = quat[0], quat[1]
-            if np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) > TILT:
+            if tilted(quat):
                 atoms.append(("tilted", name))
                 continue
             support = self._support(name, pos)

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from nsil.envs.base import Config, Skill
-from nsil.envs.blocks import BlocksEnv
+from nsil.envs.blocks import COLOURS, BlocksEnv
 from nsil.envs.scene import TABLE_OFFSET, Box, SceneSpec
 
 PEG_HALF = (0.045, 0.045, 0.005)
@@ -48,16 +48,7 @@ class HanoiEnv(BlocksEnv):
     def scene_spec(self) -> SceneSpec:
         boxes = []
         halves = np.linspace(0.018, 0.034, self.disks) if self.disks > 1 else [0.025]
-        colours = [
-            (0.9, 0.2, 0.2),
-            (0.2, 0.7, 0.2),
-            (0.2, 0.3, 0.9),
-            (0.9, 0.8, 0.1),
-            (0.8, 0.3, 0.8),
-            (0.1, 0.8, 0.8),
-            (0.9, 0.5, 0.1),
-        ]
-        for name, h, c in zip(self.movable, halves, colours, strict=False):
+        for name, h, c in zip(self.movable, halves, COLOURS, strict=False):
             boxes.append(Box(name, (float(h), float(h), float(h)), (*c, 1.0)))
         for p in self.places:
             boxes.append(

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.envs.base import Atom, Config, Skill
-from nsil.envs.blocks import TABLE, TILT, TOUCH, BlocksEnv
+from nsil.envs.blocks import TABLE, TOUCH, BlocksEnv, tilted
 from nsil.envs.scene import TABLE_OFFSET, Box, Part, SceneSpec
 
 BREAD_HALF = (0.03, 0.02, 0.018)
@@ -224,8 +224,7 @@ class KitchenEnv(BlocksEnv):
         pot, _ = self.scene.pose("pot")
         for name in self.movable:
             pos, quat = self.scene.pose(name)
-            x, y = quat[0], quat[1]
-            if np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) > TILT:
+            if tilted(quat):
                 out[name] = "tilted"
                 continue
             bottom = pos[2] - self.half(name)[2]

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.envs.base import Atom, Config, Skill
-from nsil.envs.blocks import TABLE, TILT, BlocksEnv
+from nsil.envs.blocks import TABLE, BlocksEnv, tilted
 from nsil.envs.scene import TABLE_OFFSET, Box, Part, SceneSpec
 
 INNER = 0.026
@@ -96,8 +96,7 @@ class NutAssemblyEnv(BlocksEnv):
         atoms: list[Atom] = []
         for n in self.movable:
             pos, quat = self.scene.pose(n)
-            x, y = quat[0], quat[1]
-            if np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) > TILT:
+            if tilted(quat):
                 atoms.append(("tilted", n))
                 continue
             peg = self._peg_of(n)

@@ -10,7 +10,7 @@ rebuilding the simulation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -89,8 +89,9 @@ class Part:
 
 @dataclass
 class SceneSpec:
+    """What a scene holds: its boxes (the robot and the table are always there)."""
+
     boxes: list[Box]
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 BUTTON_JOINT = {

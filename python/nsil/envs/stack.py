@@ -7,7 +7,7 @@ from itertools import permutations
 from typing import Any
 
 from nsil.envs.base import Config, Skill
-from nsil.envs.blocks import TABLE, BlocksEnv
+from nsil.envs.blocks import COLOURS, TABLE, BlocksEnv
 from nsil.envs.scene import Box, SceneSpec
 
 
@@ -23,16 +23,9 @@ class StackEnv(BlocksEnv):
         super().__init__(seed, **kw)
 
     def scene_spec(self) -> SceneSpec:
-        colours = [
-            (0.9, 0.2, 0.2),
-            (0.2, 0.7, 0.2),
-            (0.2, 0.3, 0.9),
-            (0.9, 0.8, 0.1),
-            (0.8, 0.3, 0.8),
-        ]
         boxes = [
             Box(n, (0.02, 0.02, 0.02), (*c, 1.0))
-            for n, c in zip(self.movable, colours, strict=False)
+            for n, c in zip(self.movable, COLOURS, strict=False)
         ]
         for b in boxes:
             self.boxes[b.name] = b
