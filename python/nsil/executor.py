@@ -53,10 +53,14 @@ class Episode:
 
     @property
     def failed_step(self) -> str | None:
-        """Which operator went wrong first (for the failure table)."""
+        """The first operator that missed its effect, and where the scene ended up (which
+        action step is to blame needs a look at the steps' lengths: ``op.steps``)."""
         for op in self.operators:
             if not op.success:
-                return f"{op.label} step {len(op.steps)}"
+                return (
+                    f"{op.label}({', '.join(op.args)}) reached "
+                    f"{op.reached or 'no known state'}, not {op.expected}"
+                )
         return None
 
 
