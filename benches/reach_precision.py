@@ -1,0 +1,89 @@
+"""How precisely a trained reach policy (the first action step of MOVE) brings the hand to
+the cube it should grasp, from new stack layouts: a check of the policy alone, without
+termination or the rest of the skill.
+
+    python benches/reach_precision.py --demos 5 20 --iterations 3000 --trials 10
+
+Records the demonstrations, segments them, trains the reach step's diffusion policy, runs it
+for 64 control steps from each new layout and reports the horizontal hand-to-cube distance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import deque
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--demos", type=int, nargs="+", default=[5, 20])
+    ap.add_argument("--iterations", type=int, default=3000)
+    ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args()
+
+    import torch
+
+    torch.set_num_threads(1)
+    import nsil
+    from nsil import reference
+    from nsil.demos import demonstrate
+    from nsil.envs import make
+    from nsil.policy import DiffusionPolicy, PolicyConfig
+    from nsil.skills.oracle import View
+    from nsil.skills.steps import step_data
+
+    schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
+    env = make("stack", seed=args.seed)
+    for n in args.demos:
+        rng = np.random.default_rng(args.seed)
+        eps = []
+        while len(eps) < n:
+            env.reset(env.initial_config())
+            options = env.skills(env.detect())
+            skill = options[int(rng.integers(len(options)))]
+            d = demonstrate(env, skill, seed=int(rng.integers(2**31)), snapshots=False)
+            if d.success:
+                eps.append({"obs": d.obs, "actions": d.actions, "entities": skill.entities})
+        keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
+        _, data = step_data(schema, eps, keys)
+        reach = data[0]
+        t0 = time.monotonic()
+        policy = DiffusionPolicy(
+            reach.episodes[0][0].shape[1],
+            len(reach.free),
+            PolicyConfig(iterations=args.iterations, seed=args.seed),
+        )
+        policy.fit(reach.episodes)
+        seconds = time.monotonic() - t0
+        dist = []
+        for trial in range(args.trials):
+            env.rng = np.random.default_rng(100 + trial)
+            env.reset(env.initial_config())
+            options = env.skills(env.detect())
+            skill = options[trial % len(options)]
+            view = View.of(schema, skill.entities, env.obs_keys)
+            history = deque([view(env.observation())], maxlen=policy.cfg.n_obs)
+            for k in range(64 // policy.cfg.n_action):
+                for free in policy.act(np.stack(history), seed=k):
+                    action = np.zeros(7)
+                    for dim, value in reach.held.items():
+                        action[dim] = value
+                    action[reach.free] = free
+                    env.step(action)
+                    history.append(view(env.observation()))
+            gap = env.observation()["eef_pos"] - env.scene.pose(skill.entities[0])[0]
+            dist.append(float(np.linalg.norm(gap[:2])))
+        print(
+            f"{n} demonstrations (trained in {seconds:.0f} s): hand to cube after 64 steps "
+            f"median {100 * np.median(dist):.1f} cm, max {100 * np.max(dist):.1f} cm, "
+            f"within 2 cm {sum(d < 0.02 for d in dist)}/{args.trials}",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
