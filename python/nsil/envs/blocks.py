@@ -50,6 +50,7 @@ class BlocksEnv(Env):
 
     def __init__(self, seed: int | None = None, **kw: Any) -> None:
         self.boxes: dict[str, Box] = {}
+        self._drop_spot: NDArray[Any] | None = None
         super().__init__(seed, **kw)
 
     # --- geometry -----------------------------------------------------------------------
@@ -57,9 +58,12 @@ class BlocksEnv(Env):
         return np.array(self.boxes[name].half)
 
     def top(self, name: str) -> NDArray[Any]:
-        """The centre of the top face of a box or place (the table: its centre)."""
+        """The centre of the top face of a box or place (the table: the free spot chosen
+        for the move under way, else its centre)."""
         if name == TABLE:
-            return TABLE_OFFSET.copy()
+            if self._drop_spot is None:
+                return TABLE_OFFSET.copy()
+            return np.array([*self._drop_spot, TABLE_OFFSET[2]])
         pos, _ = self.scene.pose(name)
         top: NDArray[Any] = pos + np.array([0.0, 0.0, self.half(name)[2]])
         return top
@@ -167,4 +171,16 @@ class BlocksEnv(Env):
         raise ValueError(f"{name!r} stands on nothing in {config}")
 
     def pick_place_targets(self, skill: Skill) -> tuple[str, str]:
-        return skill.entities[0], skill.entities[2]
+        """The box a MOVE picks and what it goes onto; a move onto the table first picks
+        a free spot there (:meth:`drop_spot`), which :meth:`top` then reports."""
+        obj, _, to = skill.entities
+        self._drop_spot = self.drop_spot(obj) if to == TABLE else None
+        return obj, to
+
+    def drop_spot(self, obj: str) -> NDArray[Any]:
+        """Where on the table ``obj`` goes: a spot clear of the boxes already there."""
+        on = {a[1]: a[2] for a in self.detect().atoms if a[0] == "on"}
+        self._table_spots = [
+            self.scene.pose(b)[0][:2] for b in self.movable if b != obj and on.get(b) == TABLE
+        ]
+        return self.table_spot(self.half(obj))

@@ -73,7 +73,6 @@ class KitchenEnv(BlocksEnv):
         self.exposure = 0.0
         self.cooked = False
         self._was_pressed = False
-        self._table_spot_for_drop = np.zeros(2)
         z = TABLE_OFFSET[2]
         self.fixed_pos = {
             # Close to the robot: reaching far and high stretches the Panda's elbow to its
@@ -171,8 +170,6 @@ class KitchenEnv(BlocksEnv):
             pos, _ = self.scene.pose("pot")
             floor: NDArray[Any] = pos + np.array([0.0, 0.0, -POT_HALF_H + POT_WALL])
             return floor
-        if name == TABLE:
-            return np.array([*self._table_spot_for_drop, TABLE_OFFSET[2]])
         return super().top(name)
 
     def highest(self, carried: str) -> float:
@@ -212,8 +209,10 @@ class KitchenEnv(BlocksEnv):
         for _ in range(2000):
             xy = np.array([self.rng.uniform(*x_range), self.rng.uniform(-y_half, y_half)])
             lo, hi = self._footprint(name, xy)
-            if all(np.any(hi + 0.02 < olo) or np.any(ohi + 0.02 < lo)
-                   for olo, ohi in (self._footprint(o, oxy) for o, oxy in others.items())):
+            if all(
+                np.any(hi + 0.02 < olo) or np.any(ohi + 0.02 < lo)
+                for olo, ohi in (self._footprint(o, oxy) for o, oxy in others.items())
+            ):
                 return xy
         raise RuntimeError(f"no free spot on the table for {name!r}")
 
@@ -336,10 +335,9 @@ class KitchenEnv(BlocksEnv):
         """What a person waiting would watch for: the bread looking done."""
         return lambda: self.cooked
 
-    def pick_place_targets(self, skill: Skill) -> tuple[str, str]:
-        obj, _, to = skill.entities
-        if to == TABLE:
-            others = {m: self.scene.pose(m)[0][:2] for m in self.movable if m != obj}
-            others = {m: xy for m, xy in others.items() if self._places()[m] == TABLE}
-            self._table_spot_for_drop = self.spot_for(obj, others)
-        return obj, to
+    def drop_spot(self, obj: str) -> NDArray[Any]:
+        places = self._places()
+        others = {
+            m: self.scene.pose(m)[0][:2] for m in self.movable if m != obj and places[m] == TABLE
+        }
+        return self.spot_for(obj, others)
