@@ -77,6 +77,17 @@ class Box:
     ``half`` is then the extent that matters for standing on things (the ring without the
     handle)."""
 
+    @property
+    def free(self) -> bool:
+        """Moves freely (a free joint): neither fixed nor a button."""
+        return not (self.fixed or self.button)
+
+    def joints(self) -> Any:
+        """The body's joints in robosuite's terms."""
+        if self.button:
+            return [BUTTON_JOINT]
+        return "default" if self.free else None
+
 
 @dataclass(frozen=True)
 class Part:
@@ -122,7 +133,7 @@ def _composite(box: Box) -> Any:
         geom_frictions=[list(box.friction)] * len(box.parts),
         density=box.density,
         locations_relative_to_center=True,
-        joints=None if box.fixed else "default",
+        joints=box.joints(),
     )
 
 
@@ -133,6 +144,7 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
     def __init__(self, spec: SceneSpec, **kwargs: Any) -> None:
         self.spec = spec
         self.objects: dict[str, BoxObject] = {}
+        self.box = {b.name: b for b in spec.boxes}
         super().__init__(robots="Panda", **kwargs)
 
     def _load_model(self) -> None:
@@ -144,9 +156,6 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
         arena.set_camera(SNAPSHOT_CAMERA, pos=list(_CAMERA_POS), quat=list(_camera_quat()))
         self.objects = {}
         for box in self.spec.boxes:
-            joints: Any = None if box.fixed else "default"
-            if box.button:
-                joints = [BUTTON_JOINT]
             obj = (
                 _composite(box)
                 if box.parts
@@ -156,10 +165,10 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
                     rgba=list(box.rgba),
                     density=box.density,
                     friction=list(box.friction),
-                    joints=joints,
+                    joints=box.joints(),
                 )
             )
-            if box.fixed or box.button:
+            if not box.free:
                 obj.get_obj().set("pos", array_to_string(np.array(box.pos)))
             self.objects[box.name] = obj
         self.model = ManipulationTask(
@@ -187,7 +196,7 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
     def place(self, name: str, pos: NDArray[Any], yaw: float = 0.0) -> None:
         """Moves a box: a movable one through its free joint, a fixed one through the model."""
         obj = self.objects[name]
-        if obj.joints and not any(b.button for b in self.spec.boxes if b.name == name):
+        if self.box[name].free:
             quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])  # w, x, y, z
             self.sim.data.set_joint_qpos(obj.joints[0], np.concatenate([pos, quat]))
             self.sim.data.set_joint_qvel(obj.joints[0], np.zeros(6))
