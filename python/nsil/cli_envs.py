@@ -12,13 +12,14 @@ from typing import Any
 __all__ = ["add_parsers"]
 
 
-def _env_options(pairs: list[str] | None) -> dict[str, Any]:
-    """``--set disks=4 --set peg_jitter=0.1`` -> keyword arguments (JSON values)."""
+def key_values(pairs: list[str] | None, flag: str = "--set") -> dict[str, Any]:
+    """Repeated ``KEY=VALUE`` options (``--set disks=4``, ``--policy width=64``) ->
+    keyword arguments, values read as JSON where they parse."""
     out: dict[str, Any] = {}
     for pair in pairs or []:
         key, sep, value = pair.partition("=")
         if not sep or not key:
-            raise ValueError(f"--set needs KEY=VALUE, not {pair!r}")
+            raise ValueError(f"{flag} needs KEY=VALUE, not {pair!r}")
         try:
             out[key.replace("-", "_")] = json.loads(value)
         except json.JSONDecodeError:
@@ -56,7 +57,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     from nsil.datasets import Dataset
     from nsil.demos import Noise, demonstrate
 
-    options = _env_options(args.set)
+    options = key_values(args.set)
     env = envs.make(args.env, seed=args.seed, **options)
     if args.skill not in env.labels:
         raise ValueError(f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}")
@@ -116,7 +117,7 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     else:
         from nsil import envs
 
-        options = _env_options(args.set)
+        options = key_values(args.set)
         env = envs.make(args.env, seed=args.seed, **options)
         data = (
             Dataset(args.dataset, env=env.name, env_config=options, mode="a")

@@ -33,14 +33,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     learned = LearnedDomain.load(args.domain)
     episodes = list(Dataset(args.dataset))
-    from nsil.cli_envs import _env_options
+    from nsil.cli_envs import key_values
 
     cfg = PolicyConfig(
         **{
             "iterations": args.iterations,
             "seed": args.seed,
             "device": args.device,
-            **_env_options(args.policy),
+            **key_values(args.policy, "--policy"),
         }
     )
     columns = [
@@ -93,13 +93,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from nsil import envs
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_envs import _env_options
+    from nsil.cli_envs import key_values
     from nsil.executor import Executor
     from nsil.explore import matcher
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
 
-    env = envs.make(args.env, seed=args.seed, **_env_options(args.set))
+    env = envs.make(args.env, seed=args.seed, **key_values(args.set))
     graph = Graph.load(args.graph)
     if args.task not in graph:
         raise ValueError(f"--task must be a node of {args.graph}, not {args.task!r}")
