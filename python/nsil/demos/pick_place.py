@@ -60,6 +60,17 @@ def reach(
         yield command(o, g, grip, speed), phase
 
 
+def over(
+    env: Any, xy: Goal, safe: float, grip: float, tol: float, phase: str, limit: int = 80
+) -> Steps:
+    """Up to the safe height where the hand is, then across at that height until it is
+    over ``xy()``: transit only high up, so neither the hand nor what it carries sweeps
+    through a stack (a diagonal approach knocked Hanoi stacks over)."""
+    start = env.observation()["eef_pos"].copy()
+    yield from reach(env, lambda: np.array([start[0], start[1], safe]), grip, 0.02, 40, phase)
+    yield from reach(env, lambda: np.array([*xy()[:2], safe]), grip, tol, limit, phase)
+
+
 def descend(env: Any, goal: Goal, grip: float, tol: float, phase: str) -> Steps:
     """Down onto ``goal()``: fast to 3 cm above it, then slowly (a fast arrival overshoots
     sideways by a centimetre or two, enough to drop a cube beside its target)."""
@@ -93,17 +104,10 @@ class PickPlace:
             pos: NDArray[Any] = env.scene.pose(self.obj)[0]
             return pos
 
-        # Transit at a safe height only: rise first, cross, then descend straight down, so
-        # neither the hand nor the carried box sweeps through a stack.
+        # Over the object at a safe height, then straight down onto it.
         safe = max(self._safe_height(), obs["eef_pos"][2])
-        start = obs["eef_pos"].copy()
-        yield from reach(
-            env, lambda: np.array([start[0], start[1], safe]), OPEN, 0.02, 40, "reach-pick"
-        )
         grip_at = env.grasp_offset(self.obj)
-        yield from reach(
-            env, lambda: np.array([*(obj_pos() + grip_at)[:2], safe]), OPEN, 0.012, 80, "reach-pick"
-        )
+        yield from over(env, lambda: obj_pos() + grip_at, safe, OPEN, 0.012, "reach-pick")
         grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
         yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
         yield from hold(env, lambda: grasp, CLOSE, 12, "pick")

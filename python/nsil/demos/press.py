@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from nsil.demos.pick_place import CLOSE, Steps, hold, reach
+from nsil.demos.pick_place import CLOSE, Steps, hold, over, reach
 
 
 class PressButton:
@@ -17,13 +17,7 @@ class PressButton:
         env = self.env
         top = env.button_top(self.button)
         safe = max(float(obs["eef_pos"][2]), env.highest("") + 0.06)
-        start = obs["eef_pos"].copy()
-        yield from reach(
-            env, lambda: np.array([start[0], start[1], safe]), CLOSE, 0.02, 40, "reach-press"
-        )
-        yield from reach(
-            env, lambda: np.array([top[0], top[1], safe]), CLOSE, 0.008, 90, "reach-press"
-        )
+        yield from over(env, lambda: top, safe, CLOSE, 0.008, "reach-press", limit=90)
         yield from reach(
             env, lambda: top + np.array([0.0, 0.0, 0.01]), CLOSE, 0.006, 60, "reach-press"
         )
