@@ -25,9 +25,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil._atomic import write_bytes
 from nsil.datasets import Dataset
 from nsil.demos import Noise, demonstrate
-from nsil.envs.base import Env
+from nsil.envs.base import Config, Env
 from nsil.explore.matchers import Matcher, Snapshot
 from nsil.graph import Graph
 
@@ -136,8 +137,6 @@ def graph_from_dataset(
 ) -> Exploration:
     """The graph of recorded demonstrations: start and end snapshots matched into states,
     one edge per episode (the first episode's start is the initial node)."""
-    from nsil.envs.base import Config
-
     g = Graph(attrs={"env": dataset.env, "matcher": type(matcher).__name__})
     snaps: list[Snapshot] = []
     out = Exploration(g, snaps)
@@ -164,9 +163,7 @@ def save_snapshots(ex: Exploration, folder: str | os.PathLike[str], relative_to:
     for i, snap in enumerate(ex.snapshots):
         node = f"s{i}"
         path = out / f"{node}.png"
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_bytes(snap.png)
-        os.replace(tmp, path)
+        write_bytes(path, snap.png)
         attrs = ex.graph.node_attrs(node)  # set_node_attrs replaces: keep init, detected
         ex.graph.set_node_attrs(node, **attrs, snapshot=os.path.relpath(path, relative_to))
 

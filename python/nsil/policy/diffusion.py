@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
+from nsil._atomic import write_text, write_with
 from nsil.policy.denoiser import TransformerDenoiser
 from nsil.policy.normalizer import MinMax
 from nsil.policy.schedule import Schedule
@@ -89,14 +90,6 @@ def windows(
             obs_w.append(obs[idx])
             act_w.append(act[aid])
     return np.stack(obs_w).astype(np.float32), np.stack(act_w).astype(np.float32)
-
-
-def _save_atomic(obj: Any, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    with open(tmp, "rb") as f:
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 class DiffusionPolicy:
@@ -254,10 +247,8 @@ class DiffusionPolicy:
             "generator": self._gen_state,
             "torch_rng": torch.get_rng_state(),  # dropout's randomness, for exact resumes
         }
-        _save_atomic(state, out / "policy.pt")
-        tmp = out / "config.json.tmp"
-        tmp.write_text(json.dumps(asdict(self.cfg), indent=1))
-        os.replace(tmp, out / "config.json")
+        write_with(out / "policy.pt", lambda f: torch.save(state, f))
+        write_text(out / "config.json", json.dumps(asdict(self.cfg), indent=1))
         return out / "policy.pt"
 
     def _load_state(self, state: dict[str, Any], optimizer: Any = None) -> None:

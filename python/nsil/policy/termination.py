@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
+from nsil._atomic import write_with
 from nsil.policy.normalizer import MinMax
 
 
@@ -90,19 +91,15 @@ class Termination:
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
         path = out / "termination.pt"
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save(
-            {
-                "config": asdict(self.cfg),
-                "obs_dim": self.obs_dim,
-                "net": self.net.state_dict(),
-                "norm": self.norm.to_dict(),
-                "limit": self.limit,
-                "accuracy": self.accuracy,
-            },
-            tmp,
-        )
-        os.replace(tmp, path)
+        state = {
+            "config": asdict(self.cfg),
+            "obs_dim": self.obs_dim,
+            "net": self.net.state_dict(),
+            "norm": self.norm.to_dict(),
+            "limit": self.limit,
+            "accuracy": self.accuracy,
+        }
+        write_with(path, lambda f: torch.save(state, f))
         return path
 
     @staticmethod

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from nsil._atomic import write_text
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.skills.steps import step_data
 
@@ -67,9 +68,7 @@ class SkillLibrary:
                     }
                 )
             meta["skills"][label] = {"steps": steps, "demos": skill.demos, "info": skill.info}
-        tmp = out / "skills.json.tmp"
-        tmp.write_text(json.dumps(meta, indent=1))
-        os.replace(tmp, out / "skills.json")
+        write_text(out / "skills.json", json.dumps(meta, indent=1))
         return out / "skills.json"
 
     @staticmethod

@@ -107,8 +107,10 @@ def _runs(patterns: list[Pattern], min_steps: int) -> list[tuple[Pattern, int, i
                 # a flicker of moving/still is not), else into the one before.
                 nxt = runs[i + 1][0] if i + 1 < len(runs) else None
                 prev = runs[i - 1][0] if i > 0 else None
-                forward = nxt is not None and nxt.levels == p.levels and (
-                    prev is None or prev.levels != p.levels
+                forward = (
+                    nxt is not None
+                    and nxt.levels == p.levels
+                    and (prev is None or prev.levels != p.levels)
                 )
                 if i == 0 or forward:
                     q, _, b2 = runs[i + 1]

@@ -33,9 +33,7 @@ class StepData:
 
 def filtered(view: View, obs: Mapping[str, NDArray[Any]], steps: int) -> NDArray[Any]:
     """The oracle's observation at each of the first ``steps`` time steps."""
-    return np.stack(
-        [view({k: np.asarray(v)[t] for k, v in obs.items()}) for t in range(steps)]
-    )
+    return np.stack([view({k: np.asarray(v)[t] for k, v in obs.items()}) for t in range(steps)])
 
 
 def step_data(
@@ -51,8 +49,9 @@ def step_data(
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
     seg = segment(actions, **segment_options)
     views = [View.of(schema, list(ep["entities"]), obs_keys) for ep in episodes]
-    obs = [filtered(v, ep["obs"], len(a)) for v, ep, a in zip(views, episodes, actions,
-                                                               strict=True)]
+    obs = [
+        filtered(v, ep["obs"], len(a)) for v, ep, a in zip(views, episodes, actions, strict=True)
+    ]
     out = []
     for k, step in enumerate(seg.steps):
         eps = []
