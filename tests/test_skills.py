@@ -9,7 +9,7 @@ import nsil
 from nsil import reference
 from nsil.demos import demonstrate
 from nsil.envs import make
-from nsil.skills import SegmentationError, View, gamma, segment
+from nsil.skills import SegmentationError, View, focus, gamma, segment
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +47,33 @@ def test_moves_split_into_reach_grasp_carry_release_from_the_actions(stack_demos
     assert not set(seg.steps[1].free) & {0, 1, 2}
 
 
+def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> None:  # type: ignore[no-untyped-def]
+    from nsil.skills.steps import step_data
+
+    learned = nsil.learn_domain(reference.anonymous_graph(reference.stack(3)))
+    move = learned.actions[0]
+    episodes = [
+        {"obs": d.obs, "actions": d.actions, "entities": d.skill.entities} for d in stack_demos
+    ]
+    keys = [(k, int(np.shape(v)[-1])) for k, v in stack_demos[0].obs.items()]
+    _, steps = step_data(move, episodes, keys)
+    moved = gamma(move, stack_demos[0].skill.entities).index(stack_demos[0].skill.entities[0])
+    # The reach goes to the cube it picks, and sees nothing else; the grasp goes nowhere
+    # and keeps every object gamma kept.
+    assert steps[0].focus == [moved]
+    assert steps[0].episodes[0][0].shape[1] == 9 + 2
+    assert steps[1].focus == [0, 1, 2]
+    # Synthetic: object 1 ends 5 cm apart across demonstrations, object 0 at one offset.
+    runs = []
+    for end in (0.0, 0.05, -0.05):
+        run = np.zeros((10, 2 * 9 + 2))
+        run[:, 0] = np.linspace(0.3, 0.0, 10)
+        run[:, 9] = np.linspace(0.3, end, 10)
+        runs.append(run)
+    assert focus(runs, 2) == [0]
+    assert focus([np.zeros((5, 20))] * 2, 2) == [0, 1]  # no travel: keep both
+
+
 def test_segmenting_nothing_is_an_error() -> None:
     with pytest.raises(SegmentationError):
         segment([])
@@ -74,8 +101,11 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     obs["eef_pos"], obs["eef_quat"] = np.array([0.0, 0.0, 1.0]), down
     obs["gripper_qpos"] = np.array([0.04, -0.04])
     x = view(obs)
-    assert x.shape == (view.width,) == (7 * 3 + 2,)
-    # 10 cm along x, 20 cm along y and 20 cm below the hand: in the hand's frame y and z flip.
-    assert np.allclose(x[:3], [0.1, -0.2, 0.2], atol=1e-6)
+    assert x.shape == (view.width,) == (9 * 3 + 2,)
+    # 10 cm along x, 20 cm along y and 20 cm below the hand, along the world's axes.
+    assert np.allclose(x[:3], [0.1, 0.2, -0.2], atol=1e-6)
+    # The disk sits upright, the hand points down: in the hand's frame the disk's x axis is
+    # the hand's x axis, its y axis the hand's -y (no sign to flip, unlike a quaternion).
+    assert np.allclose(x[3:9], [1, 0, 0, 0, -1, 0], atol=1e-6)
     with pytest.raises(ValueError, match="takes 3 objects"):
         gamma(move, ("disk1",))

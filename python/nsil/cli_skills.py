@@ -81,7 +81,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         for st in skill.steps:
             what = f"outputs {st.free}" if st.policy is not None else "holds every dimension"
             print(
-                f"{label} step {st.index + 1}: {what}; termination accuracy "
+                f"{label} step {st.index + 1}: {what}; observes objects {st.focus} of gamma's; "
+                f"termination accuracy "
                 f"{100 * st.stop.accuracy:.0f} %; {st.seconds:.0f} s"
             )
     print(f"wrote {args.output}/skills.json")

@@ -120,9 +120,9 @@ class Executor:
 
         schema = self.schemas[name.lower()]
         skill = self.library.skills[schema.label]
-        view = View.of(schema, args, self.env.obs_keys)
         run = OperatorRun(schema.label, args)
         for step in skill.steps:
+            view = View.of(schema, args, self.env.obs_keys, focus=step.focus)
             stop = Stopper(step.stop)
             n_obs = step.policy.cfg.n_obs if step.policy is not None else 1
             history: deque[Any] = deque(maxlen=n_obs)

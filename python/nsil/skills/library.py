@@ -29,6 +29,8 @@ class TrainedStep:
     index: int
     free: list[int]
     held: dict[int, float]
+    focus: list[int]
+    """Positions in gamma's order of the objects this step observes."""
     policy: Any  # DiffusionPolicy, or None when the step holds every dimension
     stop: Any  # Termination
     seconds: float = 0.0
@@ -63,6 +65,7 @@ class SkillLibrary:
                         "index": st.index,
                         "free": st.free,
                         "held": {str(k): v for k, v in st.held.items()},
+                        "focus": st.focus,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
                     }
@@ -88,6 +91,7 @@ class SkillLibrary:
                         st["index"],
                         list(st["free"]),
                         {int(k): float(v) for k, v in st["held"].items()},
+                        list(st["focus"]),
                         policy,
                         Termination.load(d),
                         st.get("seconds", 0.0),
@@ -171,7 +175,9 @@ def train_skills(
                 if d is not None:
                     stop.save(d)
             steps.append(
-                TrainedStep(sd.index, sd.free, sd.held, policy, stop, time.monotonic() - t0)
+                TrainedStep(
+                    sd.index, sd.free, sd.held, sd.focus, policy, stop, time.monotonic() - t0
+                )
             )
         library.skills[label] = TrainedSkill(
             label,

@@ -2,8 +2,14 @@
 
 gamma keeps the objects bound to the operator's parameters whose symbolic state it changes
 (the parameters its learned schema adds or deletes atoms of); alpha expresses their poses
-relative to the end effector: the position in the hand's frame and the orientation relative
-to the hand's, so a policy learned on one peg or cube transfers to another. Observations
+relative to the end effector: the offset from the hand (along the world axes, the axes the
+OSC delta actions move along, so a hand that tilts a few degrees on the way does not turn
+the offset it must close) and the orientation relative to the hand's, so a policy learned
+on one peg or cube transfers to another. The relative
+orientation is given as the first two columns of its rotation matrix, not as a quaternion:
+a quaternion's sign is arbitrary, and with the hand pointing down the relative one sits at
+w = 0, where any sign rule flips it between +1 and -1 from one step to the next (a jump a
+policy learned from five demonstrations reads as meaning). Observations
 that belong to a kept object (keys ``<object>_...`` besides its pose, e.g. the kitchen's
 ``bread_doneness``) are kept too, and the hand's own gripper state. Everything is derived
 from the learned schema and the observation layout: no per-environment code.
@@ -65,6 +71,20 @@ def _rotate(q: NDArray[Any], v: NDArray[Any]) -> NDArray[Any]:
     return out
 
 
+def _two_columns(q: NDArray[Any]) -> NDArray[Any]:
+    """The first two columns of the rotation matrix of ``q`` (x, y, z, w): a continuous,
+    unique encoding of an orientation (the third column is their cross product)."""
+    q = q / np.linalg.norm(q)
+    out: NDArray[Any] = np.concatenate(
+        [_rotate(q, np.array([1.0, 0.0, 0.0])), _rotate(q, np.array([0.0, 1.0, 0.0]))]
+    )
+    return out
+
+
+POSE = 9
+"""Numbers per kept object: offset from the hand (3) and orientation in its frame (6)."""
+
+
 @dataclass(frozen=True)
 class View:
     """alpha for one grounded operator: which objects, and the vector layout."""
@@ -74,8 +94,17 @@ class View:
     """Other observation keys kept (an object's own state, e.g. ``bread_doneness``)."""
 
     @staticmethod
-    def of(schema: Schema, binding: Sequence[str], obs_keys: Sequence[tuple[str, int]]) -> View:
+    def of(
+        schema: Schema,
+        binding: Sequence[str],
+        obs_keys: Sequence[tuple[str, int]],
+        focus: Sequence[int] | None = None,
+    ) -> View:
+        """gamma's objects for ``binding`` (only those at positions ``focus`` of gamma's
+        order, when given: an action step's own objects, see :mod:`nsil.skills.focus`)."""
         objects = gamma(schema, binding)
+        if focus is not None:
+            objects = tuple(objects[i] for i in focus)
         poses = {f"{o}_pos" for o in objects} | {f"{o}_quat" for o in objects}
         extras = tuple(
             k for k, _ in obs_keys if k not in poses and any(k.startswith(f"{o}_") for o in objects)
@@ -84,21 +113,20 @@ class View:
 
     @property
     def width(self) -> int:
-        return 7 * len(self.objects) + len(self.extras) + 2
+        return POSE * len(self.objects) + len(self.extras) + 2
 
     def __call__(self, obs: Mapping[str, NDArray[Any]]) -> NDArray[Any]:
-        """The filtered, hand-relative observation: per object its position (3) and
-        quaternion (4) in the hand's frame; the kept extras; the two finger joints."""
+        """The filtered, hand-relative observation: per object its offset from the hand (3,
+        world axes) and its orientation in the hand's frame (6: two rotation-matrix
+        columns); the kept extras; the two finger joints."""
         eef_p = np.asarray(obs["eef_pos"], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
         inv = _conj(eef_q / np.linalg.norm(eef_q))
         parts: list[NDArray[Any]] = []
         for o in self.objects:
-            rel_p = _rotate(inv, np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p)
+            rel_p = np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p
             rel_q = _mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
-            if rel_q[3] < 0:  # one of the two equal quaternions, for a continuous input
-                rel_q = -rel_q
-            parts += [rel_p, rel_q]
+            parts += [rel_p, _two_columns(rel_q)]
         parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]
         parts.append(np.asarray(obs["gripper_qpos"], dtype=float))
         out: NDArray[Any] = np.concatenate(parts).astype(np.float32)

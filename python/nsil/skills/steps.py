@@ -3,7 +3,9 @@
 Each demonstration of a label is filtered by the oracle for its own grounding (the entities
 it manipulated, bound to the learned schema's parameters) and cut at the action steps found
 by :func:`nsil.skills.segment`; every step then gets ``(observations, free actions)``
-episodes for its policy and the observation stretches for its termination classifier.
+episodes for its policy and the observation stretches for its termination classifier, both
+seen through the step's own view (gamma's objects narrowed to the step's focus, see
+:mod:`nsil.skills.focus`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
+from nsil.skills.focus import focus
 from nsil.skills.oracle import View
 from nsil.skills.segment import Segmentation, segment
 
@@ -27,6 +30,8 @@ class StepData:
     index: int
     free: list[int]
     held: dict[int, float]
+    focus: list[int]
+    """Positions in gamma's order of the objects the step's view keeps."""
     episodes: list[tuple[NDArray[Any], NDArray[Any]]]
     """(filtered observations (T, Do), free actions (T, Df)) per demonstration."""
 
@@ -48,15 +53,21 @@ def step_data(
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
     seg = segment(actions, **segment_options)
-    views = [View.of(schema, list(ep["entities"]), obs_keys) for ep in episodes]
+    bindings = [list(ep["entities"]) for ep in episodes]
+    views = [View.of(schema, b, obs_keys) for b in bindings]
     obs = [
         filtered(v, ep["obs"], len(a)) for v, ep, a in zip(views, episodes, actions, strict=True)
     ]
     out = []
     for k, step in enumerate(seg.steps):
+        cuts = [bounds[k] for bounds in seg.bounds]
+        chosen = focus(
+            [o[lo:hi] for o, (lo, hi) in zip(obs, cuts, strict=True)], len(views[0].objects)
+        )
         eps = []
-        for o, a, bounds in zip(obs, actions, seg.bounds, strict=True):
-            lo, hi = bounds[k]
-            eps.append((o[lo:hi], a[lo:hi][:, step.free]))
-        out.append(StepData(k, step.free, step.held, eps))
+        for b, ep, a, (lo, hi) in zip(bindings, episodes, actions, cuts, strict=True):
+            view = View.of(schema, b, obs_keys, focus=chosen)
+            o = filtered(view, {key: np.asarray(v)[lo:hi] for key, v in ep["obs"].items()}, hi - lo)
+            eps.append((o, a[lo:hi][:, step.free]))
+        out.append(StepData(k, step.free, step.held, chosen, eps))
     return seg, out

@@ -1,0 +1,45 @@
+"""Which of the oracle's objects one action step attends to, found from its demonstrations.
+
+gamma keeps every object whose symbolic state an operator changes, but a single action step
+is about fewer: MOVE's reach is about the object to pick, its carry about where it goes. An
+object no step-level demonstration needs is noise to a policy learned from five of them: its
+pose differs from one demonstration to the next while the actions do not depend on it, so
+the policy learns to tell demonstrations apart by it instead of what to do. A step's focus
+is the objects it moves the hand relative to (the offset changes by more than ``travel``)
+and brings to the same offset in every demonstration (spread below ``spread``): the targets
+it goes to. A step with no such object (a grasp, a wait) keeps all of gamma's objects.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nsil.skills.oracle import POSE
+
+
+def focus(
+    steps: Sequence[NDArray[Any]],
+    objects: int,
+    travel: float = 0.02,
+    spread: float = 0.02,
+) -> list[int]:
+    """Positions (in gamma's order) of the objects the step goes to. ``steps``: the
+    oracle's observations ``(T_i, width)`` of each demonstrated execution of the step,
+    whose first ``POSE * objects`` columns are the objects' poses (offset first)."""
+    if not steps:
+        raise ValueError("focus needs at least one demonstrated step")
+    first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
+    last = np.stack([np.asarray(s[-1], dtype=float) for s in steps])
+    chosen = []
+    for j in range(objects):
+        cols = slice(POSE * j, POSE * j + 3)
+        moved = float(np.linalg.norm(last[:, cols] - first[:, cols], axis=1).mean())
+        apart = float(last[:, cols].std(axis=0).max())
+        if moved > travel and apart < spread:
+            chosen.append(j)
+    return chosen or list(range(objects))
+
