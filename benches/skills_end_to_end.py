@@ -29,6 +29,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="bench-results/e2e")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--rotations", type=int, default=16, help="turned copies per demonstration")
+    ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE",
+                    help="a PolicyConfig setting (repeatable)")
     args = ap.parse_args()
 
     import torch
@@ -88,11 +91,16 @@ def main() -> None:
                   f"loss {ev['loss']:.4f}, {ev['seconds']:.0f} s", flush=True)
 
     t0 = time.monotonic()
-    lib = train_skills(episodes, learned, policy_config=PolicyConfig(
-        iterations=args.iterations, seed=args.seed), folder=out / "skills", progress=progress)
+    from nsil.cli_envs import key_values
+
+    settings = key_values(args.policy, "--policy")
+    pcfg = PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings})
+    lib = train_skills(episodes, learned, policy_config=pcfg, folder=out / "skills",
+                       progress=progress, rotations=args.rotations)
     train_s = time.monotonic() - t0
     lib = SkillLibrary.load(out / "skills")
     per_step = {f"{lab}/step{st.index + 1}": {"seconds": st.seconds, "free": st.free,
+                                             "focus": st.focus, "goal_dims": st.stop.dims,
                                              "termination_accuracy": st.stop.accuracy}
                 for lab, sk in lib.skills.items() for st in sk.steps}
     print(f"trained {len(per_step)} steps in {train_s:.0f} s", flush=True)

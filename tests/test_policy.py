@@ -94,3 +94,12 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     for p, q in zip(resumed.ema.parameters(), policy.ema.parameters(), strict=True):
         assert torch.allclose(p, q, atol=1e-5)
     assert not list((tmp_path / "b").glob("*.tmp"))
+
+    # Saved for acting only: a smaller file that acts the same and refuses to resume.
+    policy.save(tmp_path / "ship", for_acting=True)
+    full = (tmp_path / "a" / "policy.pt").stat().st_size
+    assert (tmp_path / "ship" / "policy.pt").stat().st_size < 0.6 * full
+    shipped = DiffusionPolicy.load(tmp_path / "ship")
+    assert np.allclose(shipped.act(obs[:2]), chunk, atol=1e-5)
+    with pytest.raises(ValueError, match="acting weights only"):
+        DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "ship")

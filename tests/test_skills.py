@@ -109,3 +109,28 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     assert np.allclose(x[3:9], [1, 0, 0, 0, -1, 0], atol=1e-6)
     with pytest.raises(ValueError, match="takes 3 objects"):
         gamma(move, ("disk1",))
+
+
+def test_turned_demonstrations_keep_their_geometry() -> None:
+    from nsil.skills.augment import rotated
+
+    rng = np.random.default_rng(0)
+    obs = rng.normal(0, 0.1, (6, 9 + 2)).astype(np.float32)
+    act = rng.uniform(-0.5, 0.5, (6, 3)).astype(np.float32)
+    out = rotated([(obs, act)], objects=1, free=[0, 1, 2], copies=3)
+    assert len(out) == 4 and out[0][0] is obs
+    for o, a in out[1:]:
+        # Horizontal offsets and actions turn together: lengths and the angle between
+        # them stay, heights and orientations do not change.
+        assert np.allclose(
+            np.linalg.norm(o[:, :2], axis=1), np.linalg.norm(obs[:, :2], axis=1), atol=1e-5
+        )
+        assert np.allclose(
+            np.linalg.norm(a[:, :2], axis=1), np.linalg.norm(act[:, :2], axis=1), atol=1e-5
+        )
+        dot = lambda u, v: np.sum(u[:, :2] * v[:, :2], axis=1)  # noqa: E731
+        assert np.allclose(dot(o, a), dot(obs, act), atol=1e-5)
+        assert np.allclose(o[:, 2:], obs[:, 2:]) and np.allclose(a[:, 2], act[:, 2])
+        assert not np.allclose(o[:, :2], obs[:, :2])
+    # A step that only moves up and down is not turned.
+    assert len(rotated([(obs, act[:, 2:])], objects=1, free=[2], copies=3)) == 1

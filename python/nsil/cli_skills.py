@@ -76,6 +76,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             termination_config=TerminationConfig(seed=args.seed),
             folder=args.output,
             progress=progress,
+            rotations=args.rotations,
         )
     for label, skill in lib.skills.items():
         for st in skill.steps:
@@ -149,6 +150,9 @@ def add_parsers(sub: Any) -> None:
     tr.add_argument("--device", default="auto", help="auto (a GPU if present), cpu, cuda")
     tr.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
     tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument(
+        "--rotations", type=int, default=16, help="turned copies per demonstration (0: none)"
+    )
     tr.add_argument(
         "--policy",
         action="append",

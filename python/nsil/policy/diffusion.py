@@ -55,6 +55,12 @@ class PolicyConfig:
     iterations: int = 3000
     batch: int = 64
     ema_decay: float = 0.995
+    obs_floor: float = 0.0
+    """Smallest span of an observation dimension in the normaliser, as a fraction of the
+    widest one's (see :meth:`MinMax.fit`)."""
+    obs_noise: float = 0.0
+    """Standard deviation of Gaussian noise added to the normalised observations while
+    training: smooths the policy between the few demonstrated trajectories."""
     seed: int = 0
     checkpoint_every: int = 500
     device: str = "auto"
@@ -151,11 +157,16 @@ class DiffusionPolicy:
                     + ", ".join(f"{k}: {theirs.get(k)} there, {mine[k]} here" for k in differ)
                     + "); train into another folder or with the same settings"
                 )
+            if "model" not in state:
+                raise ValueError(
+                    f"{ckpt} holds acting weights only (saved for_acting); it cannot resume "
+                    "training: train into another folder"
+                )
             self._load_state(state, opt)
             if self._gen_state is not None:
                 gen.set_state(self._gen_state)
         else:
-            self.obs_norm, self.act_norm = MinMax.fit(obs_w), MinMax.fit(act_w)
+            self.obs_norm, self.act_norm = MinMax.fit(obs_w, c.obs_floor), MinMax.fit(act_w)
         assert self.obs_norm is not None and self.act_norm is not None
         obs_t = torch.from_numpy(self.obs_norm.normalise(obs_w)).to(self.device)
         act_t = torch.from_numpy(self.act_norm.normalise(act_w)).to(self.device)
@@ -165,6 +176,8 @@ class DiffusionPolicy:
         while self.step < c.iterations:
             idx = torch.randint(0, len(obs_t), (c.batch,), generator=gen).to(self.device)
             x0, cond = act_t[idx], obs_t[idx]
+            if c.obs_noise > 0:
+                cond = cond + c.obs_noise * torch.randn(cond.shape, generator=gen).to(self.device)
             noise = torch.randn(x0.shape, generator=gen).to(self.device)
             t = torch.randint(0, c.diffusion_steps, (c.batch,), generator=gen).to(self.device)
             a = abar[t][:, None, None]
@@ -228,31 +241,38 @@ class DiffusionPolicy:
         return self.predict(history, seed)[: self.cfg.n_action]
 
     # --- checkpoints ----------------------------------------------------------------------
-    def save(self, folder: str | os.PathLike[str], optimizer: Any = None) -> Path:
-        """Writes ``policy.pt`` (and ``config.json``) into ``folder``, atomically."""
+    def save(
+        self, folder: str | os.PathLike[str], optimizer: Any = None, *, for_acting: bool = False
+    ) -> Path:
+        """Writes ``policy.pt`` (and ``config.json``) into ``folder``, atomically.
+        ``for_acting``: only what acting needs (the EMA weights and normalisers, about a
+        third of the size), for shipping; such a checkpoint cannot resume training."""
         assert self.obs_norm is not None and self.act_norm is not None
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
-        state = {
+        state: dict[str, Any] = {
             "config": asdict(self.cfg),
             "obs_dim": self.obs_dim,
             "action_dim": self.action_dim,
-            "model": self.model.state_dict(),
             "ema": self.ema.state_dict(),
-            "optimizer": optimizer.state_dict() if optimizer is not None else None,
             "step": self.step,
             "losses": self.losses,
             "obs_norm": self.obs_norm.to_dict(),
             "act_norm": self.act_norm.to_dict(),
-            "generator": self._gen_state,
-            "torch_rng": torch.get_rng_state(),  # dropout's randomness, for exact resumes
         }
+        if not for_acting:
+            state |= {
+                "model": self.model.state_dict(),
+                "optimizer": optimizer.state_dict() if optimizer is not None else None,
+                "generator": self._gen_state,
+                "torch_rng": torch.get_rng_state(),  # dropout's randomness, exact resumes
+            }
         write_with(out / "policy.pt", lambda f: torch.save(state, f))
         write_text(out / "config.json", json.dumps(asdict(self.cfg), indent=1))
         return out / "policy.pt"
 
     def _load_state(self, state: dict[str, Any], optimizer: Any = None) -> None:
-        self.model.load_state_dict(state["model"])
+        self.model.load_state_dict(state.get("model", state["ema"]))
         self.ema.load_state_dict(state["ema"])
         if optimizer is not None and state.get("optimizer") is not None:
             optimizer.load_state_dict(state["optimizer"])

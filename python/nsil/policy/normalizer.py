@@ -18,11 +18,20 @@ class MinMax:
     high: NDArray[Any]
 
     @staticmethod
-    def fit(data: NDArray[Any]) -> MinMax:
+    def fit(data: NDArray[Any], floor: float = 0.0) -> MinMax:
+        """``floor``: the smallest span a dimension gets, as a fraction of the widest
+        dimension's span; a dimension that barely varies in the demonstrations (a hand's
+        tilt of 0.5 degrees) is widened around its centre instead of being blown up to
+        [-1, 1], where its run-time jitter would fall far outside the training range."""
         x = np.asarray(data, dtype=np.float64).reshape(-1, np.shape(data)[-1])
         if len(x) == 0:
             raise ValueError("cannot fit a normaliser to no data")
-        return MinMax(x.min(axis=0), x.max(axis=0))
+        low, high = x.min(axis=0), x.max(axis=0)
+        if floor > 0:
+            want = floor * float((high - low).max())
+            mid, half = (low + high) / 2, np.maximum(high - low, want) / 2
+            low, high = mid - half, mid + half
+        return MinMax(low, high)
 
     def _span(self) -> NDArray[Any]:
         span = self.high - self.low

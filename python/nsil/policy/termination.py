@@ -1,8 +1,19 @@
-"""The learned termination condition of an action step: a small classifier on the same
-filtered observation the step's policy sees, trained from the step boundaries in the
-demonstrations (the last ``tail`` observations of each step are "done"). At run time a step
-ends when the classifier says done ``patience`` times in a row, or at ``limit`` steps (the
-longest demonstrated step times ``slack``), whichever comes first."""
+"""The learned termination condition of an action step: a small classifier trained from the
+step boundaries in the demonstrations (the last ``tail`` observations of each step are
+"done"), on the part of the step's filtered observation that says where the step is going.
+
+That part is the step's goal dimensions: those the step changes (by more than ``travel`` of
+the largest change) and ends at one value in every demonstration (their spread at the end
+under ``spread`` of their change): the offset to the cube a reach goes to, the fingers a
+grasp closes. A classifier on everything, from five demonstrations, learnt cues that do not
+generalise (an MLP extrapolates its "done" region linearly, and fired five steps into a
+reach 20 cm from its cube); so besides the demonstrated observations it sees random points
+around them, farther than the demonstrated ends' spread from every end, labelled "not done".
+Inputs are centred on the mean end and scaled by each dimension's change, so "done" is a
+small ball around the origin.
+
+At run time a step ends when the classifier says done ``patience`` times in a row, or at
+``limit`` steps (the longest demonstrated step times ``slack``), whichever comes first."""
 
 from __future__ import annotations
 
@@ -17,7 +28,6 @@ import torch
 from numpy.typing import NDArray
 
 from nsil._atomic import write_with
-from nsil.policy.normalizer import MinMax
 
 
 @dataclass
@@ -29,25 +39,60 @@ class TerminationConfig:
     lr: float = 1e-3
     patience: int = 2
     slack: float = 1.5
+    travel: float = 0.2
+    """A goal dimension changes by at least this fraction of the largest change."""
+    spread: float = 0.25
+    """... and its ends spread (std across demonstrations) under this fraction of its change."""
+    negatives: int = 4
+    """Random "not done" points per demonstrated observation."""
     seed: int = 0
+
+
+def goal_dims(
+    steps: Sequence[NDArray[Any]], travel: float = 0.2, spread: float = 0.25
+) -> list[int]:
+    """The dimensions a step drives to one value: see the module's doc. All of them when
+    none qualifies (a step that changes nothing consistently)."""
+    first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
+    last = np.stack([np.asarray(s[-1], dtype=float) for s in steps])
+    change = np.abs(last - first).mean(axis=0)
+    ends = last.std(axis=0)
+    top = float(change.max()) if change.size else 0.0
+    dims = [
+        d
+        for d in range(first.shape[1])
+        if top > 0 and change[d] >= travel * top and ends[d] <= spread * change[d]
+    ]
+    return dims or list(range(first.shape[1]))
 
 
 class Termination:
     def __init__(self, obs_dim: int, config: TerminationConfig | None = None) -> None:
         self.cfg = config or TerminationConfig()
         self.obs_dim = obs_dim
+        self.dims: list[int] = []
+        self.center = np.zeros(0)
+        self.scale = np.ones(0)
+        self.limit = 0
+        self.accuracy = 0.0
+        self.net: torch.nn.Module = torch.nn.Identity()
+
+    def _build(self, width: int) -> None:
         torch.manual_seed(self.cfg.seed)
         h = self.cfg.hidden
         self.net = torch.nn.Sequential(
-            torch.nn.Linear(obs_dim, h),
+            torch.nn.Linear(width, h),
             torch.nn.Mish(),
             torch.nn.Linear(h, h),
             torch.nn.Mish(),
             torch.nn.Linear(h, 1),
         )
-        self.norm: MinMax | None = None
-        self.limit = 0
-        self.accuracy = 0.0
+
+    def _inputs(self, x: NDArray[Any]) -> NDArray[Any]:
+        out: NDArray[Any] = ((np.asarray(x)[..., self.dims] - self.center) / self.scale).astype(
+            np.float32
+        )
+        return out
 
     def fit(self, steps: Sequence[NDArray[Any]]) -> Termination:
         """``steps``: the observations ``(T_i, Do)`` of each demonstrated execution of this
@@ -55,15 +100,29 @@ class Termination:
         c = self.cfg
         if not steps or any(len(s) == 0 for s in steps):
             raise ValueError("termination needs at least one non-empty demonstrated step")
-        x = np.concatenate([np.asarray(s, dtype=np.float32) for s in steps])
-        y = np.concatenate(
-            [(np.arange(len(s)) >= len(s) - c.tail).astype(np.float32) for s in steps]
+        runs = [np.asarray(s, dtype=np.float64) for s in steps]
+        self.dims = goal_dims(runs, c.travel, c.spread)
+        last = np.stack([r[-1, self.dims] for r in runs])
+        change = np.abs(last - np.stack([r[0, self.dims] for r in runs])).mean(axis=0)
+        self.center = last.mean(axis=0)
+        self.scale = np.where(change > 1e-9, change, 1.0)
+        self.limit = int(np.ceil(max(len(r) for r in runs) * c.slack))
+        x = self._inputs(np.concatenate(runs))
+        y = np.concatenate([(np.arange(len(r)) >= len(r) - c.tail) for r in runs]).astype(
+            np.float32
         )
-        self.limit = int(np.ceil(max(len(s) for s in steps) * c.slack))
-        self.norm = MinMax.fit(x)
-        xt = torch.from_numpy(self.norm.normalise(x))
-        yt = torch.from_numpy(y)
-        weight = torch.tensor((len(y) - y.sum()) / max(1.0, y.sum()))  # balance the classes
+        # Random points around the data, away from every demonstrated end: not done.
+        rng = np.random.default_rng(c.seed)
+        ends = x[y > 0]
+        radius = max(0.1, float(np.linalg.norm(ends, axis=1).max()))
+        box = np.abs(x).max(axis=0) * 1.5 + radius
+        far = rng.uniform(-box, box, size=(c.negatives * len(x), x.shape[1])).astype(np.float32)
+        gap = np.linalg.norm(far[:, None, :] - ends[None], axis=2).min(axis=1)
+        far = far[gap > 2 * radius]
+        self._build(x.shape[1])
+        xt = torch.from_numpy(np.concatenate([x, far]))
+        yt = torch.from_numpy(np.concatenate([y, np.zeros(len(far), dtype=np.float32)]))
+        weight = torch.tensor((len(yt) - yt.sum()) / max(1.0, float(yt.sum())))  # balance
         opt = torch.optim.Adam(self.net.parameters(), lr=c.lr)
         gen = torch.Generator().manual_seed(c.seed)
         for _ in range(c.iterations):
@@ -75,27 +134,29 @@ class Termination:
             opt.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
-        with torch.no_grad():
-            self.accuracy = float(((self.net(xt)[:, 0] > 0).float() == yt).float().mean())
+        with torch.no_grad():  # on the demonstrated observations only
+            guess = (self.net(torch.from_numpy(x))[:, 0] > 0).float()
+            self.accuracy = float((guess == torch.from_numpy(y)).float().mean())
         return self
 
     @torch.no_grad()
     def done_probability(self, obs: NDArray[Any]) -> float:
-        if self.norm is None:
+        if not self.dims:
             raise RuntimeError("the termination classifier has not been trained or loaded")
-        x = torch.from_numpy(self.norm.normalise(np.asarray(obs, dtype=np.float32)[None]))
+        x = torch.from_numpy(self._inputs(np.asarray(obs, dtype=np.float64))[None])
         return float(torch.sigmoid(self.net(x))[0, 0])
 
     def save(self, folder: str | os.PathLike[str]) -> Path:
-        assert self.norm is not None
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
         path = out / "termination.pt"
         state = {
             "config": asdict(self.cfg),
             "obs_dim": self.obs_dim,
+            "dims": self.dims,
+            "center": self.center.tolist(),
+            "scale": self.scale.tolist(),
             "net": self.net.state_dict(),
-            "norm": self.norm.to_dict(),
             "limit": self.limit,
             "accuracy": self.accuracy,
         }
@@ -106,8 +167,11 @@ class Termination:
     def load(folder: str | os.PathLike[str]) -> Termination:
         state = torch.load(Path(folder) / "termination.pt", map_location="cpu", weights_only=False)
         t = Termination(state["obs_dim"], TerminationConfig(**state["config"]))
+        t.dims = [int(d) for d in state["dims"]]
+        t.center = np.asarray(state["center"], dtype=np.float64)
+        t.scale = np.asarray(state["scale"], dtype=np.float64)
+        t._build(len(t.dims))
         t.net.load_state_dict(state["net"])
-        t.norm = MinMax.from_dict(state["norm"])
         t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
         return t
 

@@ -42,4 +42,3 @@ def focus(
         if moved > travel and apart < spread:
             chosen.append(j)
     return chosen or list(range(objects))
-

@@ -49,7 +49,9 @@ class SkillLibrary:
     skills: dict[str, TrainedSkill]
     action_dim: int = 7
 
-    def save(self, folder: str | os.PathLike[str]) -> Path:
+    def save(self, folder: str | os.PathLike[str], *, for_acting: bool = False) -> Path:
+        """Writes the library into ``folder`` (``for_acting``: the policies' acting weights
+        only, for shipping; they cannot resume training)."""
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
         meta: dict[str, Any] = {"action_dim": self.action_dim, "skills": {}}
@@ -58,7 +60,7 @@ class SkillLibrary:
             for st in skill.steps:
                 d = out / label / f"step{st.index + 1}"
                 if st.policy is not None:
-                    st.policy.save(d)
+                    st.policy.save(d, for_acting=for_acting)
                 st.stop.save(d)
                 steps.append(
                     {
@@ -129,11 +131,15 @@ def train_skills(
     termination_config: Any = None,
     folder: str | os.PathLike[str] | None = None,
     progress: Progress | None = None,
+    rotations: int = 16,
 ) -> SkillLibrary:
     """Trains every action step of every label (default: all labels in ``episodes``) from
     successful dataset episodes. With ``folder``, each step is saved as soon as it is
-    trained and steps already saved there are loaded instead of retrained."""
+    trained and steps already saved there are loaded instead of retrained. Each policy
+    also learns from ``rotations`` turned copies of every demonstration of its step
+    (:mod:`nsil.skills.augment`; 0: none)."""
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination, TerminationConfig
+    from nsil.skills.augment import rotated
 
     pcfg = policy_config or PolicyConfig()
     tcfg = termination_config or TerminationConfig()
@@ -165,7 +171,8 @@ def train_skills(
             if sd.free:
                 obs_dim = sd.episodes[0][0].shape[1]
                 policy = DiffusionPolicy(obs_dim, len(sd.free), pcfg)
-                policy.fit(sd.episodes, folder=d, progress=_relay(progress, label, sd.index))
+                seen = rotated(sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed)
+                policy.fit(seen, folder=d, progress=_relay(progress, label, sd.index))
             if d is not None and (d / "termination.pt").exists():
                 stop = Termination.load(d)
             else:
@@ -183,7 +190,11 @@ def train_skills(
             label,
             steps,
             len(eps),
-            {"consistent": seg.consistent, "patterns": [asdict(s.pattern) for s in seg.steps]},
+            {
+                "consistent": seg.consistent,
+                "patterns": [asdict(s.pattern) for s in seg.steps],
+                "rotations": rotations,
+            },
         )
         if folder is not None:
             library.save(folder)
