@@ -122,7 +122,8 @@ class Termination:
         self._build(x.shape[1])
         xt = torch.from_numpy(np.concatenate([x, far]))
         yt = torch.from_numpy(np.concatenate([y, np.zeros(len(far), dtype=np.float32)]))
-        weight = torch.tensor((len(yt) - yt.sum()) / max(1.0, float(yt.sum())))  # balance
+        done = float(yt.sum())
+        weight = torch.tensor((len(yt) - done) / max(1.0, done))  # balance the classes
         opt = torch.optim.Adam(self.net.parameters(), lr=c.lr)
         gen = torch.Generator().manual_seed(c.seed)
         for _ in range(c.iterations):
