@@ -43,7 +43,7 @@ def main() -> None:
     from nsil.policy import DiffusionPolicy, PolicyConfig
     from nsil.skills.augment import rotated
     from nsil.skills.oracle import View
-    from nsil.skills.steps import step_data
+    from nsil.skills.steps import full_action, step_data
 
     schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
     env = make("stack", seed=args.seed)
@@ -83,11 +83,7 @@ def main() -> None:
                 gap = env.observation()["eef_pos"] - env.scene.pose(skill.entities[0])[0]
                 best = min(best, float(np.linalg.norm(gap)))
                 for free in policy.act(np.stack(history), seed=k):
-                    action = np.zeros(7)
-                    for dim, value in reach.held.items():
-                        action[dim] = value
-                    action[reach.free] = free
-                    env.step(action)
+                    env.step(full_action(reach.held, reach.free, free))
                     history.append(view(env.observation()))
             gap = env.observation()["eef_pos"] - env.scene.pose(skill.entities[0])[0]
             dist.append(float(np.linalg.norm(gap[:2])))

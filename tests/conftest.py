@@ -7,6 +7,9 @@ import pytest
 from nsil import Graph
 from nsil.examples import hanoi
 
+TINY_POLICY = dict(horizon=8, n_obs=2, n_action=4, width=32, layers=1, heads=2)
+"""Policy sizes small enough to train in seconds (tests add their own training settings)."""
+
 
 @pytest.fixture
 def hanoi33() -> Graph:

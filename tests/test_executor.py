@@ -9,6 +9,7 @@ from pathlib import Path
 import torch
 
 import nsil
+from conftest import TINY_POLICY
 from nsil.datasets import Dataset
 from nsil.envs import make
 from nsil.executor import Executor
@@ -26,12 +27,7 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         graph = finish(ex.graph)
         learned = nsil.learn_domain(graph, timeout=120)
         tiny = PolicyConfig(
-            horizon=8,
-            n_obs=2,
-            n_action=4,
-            width=32,
-            layers=1,
-            heads=2,
+            **TINY_POLICY,  # type: ignore[arg-type]
             iterations=20,
             warmup=5,
             batch=16,

@@ -9,15 +9,11 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import TINY_POLICY
 from nsil.policy import DiffusionPolicy, MinMax, PolicyConfig, Schedule, windows
 
 TINY = dict(
-    horizon=8,
-    n_obs=2,
-    n_action=4,
-    width=32,
-    layers=1,
-    heads=2,
+    **TINY_POLICY,
     batch=32,
     iterations=300,
     warmup=20,

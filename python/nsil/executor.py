@@ -25,6 +25,7 @@ from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
 from nsil.skills.library import SkillLibrary
 from nsil.skills.oracle import View
+from nsil.skills.steps import full_action
 
 
 @dataclass
@@ -135,11 +136,7 @@ class Executor:
                 else:
                     chunk = np.zeros((1, 0))
                 for free in chunk:
-                    action = np.zeros(self.library.action_dim)
-                    for d, v in step.held.items():
-                        action[d] = v
-                    action[step.free] = free
-                    self.env.step(action)
+                    self.env.step(full_action(step.held, step.free, free, self.library.action_dim))
                     taken += 1
                     x = view(self.env.observation())
                     history.append(x)

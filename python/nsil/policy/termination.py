@@ -48,22 +48,33 @@ class TerminationConfig:
     seed: int = 0
 
 
-def goal_dims(
-    steps: Sequence[NDArray[Any]], travel: float = 0.2, spread: float = 0.25
-) -> list[int]:
-    """The dimensions a step drives to one value: see the module's doc. All of them when
-    none qualifies (a step that changes nothing consistently)."""
+def _ends(steps: Sequence[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
+    """Each demonstration's first and last observation, and the mean change between them."""
     first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
     last = np.stack([np.asarray(s[-1], dtype=float) for s in steps])
-    change = np.abs(last - first).mean(axis=0)
+    return first, last, np.abs(last - first).mean(axis=0)
+
+
+def _select(last: NDArray[Any], change: NDArray[Any], travel: float, spread: float) -> list[int]:
     ends = last.std(axis=0)
     top = float(change.max()) if change.size else 0.0
     dims = [
         d
-        for d in range(first.shape[1])
+        for d in range(last.shape[1])
         if top > 0 and change[d] >= travel * top and ends[d] <= spread * change[d]
     ]
-    return dims or list(range(first.shape[1]))
+    return dims or list(range(last.shape[1]))
+
+
+def goal_dims(
+    steps: Sequence[NDArray[Any]],
+    travel: float = TerminationConfig.travel,
+    spread: float = TerminationConfig.spread,
+) -> list[int]:
+    """The dimensions a step drives to one value: see the module's doc. All of them when
+    none qualifies (a step that changes nothing consistently)."""
+    _, last, change = _ends(steps)
+    return _select(last, change, travel, spread)
 
 
 class Termination:
@@ -101,11 +112,10 @@ class Termination:
         if not steps or any(len(s) == 0 for s in steps):
             raise ValueError("termination needs at least one non-empty demonstrated step")
         runs = [np.asarray(s, dtype=np.float64) for s in steps]
-        self.dims = goal_dims(runs, c.travel, c.spread)
-        last = np.stack([r[-1, self.dims] for r in runs])
-        change = np.abs(last - np.stack([r[0, self.dims] for r in runs])).mean(axis=0)
-        self.center = last.mean(axis=0)
-        self.scale = np.where(change > 1e-9, change, 1.0)
+        _, last, change = _ends(runs)
+        self.dims = _select(last, change, c.travel, c.spread)
+        self.center = last[:, self.dims].mean(axis=0)
+        self.scale = np.where(change[self.dims] > 1e-9, change[self.dims], 1.0)
         self.limit = int(np.ceil(max(len(r) for r in runs) * c.slack))
         x = self._inputs(np.concatenate(runs))
         y = np.concatenate([(np.arange(len(r)) >= len(r) - c.tail) for r in runs]).astype(

@@ -36,6 +36,18 @@ class StepData:
     """(filtered observations (T, Do), free actions (T, Df)) per demonstration."""
 
 
+def full_action(
+    held: Mapping[int, float], free: Sequence[int], values: NDArray[Any], dims: int = 7
+) -> NDArray[Any]:
+    """The whole action of one control step: the held dimensions at their values, the
+    policy's output ``values`` in the ``free`` ones."""
+    action = np.zeros(dims)
+    for d, v in held.items():
+        action[d] = v
+    action[list(free)] = values
+    return action
+
+
 def filtered(view: View, obs: Mapping[str, NDArray[Any]], steps: int) -> NDArray[Any]:
     """The oracle's observation at each of the first ``steps`` time steps."""
     return np.stack([view({k: np.asarray(v)[t] for k, v in obs.items()}) for t in range(steps)])
