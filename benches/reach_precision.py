@@ -1,16 +1,15 @@
-"""How precisely a trained reach policy (the first action step of MOVE) brings the hand to
-the cube it should grasp, from new stack layouts: a check of the policy alone, without
-termination or the rest of the skill.
+"""How precisely the learned reach (MOVE's action steps before the grasp: across, then down)
+brings the hand to the cube it should grasp, from new stack layouts: each step runs until
+its learned termination fires (or its step limit), as the executor runs it.
 
-    python benches/reach_precision.py --demos 5 20 --iterations 3000 --trials 10
-    python benches/reach_precision.py --demos 5 --iterations 8000 \
+    python benches/reach_precision.py --demos 5 --iterations 5000 --trials 10
+    python benches/reach_precision.py --demos 5 --iterations 5000 \
         --policy obs_floor=0.1 --policy obs_noise=0.05
 
-Records the demonstrations, segments them, trains the reach step's diffusion policy (on the
-step's focused view, with ``--rotations`` turned copies of each demonstration, as
-``train_skills`` does), runs it for 64 control steps from each new layout and reports the
-horizontal hand-to-cube distance at the end, the height above the grasp point, and the
-closest the hand came.
+Records the demonstrations, segments them, trains the reach's steps (diffusion policy on the
+step's focused view with ``--rotations`` turned copies, and termination classifier, as
+``train_skills`` does) and reports, per new layout, the horizontal hand-to-grasp-point
+distance and the height above the grasp point when the last reach step ends.
 """
 
 from __future__ import annotations
@@ -24,8 +23,8 @@ import numpy as np
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--demos", type=int, nargs="+", default=[5, 20])
-    ap.add_argument("--iterations", type=int, default=3000)
+    ap.add_argument("--demos", type=int, nargs="+", default=[5])
+    ap.add_argument("--iterations", type=int, default=5000)
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--rotations", type=int, default=16)
@@ -40,13 +39,14 @@ def main() -> None:
     from nsil.cli_envs import key_values
     from nsil.demos import demonstrate
     from nsil.envs import make
-    from nsil.policy import DiffusionPolicy, PolicyConfig
+    from nsil.policy import DiffusionPolicy, PolicyConfig, Stopper, Termination
     from nsil.skills.augment import rotated
     from nsil.skills.oracle import View
     from nsil.skills.steps import full_action, step_data
 
     schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
     env = make("stack", seed=args.seed)
+    settings = key_values(args.policy, "--policy")
     for n in args.demos:
         rng = np.random.default_rng(args.seed)
         eps = []
@@ -58,44 +58,59 @@ def main() -> None:
             if d.success:
                 eps.append({"obs": d.obs, "actions": d.actions, "entities": skill.entities})
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
-        _, data = step_data(schema, eps, keys)
-        reach = data[0]
+        seg, data = step_data(schema, eps, keys)
+        grasp = next(k for k, s in enumerate(seg.steps) if not s.pattern.moving)
+        reach = data[:grasp]
         t0 = time.monotonic()
-        settings = key_values(args.policy, "--policy")
-        policy = DiffusionPolicy(
-            reach.episodes[0][0].shape[1],
-            len(reach.free),
-            PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings}),
-        )
-        policy.fit(rotated(reach.episodes, len(reach.focus), reach.free, args.rotations))
+        trained = []
+        for sd in reach:
+            width = sd.episodes[0][0].shape[1]
+            policy = DiffusionPolicy(
+                width,
+                len(sd.free),
+                PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings}),
+            )
+            policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations))
+            stop = Termination(width).fit([o for o, _ in sd.episodes])
+            trained.append((sd, policy, stop))
         seconds = time.monotonic() - t0
-        dist, high, closest = [], [], []
+        dist, high, lengths = [], [], []
         for trial in range(args.trials):
             env.rng = np.random.default_rng(100 + trial)
             env.reset(env.initial_config())
             options = env.skills(env.detect())
             skill = options[trial % len(options)]
-            view = View.of(schema, skill.entities, env.obs_keys, focus=reach.focus)
-            history = deque([view(env.observation())], maxlen=policy.cfg.n_obs)
-            end_z = float(np.mean([o[-1, 2] for o, _ in reach.episodes]))
-            best = np.inf
-            for k in range(64 // policy.cfg.n_action):
-                gap = env.observation()["eef_pos"] - env.scene.pose(skill.entities[0])[0]
-                best = min(best, float(np.linalg.norm(gap)))
-                for free in policy.act(np.stack(history), seed=k):
-                    env.step(full_action(reach.held, reach.free, free))
-                    history.append(view(env.observation()))
-            gap = env.observation()["eef_pos"] - env.scene.pose(skill.entities[0])[0]
+            taken = []
+            for sd, policy, stop in trained:
+                view = View.of(schema, skill.entities, env.obs_keys, focus=sd.focus)
+                x = view(env.observation())
+                history = deque([x], maxlen=policy.cfg.n_obs)
+                ends, count = Stopper(stop), 0
+                done = ends(x)
+                while not done:
+                    for free in policy.act(np.stack(history), seed=count):
+                        env.step(full_action(sd.held, sd.free, free))
+                        count += 1
+                        x = view(env.observation())
+                        history.append(x)
+                        done = ends(x)
+                        if done:
+                            break
+                taken.append(count)
+            obj = skill.entities[0]
+            target = env.scene.pose(obj)[0] + env.grasp_offset(obj)
+            gap = env.observation()["eef_pos"] - target
             dist.append(float(np.linalg.norm(gap[:2])))
-            high.append(float(gap[2] + end_z))  # end_z: the view's cube-minus-hand offset
-            closest.append(best)
+            high.append(float(gap[2]))
+            lengths.append(taken)
+            print(f"  layout {trial + 1}: steps {taken}, {100 * dist[-1]:.1f} cm across, "
+                  f"{100 * high[-1]:.1f} cm above the grasp point", flush=True)
         print(
-            f"{n} demonstrations (trained in {seconds:.0f} s): hand to cube after 64 steps "
-            f"median {100 * np.median(dist):.1f} cm, max {100 * np.max(dist):.1f} cm, "
-            f"within 2 cm {sum(d < 0.02 for d in dist)}/{args.trials}; above the grasp "
-            f"height median {100 * np.median(high):.1f} cm, within 2 cm "
-            f"{sum(abs(h) < 0.02 for h in high)}/{args.trials}; closest "
-            f"{100 * np.median(closest):.1f} cm (median)",
+            f"{n} demonstrations, reach = steps 1-{grasp} (trained in {seconds:.0f} s): "
+            f"across median {100 * np.median(dist):.1f} cm, max {100 * np.max(dist):.1f} cm, "
+            f"within 2 cm {sum(d < 0.02 for d in dist)}/{args.trials}; above the grasp point "
+            f"median {100 * np.median(high):.1f} cm, within 2 cm "
+            f"{sum(abs(h) < 0.02 for h in high)}/{args.trials}",
             flush=True,
         )
 

@@ -29,6 +29,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="bench-results/e2e")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--prelude", type=float, default=0.5,
+                    help="share of demonstrations recorded after an unrecorded scripted skill "
+                         "(the arm where a skill leaves it, not at home)")
     ap.add_argument("--rotations", type=int, default=16, help="turned copies per demonstration")
     ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE",
                     help="a PolicyConfig setting (repeatable)")
@@ -74,7 +77,14 @@ def main() -> None:
                 if any(s.label == label for s in env.skills(config)):
                     break
             env.reset(config)
+            if rng.random() < args.prelude:
+                # Start where another skill leaves the arm, as mid-task operators do.
+                first = env.skills(env.detect())
+                demonstrate(env, first[int(rng.integers(len(first)))],
+                            seed=int(rng.integers(2**31)), snapshots=False)
             options = [s for s in env.skills(env.detect()) if s.label == label]
+            if not options:
+                continue
             demo = demonstrate(env, options[int(rng.integers(len(options)))],
                                seed=int(rng.integers(2**31)))
             if demo.success:

@@ -51,8 +51,10 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         runner = Executor(env, learned, again, graph, max_plans=1)
         assert runner.where() == "s0"
         goal = graph.nodes[-1]
-        episode = runner.solve(goal)
+        heard: list[object] = []
+        episode = runner.solve(goal, on_operator=heard.append)
         assert episode.plans == 1 and episode.operators
+        assert heard == episode.operators  # each operator reported as it ended
         op = episode.operators[0]
         assert op.label == "MOVE" and len(op.steps) == len(move.steps)
         # Each step stopped by its termination or its step limit.

@@ -25,26 +25,45 @@ def stack_demos():  # type: ignore[no-untyped-def]
     return demos
 
 
-def test_moves_split_into_reach_grasp_carry_release_from_the_actions(stack_demos) -> None:  # type: ignore[no-untyped-def]
+def test_moves_split_into_across_down_grasp_up_across_down_release(stack_demos) -> None:  # type: ignore[no-untyped-def]
     seg = segment([d.actions for d in stack_demos])
     assert seg.level_dims == [6]  # the gripper command sits at its extremes
     assert seg.motion_dims == [0, 1, 2]  # xyz; the orientation corrections are small
-    patterns = [(s.pattern.moving, s.pattern.levels) for s in seg.steps]
-    # reach-pick (moving, open), pick (still, closing), reach-drop (moving, closed),
-    # drop (still, opening), then the retreat (moving, open).
-    assert patterns[:4] == [(True, (-1,)), (False, (1,)), (True, (1,)), (False, (-1,))]
-    assert seg.consistent >= 0.75
+    assert seg.groups == [[0, 1], [2]]  # x and y move together, z on its own
+    patterns = [(s.pattern.driving, s.pattern.levels) for s in seg.steps]
+    xy, z, still, opened, closed = (0, 1), (2,), (), (-1,), (1,)
+    # Across and down to the cube (open), grasp (still, closing), up, across and down to
+    # the target (closed), release (still, opening), then the retreat up (open).
+    assert patterns == [
+        (xy, opened), (z, opened), (still, closed), (z, closed),
+        (xy, closed), (z, closed), (still, opened), (z, opened),
+    ]  # fmt: skip
+    # Half of them have an extra short correction somewhere (aligned away below).
+    assert seg.consistent >= 0.5
     # Found boundaries agree with the scripted phases (never shown to the segmenter).
     for d, bounds in zip(stack_demos, seg.bounds, strict=True):
-        pick_start = d.phases.index("pick")
-        drop_start = d.phases.index("drop")
-        assert abs(bounds[1][0] - pick_start) <= 3
-        assert abs(bounds[3][0] - drop_start) <= 3
+        assert abs(bounds[2][0] - d.phases.index("pick")) <= 3
+        assert abs(bounds[6][0] - d.phases.index("drop")) <= 3
         assert bounds[-1][1] == len(d.actions)
-    # The gripper is held in every step; a still step's policy outputs nothing moving.
+    # The gripper is held in every step; a still step's policy outputs nothing moving; x
+    # and y are free or held together.
     assert all(6 in s.held for s in seg.steps)
     assert seg.steps[0].held[6] == pytest.approx(-1.0)
-    assert not set(seg.steps[1].free) & {0, 1, 2}
+    assert not set(seg.steps[2].free) & {0, 1, 2}
+    assert all((0 in s.free) == (1 in s.free) for s in seg.steps)
+
+
+def test_a_demonstration_may_skip_a_step() -> None:
+    def run(*parts: tuple[tuple[float, float, float, float], int]) -> np.ndarray:
+        return np.concatenate([np.tile([*a[:3], 0, 0, 0, a[3]], (n, 1)) for a, n in parts])
+
+    across, down, grasp = (0.6, 0.6, 0.0, -1.0), (0.0, 0.0, -0.8, -1.0), (0.0, 0.0, 0.0, 1.0)
+    full = [run((across, 8), (down, 10), (grasp, 6)) for _ in range(3)]
+    # This one starts right above its cube: nothing to cross.
+    seg = segment([*full, run((down, 12), (grasp, 6))])
+    assert [s.pattern.driving for s in seg.steps] == [(0, 1), (2,), ()]
+    assert seg.bounds[3] == [(0, 0), (0, 12), (12, 18)]
+    assert seg.bounds[0] == [(0, 8), (8, 18), (18, 24)]
 
 
 def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> None:  # type: ignore[no-untyped-def]
@@ -58,11 +77,11 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     keys = [(k, int(np.shape(v)[-1])) for k, v in stack_demos[0].obs.items()]
     _, steps = step_data(move, episodes, keys)
     moved = gamma(move, stack_demos[0].skill.entities).index(stack_demos[0].skill.entities[0])
-    # The reach goes to the cube it picks, and sees nothing else; the grasp goes nowhere
-    # and keeps every object gamma kept.
-    assert steps[0].focus == [moved]
+    # The move across and the descent go to the cube they pick, and see nothing else; the
+    # grasp goes nowhere and keeps every object gamma kept.
+    assert steps[0].focus == steps[1].focus == [moved]
     assert steps[0].episodes[0][0].shape[1] == 9 + 2
-    assert steps[1].focus == [0, 1, 2]
+    assert steps[2].focus == [0, 1, 2]
     # Synthetic: object 1 ends 5 cm apart across demonstrations, object 0 at one offset.
     runs = []
     for end in (0.0, 0.05, -0.05):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -146,9 +147,15 @@ class Executor:
             run.steps.append(taken)
         return run
 
-    def solve(self, goal: str, start: str | None = None) -> Episode:
+    def solve(
+        self,
+        goal: str,
+        start: str | None = None,
+        on_operator: Callable[[OperatorRun], None] | None = None,
+    ) -> Episode:
         """Plans from the state the scene is in (or ``start``) to node ``goal`` and acts,
-        replanning after an operator that missed its effect, up to ``max_plans`` plans."""
+        replanning after an operator that missed its effect, up to ``max_plans`` plans.
+        ``on_operator`` hears of every operator run as it ends (for progress)."""
         from nsil.planning import plan as make_plan
 
         t0 = time.monotonic()
@@ -171,6 +178,8 @@ class Executor:
                 op.expected = expected or ""
                 op.reached = self.where()
                 ep.operators.append(op)
+                if on_operator is not None:
+                    on_operator(op)
                 current = op.reached
                 if not op.success:
                     break

@@ -7,7 +7,12 @@ pose differs from one demonstration to the next while the actions do not depend 
 the policy learns to tell demonstrations apart by it instead of what to do. A step's focus
 is the objects it moves the hand relative to (the offset changes by more than ``travel``)
 and brings to the same offset in every demonstration (spread below ``spread``): the targets
-it goes to. A step with no such object (a grasp, a wait) keeps all of gamma's objects.
+it goes to. Only the offset's components along the axes the step drives count (the oracle's
+offsets lie along the action's translation axes): a move across ends over the disk it
+will pick at whatever height it crossed at, which differs with where the hand started. Of
+those objects, the ones it ends at along all three axes are kept if there are any: a
+descent ends at the height of every cube on the table, but over only one of them. A
+step with no such object (a grasp, a wait) keeps all of gamma's objects.
 """
 
 from __future__ import annotations
@@ -26,19 +31,26 @@ def focus(
     objects: int,
     travel: float = 0.02,
     spread: float = 0.02,
+    axes: Sequence[int] = (0, 1, 2),
 ) -> list[int]:
     """Positions (in gamma's order) of the objects the step goes to. ``steps``: the
     oracle's observations ``(T_i, width)`` of each demonstrated execution of the step,
-    whose first ``POSE * objects`` columns are the objects' poses (offset first)."""
+    whose first ``POSE * objects`` columns are the objects' poses (offset first);
+    ``axes``: the offset components (0-2: x, y, z) the step drives."""
     if not steps:
         raise ValueError("focus needs at least one demonstrated step")
     first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
     last = np.stack([np.asarray(s[-1], dtype=float) for s in steps])
+    def spread_at_end(j: int, along: Sequence[int]) -> float:
+        return float(last[:, [POSE * j + a for a in along]].std(axis=0).max())
+
     chosen = []
     for j in range(objects):
-        cols = slice(POSE * j, POSE * j + 3)
+        cols = [POSE * j + a for a in axes]
         moved = float(np.linalg.norm(last[:, cols] - first[:, cols], axis=1).mean())
-        apart = float(last[:, cols].std(axis=0).max())
-        if moved > travel and apart < spread:
+        if moved > travel and spread_at_end(j, axes) < spread:
             chosen.append(j)
-    return chosen or list(range(objects))
+    # Of those, the ones it ends at along all three axes, if any: a descent ends at the
+    # height of every cube on the table, but over one of them.
+    exact = [j for j in chosen if spread_at_end(j, (0, 1, 2)) < spread]
+    return exact or chosen or list(range(objects))

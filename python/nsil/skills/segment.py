@@ -1,25 +1,35 @@
 """Splitting an operator's demonstrations into action steps (the paper's step 6).
 
-An action step is a stretch of a demonstration with one *activity pattern*: whether the arm
-is moving (the rate dimensions of the action: deltas that are zero when still) and the level
-of each level dimension (commands that sit at their extremes, such as the gripper's open or
-closed). Everything is read from the actions themselves:
+An action step is a stretch of a demonstration with one *activity pattern*: which action
+dimensions drive the motion (the rate dimensions of the action: deltas that are zero when
+still) and the level of each level dimension (commands that sit at their extremes, such as
+the gripper's open or closed). Everything is read from the actions themselves:
 
 1. A dimension is a *level* dimension when most of its values sit near its extremes, else a
    *rate* dimension; rate dimensions whose typical size is small next to the largest one
-   (orientation corrections) never count as motion.
-2. Each time step gets a pattern: moving or still (the norm of the significant rate
-   dimensions against a share of their typical size) and the sign of every level dimension.
+   (orientation corrections) never count as motion. Motion dimensions whose sizes rise and
+   fall together (correlation of their magnitudes above ``together``) form one *group*: a
+   move across the table drives x and y at once, a descent drives z alone.
+2. Each time step gets a pattern: still (the norm of the motion dimensions under a share of
+   its typical size), else the groups that drive it (those within a factor ``dominance`` of
+   the largest group's norm); and the sign of every level dimension. A reach is thereby
+   two steps, across at a safe height and then down,
+   each a simple policy with its own end to detect: one policy for the whole reach had to
+   learn where crossing turns into descending, and from five demonstrations hovered above
+   the cube instead.
    Runs of one pattern shorter than ``min_steps`` are merged into a neighbour: the one
    with the same levels if there is one (a gripper switch is an event, a flicker between
-   moving and still is not), else the one before.
+   patterns of motion is not), else the one before.
 3. The most common sequence of patterns over the demonstrations is the operator's sequence of
    steps; a demonstration with a different sequence is aligned to it by dynamic programming
-   (each run goes to one step, in order, mismatching as few time steps as possible).
+   (each run goes to one step, in order, mismatching as few time steps as possible; a step
+   may be missing from a demonstration, such as the move across when the hand starts right
+   above the cube).
 
-Within each step, a dimension whose values barely vary is *held*: removed from the step's
-policy output and set to its median by a simple controller (a reach keeps the gripper open,
-a grasp keeps the arm still and the gripper closing).
+Within each step, a dimension whose values barely vary (for a motion dimension: all of its
+group's) is *held*: removed from the step's policy output and set to its median by a simple
+controller (a reach keeps the gripper open, a grasp keeps the arm still and the gripper
+closing).
 """
 
 from __future__ import annotations
@@ -41,9 +51,14 @@ class SegmentationError(NsilError):
 
 @dataclass(frozen=True)
 class Pattern:
-    moving: bool
+    driving: tuple[int, ...]
+    """The motion dimensions that drive this step (their groups'), empty when still."""
     levels: tuple[int, ...]
     """The sign (-1 or 1) of each level dimension, in dimension order."""
+
+    @property
+    def moving(self) -> bool:
+        return bool(self.driving)
 
 
 @dataclass
@@ -63,7 +78,11 @@ class Step:
             f"a{d}{'+' if s > 0 else '-'}"
             for d, s in zip(level_dims, self.pattern.levels, strict=True)
         )
-        what = "moving" if self.pattern.moving else "still"
+        what = (
+            "moving " + "".join(f"a{d}" for d in self.pattern.driving)
+            if self.pattern.moving
+            else "still"
+        )
         return f"{self.name}: {what}, {levels}; policy outputs {self.free or 'nothing'}"
 
 
@@ -77,6 +96,8 @@ class Segmentation:
     level_dims: list[int]
     rate_dims: list[int]
     motion_dims: list[int]
+    groups: list[list[int]]
+    """Motion dimensions that move together (see the module's doc)."""
     consistent: float
     """The share of demonstrations whose own sequence was the common one."""
     info: dict[str, Any] = field(default_factory=dict)
@@ -130,15 +151,16 @@ def _runs(patterns: list[Pattern], min_steps: int) -> list[tuple[Pattern, int, i
     return runs
 
 
-def _align(runs: list[tuple[Pattern, int, int]], steps: list[Pattern]) -> list[tuple[int, int]]:
-    """Each run to one step, in order, every step at least one run, fewest mismatched time
-    steps (a level mismatch counting double); returns each step's time range."""
+def _align(
+    runs: list[tuple[Pattern, int, int]], steps: list[Pattern], skip: float
+) -> list[tuple[int, int]]:
+    """Each run to one step, in order, fewest mismatched time steps (a level mismatch
+    counting double); a step may get no run, at a cost of ``skip`` time steps (a reach that
+    starts right above its cube has nothing to cross). Returns each step's time range
+    (empty, ``(t, t)``, for a skipped step)."""
     m, k = len(runs), len(steps)
-    if m < k:
-        raise SegmentationError(
-            f"a demonstration has {m} activity phases, fewer than the {k} steps the others share"
-        )
     inf = float("inf")
+    # cost[i, j]: the first i runs placed, the last of them in step j (0: none placed yet).
     cost = np.full((m + 1, k + 1), inf)
     cost[0, 0] = 0.0
     back = np.zeros((m + 1, k + 1), dtype=int)
@@ -146,24 +168,56 @@ def _align(runs: list[tuple[Pattern, int, int]], steps: list[Pattern]) -> list[t
         p, a, b = runs[i - 1]
         for j in range(1, k + 1):
             q = steps[j - 1]
-            # A wrong level (the gripper) is a worse fit than a wrong moving/still.
-            miss = float(b - a) * (2.0 * (p.levels != q.levels) + (p.moving != q.moving))
-            stay, advance = cost[i - 1, j], cost[i - 1, j - 1]
-            if advance <= stay:
-                cost[i, j], back[i, j] = advance + miss, 1
-            else:
-                cost[i, j], back[i, j] = stay + miss, 0
+            # A wrong level (the gripper) is a worse fit than a wrong motion.
+            miss = float(b - a) * (2.0 * (p.levels != q.levels) + (p.driving != q.driving))
+            for prev in range(j + 1):
+                if prev == 0 and i > 1:
+                    continue
+                c = cost[i - 1, prev] + miss + skip * max(0, j - prev - 1)
+                if c < cost[i, j]:
+                    cost[i, j], back[i, j] = c, prev
+    total = [cost[m, j] + skip * (k - j) for j in range(k + 1)]
+    j = int(np.argmin(total))
     owner = [0] * m
-    j = k
     for i in range(m, 0, -1):
         owner[i - 1] = j - 1
-        if back[i, j] == 1:
-            j -= 1
+        j = int(back[i, j])
     out = []
+    t = runs[0][1]
     for s in range(k):
         mine = [runs[i] for i in range(m) if owner[i] == s]
-        out.append((mine[0][1], mine[-1][2]))
+        if mine:
+            out.append((mine[0][1], mine[-1][2]))
+            t = mine[-1][2]
+        else:
+            out.append((t, t))
     return out
+
+
+def _groups(values: NDArray[Any], motion: list[int], together: float) -> list[list[int]]:
+    """Motion dimensions joined when their magnitudes correlate above ``together`` over the
+    moving time steps (connected components)."""
+    if len(motion) < 2:
+        return [list(motion)]
+    mags = np.abs(values[:, motion])
+    mags = mags[np.linalg.norm(mags, axis=1) > 0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = np.nan_to_num(np.corrcoef(mags.T)) if len(mags) > 2 else np.zeros((1, 1))
+    owner = list(range(len(motion)))
+
+    def root(i: int) -> int:
+        while owner[i] != i:
+            i = owner[i]
+        return i
+
+    for i in range(len(motion)):
+        for j in range(i + 1, len(motion)):
+            if corr.shape[0] > j and corr[i, j] > together:
+                owner[root(j)] = root(i)
+    out: dict[int, list[int]] = {}
+    for i, d in enumerate(motion):
+        out.setdefault(root(i), []).append(d)
+    return list(out.values())
 
 
 def segment(
@@ -172,13 +226,15 @@ def segment(
     min_steps: int = 4,
     still: float = 0.05,
     held_spread: float = 0.05,
+    together: float = 0.3,
+    dominance: float = 2.0,
 ) -> Segmentation:
     """Splits demonstrations (one ``(T, D)`` action array each) of one operator into steps.
 
     ``still``: the arm is still when the norm of its motion dimensions is below this share of
     their typical (95th percentile) norm. ``held_spread``: a dimension is held in a step when
     the spread (10th to 90th percentile) of its values there is below this share of its range
-    over all data.
+    over all data. ``together`` and ``dominance``: see the module's doc.
     """
     if not actions:
         raise SegmentationError("no demonstrations to segment")
@@ -196,30 +252,47 @@ def segment(
     scale = np.percentile(np.abs(allv), 95, axis=0) if rate else np.zeros(dims)
     motion = [d for d in rate if scale[d] >= 0.2 * max(scale[r] for r in rate)]
     norm_ref = np.percentile(np.linalg.norm(allv[:, motion], axis=1), 95) if motion else 1.0
+    groups = _groups(allv, motion, together) if motion else []
 
     def patterns(a: NDArray[Any]) -> list[Pattern]:
-        moving = (
-            np.linalg.norm(a[:, motion], axis=1) > still * norm_ref
-            if motion
-            else np.zeros(len(a), dtype=bool)
+        size = (
+            np.stack([np.linalg.norm(a[:, g], axis=1) for g in groups], axis=1) if groups else None
         )
         signs = np.where(a[:, level] >= 0, 1, -1) if level else np.zeros((len(a), 0), int)
-        return [Pattern(bool(moving[t]), tuple(int(s) for s in signs[t])) for t in range(len(a))]
+        out = []
+        for t in range(len(a)):
+            driving: tuple[int, ...] = ()
+            if size is not None and np.linalg.norm(a[t, motion]) > still * norm_ref:
+                top = size[t].max()
+                driving = tuple(
+                    sorted(
+                        d
+                        for g, n in zip(groups, size[t], strict=True)
+                        if n * dominance >= top
+                        for d in g
+                    )
+                )
+            out.append(Pattern(driving, tuple(int(s) for s in signs[t])))
+        return out
 
     runs = [_runs(patterns(a), min_steps) for a in arrays]
     sequences = Counter(tuple(r[0] for r in rs) for rs in runs)
     common = list(max(sequences.items(), key=lambda kv: (kv[1], -len(kv[0])))[0])
-    bounds = [_align(rs, common) for rs in runs]
+    bounds = [_align(rs, common, float(min_steps)) for rs in runs]
     consistent = sum(1 for rs in runs if [r[0] for r in rs] == common) / len(runs)
     spread_ref = np.ptp(allv, axis=0) + 1e-12
     steps = []
     for k, p in enumerate(common):
         values = np.concatenate([a[b[k][0] : b[k][1]] for a, b in zip(arrays, bounds, strict=True)])
         spread = np.percentile(values, 90, axis=0) - np.percentile(values, 10, axis=0)
+        quiet = spread < held_spread * spread_ref
+        # A group is held or free as a whole: its dimensions are one motion (x and y of a
+        # move across), and a policy for half of it could not be turned (skills.augment).
         held = {
             d: float(np.median(values[:, d]))
             for d in range(dims)
-            if d not in level and (spread[d] < held_spread * spread_ref[d] or d not in motion)
+            if d not in level
+            and (d not in motion or all(quiet[e] for g in groups if d in g for e in g))
         }
         # A level dimension is constant within a step by construction: its level there.
         for d, sign in zip(level, p.levels, strict=True):
@@ -228,5 +301,5 @@ def segment(
         free = [d for d in range(dims) if d not in held]
         steps.append(Step(k, p, free, held, name=f"step{k + 1}"))
     return Segmentation(
-        steps, bounds, level, rate, motion, consistent, info={"sequences": len(sequences)}
+        steps, bounds, level, rate, motion, groups, consistent, info={"sequences": len(sequences)}
     )

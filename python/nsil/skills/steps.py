@@ -72,12 +72,17 @@ def step_data(
     ]
     out = []
     for k, step in enumerate(seg.steps):
+        # Demonstrations that skipped the step (it had nothing to do there) teach it nothing.
         cuts = [bounds[k] for bounds in seg.bounds]
+        used = [i for i, (lo, hi) in enumerate(cuts) if hi > lo]
+        # The offsets lie along the action's translation axes (0-2): those the step drives.
+        axes = [d for d in step.pattern.driving if d < 3] or [0, 1, 2]
         chosen = focus(
-            [o[lo:hi] for o, (lo, hi) in zip(obs, cuts, strict=True)], len(views[0].objects)
+            [obs[i][cuts[i][0] : cuts[i][1]] for i in used], len(views[0].objects), axes=axes
         )
         eps = []
-        for b, ep, a, (lo, hi) in zip(bindings, episodes, actions, cuts, strict=True):
+        for i in used:
+            b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             view = View.of(schema, b, obs_keys, focus=chosen)
             o = filtered(view, {key: np.asarray(v)[lo:hi] for key, v in ep["obs"].items()}, hi - lo)
             eps.append((o, a[lo:hi][:, step.free]))
