@@ -90,6 +90,16 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
         run[:, 9] = np.linspace(0.3, end, 10)
         runs.append(run)
     assert focus(runs, 2) == [0]
+    # A move across ends over object 0 at heights 4 cm apart: it counts along x and y only.
+    runs = []
+    for height in (0.0, 0.04, 0.08):
+        run = np.zeros((10, 2 * 9 + 2))
+        run[:, 0] = np.linspace(0.3, 0.0, 10)
+        run[:, 2] = height
+        run[:, 9] = np.linspace(0.3, 0.3 - height, 10)
+        runs.append(run)
+    assert focus(runs, 2, axes=(0, 1)) == [0]
+    assert focus(runs, 2) == [0, 1]  # along all three nothing ends in one place
     assert focus([np.zeros((5, 20))] * 2, 2) == [0, 1]  # no travel: keep both
 
 
