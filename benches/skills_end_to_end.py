@@ -115,7 +115,8 @@ def main() -> None:
                 for lab, sk in lib.skills.items() for st in sk.steps}
     print(f"trained {len(per_step)} steps in {train_s:.0f} s", flush=True)
 
-    runner = Executor(env, learned, lib, graph, seed=args.seed)
+    runner = Executor(env, learned, lib, graph, seed=args.seed, probe=env.detect)
+    patterns = {lab: sk.info.get("patterns", []) for lab, sk in lib.skills.items()}
     results = []
     erng = np.random.default_rng(args.seed + 1)
     start = graph.nodes[0]
@@ -124,20 +125,54 @@ def main() -> None:
         env.rng = np.random.default_rng(args.seed * 1000 + i)
         env.reset(env.initial_config())
         ep = runner.solve(goal, start=start)
+        missed = next((op for op in ep.operators if not op.success), None)
         results.append({"goal": goal, "success": ep.success, "plans": ep.plans,
                         "failed": ep.failed_step, "reason": ep.reason,
-                        "operators": [[op.label, list(op.args), op.steps, op.success]
+                        "cause": cause(missed, patterns.get(missed.label, []))
+                        if missed is not None else ("" if ep.success else ep.reason),
+                        "operators": [{"op": [op.label, *op.args], "steps": op.steps,
+                                       "limited": op.limited, "success": op.success,
+                                       "detected": [str(c) for c in op.probes]}
                                       for op in ep.operators], "seconds": ep.seconds})
         rate = np.mean([r["success"] for r in results])
         print(f"episode {i + 1}/{args.episodes}: {'ok' if ep.success else 'FAIL'} "
               f"({ep.failed_step or ep.reason or ''}) running success {100 * rate:.0f} %",
               flush=True)
-    summary = {"env": args.env, "explore_seconds": explore_s, "learn_seconds": learn_s,
+    causes: dict[str, int] = {}
+    for r in results:
+        if not r["success"]:
+            causes[r["cause"]] = causes.get(r["cause"], 0) + 1
+    for what, count in sorted(causes.items(), key=lambda kv: -kv[1]):
+        print(f"failed {count}x: {what}")
+    summary = {"env": args.env, "failure_causes": causes, "explore_seconds": explore_s,
+               "learn_seconds": learn_s,
                "train_seconds": train_s, "steps": per_step,
                "success_rate": float(np.mean([r["success"] for r in results])),
                "episodes": results}
     (out / "results.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps({k: v for k, v in summary.items() if k != "episodes"}, indent=1))
+
+
+def cause(op: Any, patterns: list[dict[str, Any]]) -> str:
+    """Which part of a missed pick-and-place went wrong, from the detector's reading after
+    each action step (evaluation only): the grasp (the object not lifted after the step
+    that follows the first still step), the carry (no longer lifted before the release),
+    the placing (not on its target at the end), or something else moved."""
+    still = [k for k, p in enumerate(patterns) if not p.get("driving")]
+    obj, target = op.args[0], op.args[-1]
+    probes = op.probes
+    limited = [k + 1 for k, lim in enumerate(op.limited) if lim]
+    note = f" (steps at their limit: {limited})" if limited else ""
+    if len(still) < 2 or len(probes) != len(patterns):
+        return f"{op.label} missed its effect{note}"
+    lift, release = still[0] + 1, still[1]
+    if not probes[lift].holds("lifted", obj):
+        return f"grasp missed: {obj} not lifted after step {lift + 1}{note}"
+    if not probes[release - 1].holds("lifted", obj):
+        return f"dropped while carrying: {obj} not held before step {release + 1}{note}"
+    if not probes[-1].holds("on", obj, target):
+        return f"placed wrong: {obj} not on {target} at the end{note}"
+    return f"another object moved{note}"
 
 
 if __name__ == "__main__":

@@ -48,7 +48,7 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         assert [s.free for s in again.skills["MOVE"].steps] == [s.free for s in move.steps]
         # One short episode from the initial state to the farthest node.
         env.reset(env.initial_config())
-        runner = Executor(env, learned, again, graph, max_plans=1)
+        runner = Executor(env, learned, again, graph, max_plans=1, probe=env.detect)
         assert runner.where() == "s0"
         goal = graph.nodes[-1]
         heard: list[object] = []
@@ -59,6 +59,11 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         assert op.label == "MOVE" and len(op.steps) == len(move.steps)
         # Each step stopped by its termination or its step limit.
         assert all(0 <= n <= st.stop.limit for n, st in zip(op.steps, move.steps, strict=True))
+        assert len(op.limited) == len(op.probes) == len(op.steps)
+        # A step marked as stopped by its limit ran that long.
+        ran = zip(op.limited, op.steps, move.steps, strict=True)
+        assert all(n >= st.stop.limit - 1 for lim, n, st in ran if lim)
+        assert op.probes[-1] == env.detect()  # the detector's reading after the last step
         assert op.expected in graph.nodes
         assert episode.success == (op.reached == goal) or not op.success
         if not episode.success:

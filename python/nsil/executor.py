@@ -35,6 +35,10 @@ class OperatorRun:
     args: tuple[str, ...]
     steps: list[int] = field(default_factory=list)
     """Control steps spent in each action step."""
+    limited: list[bool] = field(default_factory=list)
+    """Per action step: it ran to its step limit (its termination never fired)."""
+    probes: list[Any] = field(default_factory=list)
+    """Per action step: what the executor's ``probe`` read when it ended (evaluation)."""
     expected: str = ""
     reached: str | None = None
     """The node the scene matched afterwards (None: no known state)."""
@@ -87,12 +91,17 @@ class Executor:
         pictures: str | Path | None = None,
         max_plans: int = 4,
         seed: int = 0,
+        probe: Callable[[], Any] | None = None,
     ) -> None:
+        """``probe``: called after every action step, its answer kept in the operator's
+        run (an evaluation hook, e.g. the environment's detector, to tell which step of a
+        failed operator went wrong; the executor itself never reads it)."""
         self.env, self.learned, self.library, self.graph = env, learned, library, graph
         self.matcher = matcher or DetectorMatcher()
         self.gi = graph_index
         self.max_plans = max_plans
         self.seed = seed
+        self.probe = probe
         base = Path(pictures) if pictures is not None else None
         self.nodes = list(graph.nodes)
         self.snapshots = []
@@ -145,6 +154,9 @@ class Executor:
                     if done:
                         break
             run.steps.append(taken)
+            run.limited.append(stop.steps >= step.stop.limit)
+            if self.probe is not None:
+                run.probes.append(self.probe())
         return run
 
     def solve(
