@@ -99,3 +99,39 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     assert np.allclose(shipped.act(obs[:2]), chunk, atol=1e-5)
     with pytest.raises(ValueError, match="acting weights only"):
         DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "ship")
+
+
+def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
+    from nsil.policy import Stopper, Termination, TerminationConfig
+    from nsil.policy.termination import goal_dims
+    from nsil.skills.steps import goal_candidates
+
+    # A move across (x, y) toward an offset of zero, 20-30 cm long, as a P-controller
+    # closes it; the height (z) and a tilt stay put but end alike in every demonstration.
+    rng = np.random.default_rng(0)
+    runs = []
+    for _ in range(5):
+        start = rng.uniform(0.2, 0.3) * np.array([np.cos(a := rng.uniform(0, 6.3)), np.sin(a)])
+        xy = [start * 0.8**t for t in range(20)]
+        run = np.zeros((20, 9 + 2))
+        run[:, :2] = xy
+        run[:, 2] = -0.1
+        run[:, 5] = np.linspace(0.05, 0.0, 20) + rng.normal(0, 1e-3, 20)  # the tilt
+        runs.append(run)
+    assert 5 in goal_dims(runs)  # the tilt too ends at one value ...
+    candidates = goal_candidates((0, 1), objects=1, width=11)
+    assert candidates == [0, 1, 9, 10]  # ... but a move across goes somewhere in x, y only
+    term = Termination(11, TerminationConfig(iterations=600)).fit(runs, candidates)
+    assert term.dims == [0, 1]
+    assert term.done_probability(runs[0][-1]) > 0.5
+    for away in (0.03, 0.1):  # 3 and 10 cm short of the end: not done
+        probe = runs[0][-1].copy()
+        probe[0] += away
+        assert term.done_probability(probe) < 0.5
+    # The step limit is a safeguard: 1.5 x the longest demonstration.
+    stop = Stopper(term)
+    far = runs[0][0]
+    assert not any(stop(far) for _ in range(term.limit - 1)) and stop(far)
+    again = Termination.load(term.save(tmp_path).parent)
+    assert again.dims == term.dims
+    assert again.done_probability(runs[0][-1]) == pytest.approx(term.done_probability(runs[0][-1]))

@@ -151,7 +151,11 @@ class DiffusionPolicy:
             state = torch.load(ckpt, map_location=self.device, weights_only=False)
             mine, theirs = asdict(c), dict(state["config"])
             differ = [k for k in mine if k not in _RESUMABLE and mine[k] != theirs.get(k)]
-            if differ or (state["obs_dim"], state["action_dim"]) != (self.obs_dim, self.action_dim):
+            for key, here in (("obs_dim", self.obs_dim), ("action_dim", self.action_dim)):
+                if state[key] != here:
+                    differ.append(key)
+                    theirs[key], mine[key] = state[key], here
+            if differ:
                 raise ValueError(
                     f"{ckpt} was trained with other settings ("
                     + ", ".join(f"{k}: {theirs.get(k)} there, {mine[k]} here" for k in differ)

@@ -10,7 +10,10 @@ generalise (an MLP extrapolates its "done" region linearly, and fired five steps
 reach 20 cm from its cube); so besides the demonstrated observations it sees random points
 around them, farther than the demonstrated ends' spread from every end, labelled "not done".
 Inputs are centred on the mean end and scaled by each dimension's change, so "done" is a
-small ball around the origin.
+small ball around the origin. A moving step's candidates are only the offsets along the axes
+it drives (:func:`nsil.skills.steps.goal_candidates`): the hand's few degrees of tilt also
+end alike in five demonstrations, and a classifier that wanted them too never fired on
+Hanoi's move across.
 
 At run time a step ends when the classifier says done ``patience`` times in a row, or at
 ``limit`` steps (the longest demonstrated step times ``slack``), whichever comes first."""
@@ -32,7 +35,7 @@ from nsil._atomic import write_with
 
 @dataclass
 class TerminationConfig:
-    tail: int = 3
+    tail: int = 2
     hidden: int = 64
     iterations: int = 1500
     batch: int = 128
@@ -45,6 +48,9 @@ class TerminationConfig:
     """... and its ends spread (std across demonstrations) under this fraction of its change."""
     negatives: int = 4
     """Random "not done" points per demonstrated observation."""
+    radius: float = 0.03
+    """Least radius of the "done" region, in units of each dimension's change; negatives
+    lie beyond twice the ends' radius."""
     seed: int = 0
 
 
@@ -55,26 +61,33 @@ def _ends(steps: Sequence[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[Any], ND
     return first, last, np.abs(last - first).mean(axis=0)
 
 
-def _select(last: NDArray[Any], change: NDArray[Any], travel: float, spread: float) -> list[int]:
+def _select(
+    last: NDArray[Any],
+    change: NDArray[Any],
+    travel: float,
+    spread: float,
+    candidates: Sequence[int] | None,
+) -> list[int]:
+    pool = list(candidates) if candidates is not None else list(range(last.shape[1]))
     ends = last.std(axis=0)
-    top = float(change.max()) if change.size else 0.0
+    top = float(change[pool].max()) if pool else 0.0
     dims = [
-        d
-        for d in range(last.shape[1])
-        if top > 0 and change[d] >= travel * top and ends[d] <= spread * change[d]
+        d for d in pool if top > 0 and change[d] >= travel * top and ends[d] <= spread * change[d]
     ]
-    return dims or list(range(last.shape[1]))
+    return dims or pool or list(range(last.shape[1]))
 
 
 def goal_dims(
     steps: Sequence[NDArray[Any]],
     travel: float = TerminationConfig.travel,
     spread: float = TerminationConfig.spread,
+    candidates: Sequence[int] | None = None,
 ) -> list[int]:
-    """The dimensions a step drives to one value: see the module's doc. All of them when
-    none qualifies (a step that changes nothing consistently)."""
+    """The dimensions a step drives to one value (among ``candidates``, default all): see
+    the module's doc. All candidates when none qualifies (a step that changes nothing
+    consistently)."""
     _, last, change = _ends(steps)
-    return _select(last, change, travel, spread)
+    return _select(last, change, travel, spread, candidates)
 
 
 class Termination:
@@ -105,15 +118,19 @@ class Termination:
         )
         return out
 
-    def fit(self, steps: Sequence[NDArray[Any]]) -> Termination:
+    def fit(
+        self, steps: Sequence[NDArray[Any]], candidates: Sequence[int] | None = None
+    ) -> Termination:
         """``steps``: the observations ``(T_i, Do)`` of each demonstrated execution of this
-        action step, from its first observation to its last."""
+        action step, from its first observation to its last; ``candidates``: the
+        dimensions that may be goal dimensions (default: all; see
+        :func:`nsil.skills.steps.goal_candidates`)."""
         c = self.cfg
         if not steps or any(len(s) == 0 for s in steps):
             raise ValueError("termination needs at least one non-empty demonstrated step")
         runs = [np.asarray(s, dtype=np.float64) for s in steps]
         _, last, change = _ends(runs)
-        self.dims = _select(last, change, c.travel, c.spread)
+        self.dims = _select(last, change, c.travel, c.spread, candidates)
         self.center = last[:, self.dims].mean(axis=0)
         self.scale = np.where(change[self.dims] > 1e-9, change[self.dims], 1.0)
         self.limit = int(np.ceil(max(len(r) for r in runs) * c.slack))
@@ -121,12 +138,20 @@ class Termination:
         y = np.concatenate([(np.arange(len(r)) >= len(r) - c.tail) for r in runs]).astype(
             np.float32
         )
-        # Random points around the data, away from every demonstrated end: not done.
+        # Random points away from every demonstrated end, not done: half anywhere around
+        # the data, half in a shell just outside the ends (without those the "done"
+        # region spread to several centimetres from any demonstrated end).
         rng = np.random.default_rng(c.seed)
         ends = x[y > 0]
-        radius = max(0.1, float(np.linalg.norm(ends, axis=1).max()))
+        radius = max(c.radius, float(np.linalg.norm(ends, axis=1).max()))
         box = np.abs(x).max(axis=0) * 1.5 + radius
-        far = rng.uniform(-box, box, size=(c.negatives * len(x), x.shape[1])).astype(np.float32)
+        n = c.negatives * len(x)
+        anywhere = rng.uniform(-box, box, size=(n - n // 2, x.shape[1]))
+        heading = rng.normal(size=(n // 2, x.shape[1]))
+        heading /= np.linalg.norm(heading, axis=1, keepdims=True) + 1e-12
+        out = rng.uniform(2 * radius, 4 * radius + 0.1, size=(n // 2, 1))
+        shell = ends[rng.integers(len(ends), size=n // 2)] + heading * out
+        far = np.concatenate([anywhere, shell]).astype(np.float32)
         gap = np.linalg.norm(far[:, None, :] - ends[None], axis=2).min(axis=1)
         far = far[gap > 2 * radius]
         self._build(x.shape[1])

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
 from nsil.skills.focus import focus
-from nsil.skills.oracle import View
+from nsil.skills.oracle import POSE, View
 from nsil.skills.segment import Segmentation, segment
 
 
@@ -34,6 +34,25 @@ class StepData:
     """Positions in gamma's order of the objects the step's view keeps."""
     episodes: list[tuple[NDArray[Any], NDArray[Any]]]
     """(filtered observations (T, Do), free actions (T, Df)) per demonstration."""
+    goal_candidates: list[int]
+    """Observation dimensions the step's termination may watch (see goal_candidates)."""
+
+
+def goal_candidates(driving: Sequence[int], objects: int, width: int) -> list[int]:
+    """Dimensions of a step's view that can say where the step is going. A step that
+    drives translation (action dimensions 0-2, the axes the view's offsets lie along)
+    goes somewhere along those axes only; its objects' orientations count when it drives
+    rotation (3-5). A still step (a grasp, a wait) may end on anything."""
+    if not driving:
+        return list(range(width))
+    axes = [d for d in driving if d < 3]
+    turns = any(3 <= d < 6 for d in driving)
+    out: list[int] = []
+    for j in range(objects):
+        out += [POSE * j + a for a in axes]
+        if turns:
+            out += list(range(POSE * j + 3, POSE * (j + 1)))
+    return out + list(range(POSE * objects, width))
 
 
 def full_action(
@@ -86,5 +105,7 @@ def step_data(
             view = View.of(schema, b, obs_keys, focus=chosen)
             o = filtered(view, {key: np.asarray(v)[lo:hi] for key, v in ep["obs"].items()}, hi - lo)
             eps.append((o, a[lo:hi][:, step.free]))
-        out.append(StepData(k, step.free, step.held, chosen, eps))
+        width = eps[0][0].shape[1]
+        candidates = goal_candidates(step.pattern.driving, len(chosen), width)
+        out.append(StepData(k, step.free, step.held, chosen, eps, candidates))
     return seg, out
