@@ -2,7 +2,7 @@
 train every action step, then plan and act on random tasks (the issue's results table).
 
     python benches/skills_end_to_end.py stack --demos 5 --episodes 30
-    python benches/skills_end_to_end.py hanoi --demos 5 --episodes 30 --iterations 3000
+    python benches/skills_end_to_end.py hanoi --demos 5 --episodes 30 --iterations 5000
 
 Writes the explored graph, the learned domain, the dataset, the trained skills and
 ``results.json`` (per episode: success, operators, which step failed) into ``--out``, plus a
@@ -25,7 +25,7 @@ def main() -> None:
     ap.add_argument("env", choices=["stack", "hanoi", "nut-assembly", "kitchen"])
     ap.add_argument("--demos", type=int, default=5, help="demonstrations per label")
     ap.add_argument("--episodes", type=int, default=30)
-    ap.add_argument("--iterations", type=int, default=3000)
+    ap.add_argument("--iterations", type=int, default=5000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="bench-results/e2e")
     ap.add_argument("--threads", type=int, default=1)

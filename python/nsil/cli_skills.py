@@ -146,7 +146,7 @@ def add_parsers(sub: Any) -> None:
     tr.add_argument("--domain", required=True, help="folder written by `nsil learn`")
     tr.add_argument("-o", "--output", required=True, help="skills folder (resumed if present)")
     tr.add_argument("--labels", nargs="+", help="only these skills (default: all)")
-    tr.add_argument("--iterations", type=int, default=3000, help="per policy")
+    tr.add_argument("--iterations", type=int, default=5000, help="per policy")
     tr.add_argument("--device", default="auto", help="auto (a GPU if present), cpu, cuda")
     tr.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
     tr.add_argument("--seed", type=int, default=0)

@@ -37,8 +37,9 @@ Progress = Callable[[dict[str, Any]], None]
 
 @dataclass
 class PolicyConfig:
-    """Sizes and training settings. The defaults train one policy in about 3.5 minutes on
-    one CPU thread here (71 ms per iteration; width 128 with 4 layers took 330 ms)."""
+    """Sizes and training settings. The defaults train one policy in 6-7 minutes on one
+    CPU thread here (71-82 ms per iteration, the latter with a second training beside it;
+    width 128 with 4 layers took 330 ms)."""
 
     horizon: int = 16
     n_obs: int = 4
@@ -52,13 +53,14 @@ class PolicyConfig:
     lr: float = 3e-4
     weight_decay: float = 1e-3
     warmup: int = 200
-    iterations: int = 3000
+    iterations: int = 5000
     batch: int = 64
     ema_decay: float = 0.995
-    obs_floor: float = 0.0
+    obs_floor: float = 0.1
     """Smallest span of an observation dimension in the normaliser, as a fraction of the
-    widest one's (see :meth:`MinMax.fit`)."""
-    obs_noise: float = 0.0
+    widest one's (see :meth:`MinMax.fit`): a dimension that barely varies in five
+    demonstrations is not blown up to the full range."""
+    obs_noise: float = 0.05
     """Standard deviation of Gaussian noise added to the normalised observations while
     training: smooths the policy between the few demonstrated trajectories."""
     seed: int = 0
