@@ -71,7 +71,7 @@ def main() -> None:
                 PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings}),
             )
             policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations))
-            stop = Termination(width).fit([o for o, _ in sd.episodes], sd.goal_candidates)
+            stop = Termination(width).fit(sd.stretches(), sd.goal_candidates)
             trained.append((sd, policy, stop))
         seconds = time.monotonic() - t0
         dist, high, lengths = [], [], []

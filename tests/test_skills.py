@@ -75,13 +75,19 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
         {"obs": d.obs, "actions": d.actions, "entities": d.skill.entities} for d in stack_demos
     ]
     keys = [(k, int(np.shape(v)[-1])) for k, v in stack_demos[0].obs.items()]
-    _, steps = step_data(move, episodes, keys)
+    seg, steps = step_data(move, episodes, keys)
     moved = gamma(move, stack_demos[0].skill.entities).index(stack_demos[0].skill.entities[0])
     # The move across and the descent go to the cube they pick, and see nothing else; the
     # grasp goes nowhere and keeps every object gamma kept.
     assert steps[0].focus == steps[1].focus == [moved]
     assert steps[0].episodes[0][0].shape[1] == 9 + 2
     assert steps[2].focus == [0, 1, 2]
+    # The descent's policy also learns from the last 6 steps of the move across (the gap a
+    # learned across may leave); its termination only from the descent itself. A step after
+    # a still one (the grasp, then up) borrows nothing.
+    assert steps[1].leads == [6] * len(stack_demos)
+    assert [len(o) for o in steps[1].stretches()] == [b[1][1] - b[1][0] for b in seg.bounds]
+    assert steps[2].leads == steps[3].leads == [0] * len(stack_demos)
     # Synthetic: object 1 ends 5 cm apart across demonstrations, object 0 at one offset.
     runs = []
     for end in (0.0, 0.05, -0.05):

@@ -177,7 +177,7 @@ def train_skills(
                 stop = Termination.load(d)
             else:
                 stop = Termination(sd.episodes[0][0].shape[1], tcfg).fit(
-                    [o for o, _ in sd.episodes], sd.goal_candidates
+                    sd.stretches(), sd.goal_candidates
                 )
                 if d is not None:
                     stop.save(d)

@@ -36,6 +36,13 @@ class StepData:
     """(filtered observations (T, Do), free actions (T, Df)) per demonstration."""
     goal_candidates: list[int]
     """Observation dimensions the step's termination may watch (see goal_candidates)."""
+    leads: list[int]
+    """Per episode, how many leading time steps belong to the step before (``overlap`` in
+    :func:`step_data`): the policy learns from them, the termination does not."""
+
+    def stretches(self) -> list[NDArray[Any]]:
+        """The step's own observations per episode (without the borrowed lead)."""
+        return [o[lead:] for (o, _), lead in zip(self.episodes, self.leads, strict=True)]
 
 
 def goal_candidates(driving: Sequence[int], objects: int, width: int) -> list[int]:
@@ -72,14 +79,38 @@ def filtered(view: View, obs: Mapping[str, NDArray[Any]], steps: int) -> NDArray
     return np.stack([view({k: np.asarray(v)[t] for k, v in obs.items()}) for t in range(steps)])
 
 
+def _lead(seg: Segmentation, demo: int, k: int, lo: int, overlap: int) -> int:
+    """How many time steps before ``lo`` step ``k``'s policy also learns from in
+    demonstration ``demo``: the tail of the moving step before it, at the same levels."""
+    step = seg.steps[k]
+    if not step.pattern.moving or overlap <= 0:
+        return 0
+    labels = seg.labels(demo)
+    n = 0
+    while n < overlap and lo - n - 1 >= 0:
+        before = seg.steps[int(labels[lo - n - 1])].pattern
+        if not before.moving or before.levels != step.pattern.levels:
+            break
+        n += 1
+    return n
+
+
 def step_data(
     schema: Schema,
     episodes: Sequence[Mapping[str, Any]],
     obs_keys: Sequence[tuple[str, int]],
+    overlap: int = 6,
     **segment_options: Any,
 ) -> tuple[Segmentation, list[StepData]]:
     """``episodes``: dataset episodes of ``schema``'s label (``obs``, ``actions``,
-    ``entities``). Returns the segmentation and the data of every step."""
+    ``entities``). Returns the segmentation and the data of every step.
+
+    A moving step's policy also learns from the last ``overlap`` time steps of the moving
+    step before it (at the same gripper levels): a learned termination ends a step a little
+    early or late, and the scripted demonstrations start each descent within 8 mm of where
+    it should, so a descent learned from them alone had never seen the 1-3 cm a learned
+    move across leaves (it drifted sideways instead); the previous step's last stretch shows
+    closing such a gap."""
     if not episodes:
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
@@ -99,13 +130,17 @@ def step_data(
         chosen = focus(
             [obs[i][cuts[i][0] : cuts[i][1]] for i in used], len(views[0].objects), axes=axes
         )
-        eps = []
+        eps, leads = [], []
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
+            start = lo - _lead(seg, i, k, lo, overlap)
             view = View.of(schema, b, obs_keys, focus=chosen)
-            o = filtered(view, {key: np.asarray(v)[lo:hi] for key, v in ep["obs"].items()}, hi - lo)
-            eps.append((o, a[lo:hi][:, step.free]))
+            o = filtered(
+                view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
+            )
+            eps.append((o, a[start:hi][:, step.free]))
+            leads.append(lo - start)
         width = eps[0][0].shape[1]
         candidates = goal_candidates(step.pattern.driving, len(chosen), width)
-        out.append(StepData(k, step.free, step.held, chosen, eps, candidates))
+        out.append(StepData(k, step.free, step.held, chosen, eps, candidates, leads))
     return seg, out
