@@ -82,7 +82,8 @@ def main() -> None:
             skill = options[trial % len(options)]
             taken = []
             for sd, policy, stop in trained:
-                view = View.of(schema, skill.entities, env.obs_keys, focus=sd.focus)
+                view = View.of(schema, skill.entities, env.obs_keys, focus=sd.focus,
+                               anchor=sd.anchor)
                 x = view(env.observation())
                 history = deque([x], maxlen=policy.cfg.n_obs)
                 ends, count = Stopper(stop), 0

@@ -110,7 +110,8 @@ def main() -> None:
     train_s = time.monotonic() - t0
     lib = SkillLibrary.load(out / "skills")
     per_step = {f"{lab}/step{st.index + 1}": {"seconds": st.seconds, "free": st.free,
-                                             "focus": st.focus, "goal_dims": st.stop.dims,
+                                             "focus": st.focus, "anchor": st.anchor,
+                                             "goal_dims": st.stop.dims,
                                              "termination_accuracy": st.stop.accuracy}
                 for lab, sk in lib.skills.items() for st in sk.steps}
     print(f"trained {len(per_step)} steps in {train_s:.0f} s", flush=True)

@@ -10,6 +10,7 @@ from nsil import reference
 from nsil.demos import demonstrate
 from nsil.envs import make
 from nsil.skills import SegmentationError, View, focus, gamma, segment
+from nsil.skills.focus import carried
 
 
 @pytest.fixture(scope="module")
@@ -82,12 +83,14 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert steps[0].focus == steps[1].focus == [moved]
     assert steps[0].episodes[0][0].shape[1] == 9 + 2
     assert steps[2].focus == [0, 1, 2]
-    # The descent's policy also learns from the last 6 steps of the move across (the gap a
-    # learned across may leave); its termination only from the descent itself. A step after
-    # a still one (the grasp, then up) borrows nothing.
-    assert steps[1].leads == [6] * len(stack_demos)
-    assert [len(o) for o in steps[1].stretches()] == [b[1][1] - b[1][0] for b in seg.bounds]
-    assert steps[2].leads == steps[3].leads == [0] * len(stack_demos)
+    # With an overlap, the descent's policy also learns from the last 6 steps of the move
+    # across; its termination only from the descent itself. A step after a still one (the
+    # grasp, then up) borrows nothing. Off by default.
+    assert steps[1].leads == [0] * len(stack_demos)
+    _, lead = step_data(move, episodes, keys, overlap=6)
+    assert lead[1].leads == [6] * len(stack_demos)
+    assert [len(o) for o in lead[1].stretches()] == [b[1][1] - b[1][0] for b in seg.bounds]
+    assert lead[2].leads == lead[3].leads == [0] * len(stack_demos)
     # Synthetic: object 1 ends 5 cm apart across demonstrations, object 0 at one offset.
     runs = []
     for end in (0.0, 0.05, -0.05):
@@ -106,6 +109,17 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
         runs.append(run)
     assert focus(runs, 2, axes=(0, 1)) == [0]
     assert focus(runs, 2) == [0, 1]  # along all three nothing ends in one place
+    # The carry: the cube (object 0) stays in the hand while the target comes 30 cm closer.
+    assert steps[4].anchor == moved and steps[3].anchor == moved
+    assert steps[0].anchor is None and steps[7].anchor is None  # reach, retreat: nothing held
+    runs = []
+    for _ in range(3):
+        run = np.zeros((10, 2 * 9 + 2))
+        run[:, 0] = 0.01 + np.random.default_rng(1).normal(0, 1e-3, 10)
+        run[:, 9] = np.linspace(0.3, 0.0, 10)
+        runs.append(run)
+    assert carried(runs, 2) == 0
+    assert carried([r[:1].repeat(10, axis=0) for r in runs], 2) is None  # nothing moves
     assert focus([np.zeros((5, 20))] * 2, 2) == [0, 1]  # no travel: keep both
 
 
@@ -142,6 +156,11 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     # The disk sits upright, the hand points down: in the hand's frame the disk's x axis is
     # the hand's x axis, its y axis the hand's -y (no sign to flip, unlike a quaternion).
     assert np.allclose(x[3:9], [1, 0, 0, 0, -1, 0], atol=1e-6)
+    # Carrying disk1, the offsets are from it: peg2 seen from the carried disk.
+    obs["peg2_pos"] = np.array([0.3, 0.0, 0.8])
+    carry = View.of(move, binding, keys, focus=[2], anchor=0)
+    assert carry.objects == ("peg2",) and carry.anchor == "disk1"
+    assert np.allclose(carry(obs)[:3], [0.2, -0.2, 0.0], atol=1e-6)
     with pytest.raises(ValueError, match="takes 3 objects"):
         gamma(move, ("disk1",))
 

@@ -133,7 +133,7 @@ class Executor:
         skill = self.library.skills[schema.label]
         run = OperatorRun(schema.label, args)
         for step in skill.steps:
-            view = View.of(schema, args, self.env.obs_keys, focus=step.focus)
+            view = View.of(schema, args, self.env.obs_keys, focus=step.focus, anchor=step.anchor)
             stop = Stopper(step.stop)
             n_obs = step.policy.cfg.n_obs if step.policy is not None else 1
             history: deque[Any] = deque(maxlen=n_obs)

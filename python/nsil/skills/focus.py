@@ -41,6 +41,7 @@ def focus(
         raise ValueError("focus needs at least one demonstrated step")
     first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
     last = np.stack([np.asarray(s[-1], dtype=float) for s in steps])
+
     def spread_at_end(j: int, along: Sequence[int]) -> float:
         return float(last[:, [POSE * j + a for a in along]].std(axis=0).max())
 
@@ -54,3 +55,34 @@ def focus(
     # height of every cube on the table, but over one of them.
     exact = [j for j in chosen if spread_at_end(j, (0, 1, 2)) < spread]
     return exact or chosen or list(range(objects))
+
+
+def carried(
+    steps: Sequence[NDArray[Any]],
+    objects: int,
+    travel: float = 0.02,
+    still: float = 0.005,
+) -> int | None:
+    """The object a step carries, if any: its offset from the hand stays within ``still``
+    (standard deviation over the step, every demonstration) while the hand moves it by
+    more than ``travel`` (it moves relative to the rest). Measuring the step's offsets from
+    it rather than from the hand makes "put the cube on the target" what the policy sees:
+    a cube grasped a centimetre off-centre is still carried onto the target's centre (the
+    scripted demonstrator aims the carried object the same way)."""
+    for j in range(objects):
+        cols = slice(POSE * j, POSE * j + 3)
+        if all(float(np.asarray(s)[:, cols].std(axis=0).max()) < still for s in steps):
+            others = [
+                float(
+                    np.linalg.norm(
+                        np.asarray(s)[-1, POSE * k : POSE * k + 3]
+                        - np.asarray(s)[0, POSE * k : POSE * k + 3]
+                    )
+                )
+                for s in steps
+                for k in range(objects)
+                if k != j
+            ]
+            if others and np.mean(others) > travel:
+                return j
+    return None

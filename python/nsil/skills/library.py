@@ -34,6 +34,8 @@ class TrainedStep:
     policy: Any  # DiffusionPolicy, or None when the step holds every dimension
     stop: Any  # Termination
     seconds: float = 0.0
+    anchor: int | None = None
+    """Position in gamma's order of the object the step carries (offsets from it)."""
 
 
 @dataclass
@@ -68,6 +70,7 @@ class SkillLibrary:
                         "free": st.free,
                         "held": {str(k): v for k, v in st.held.items()},
                         "focus": st.focus,
+                        "anchor": st.anchor,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
                     }
@@ -97,6 +100,7 @@ class SkillLibrary:
                         policy,
                         Termination.load(d),
                         st.get("seconds", 0.0),
+                        st.get("anchor"),
                     )
                 )
             skills[label] = TrainedSkill(label, steps, s.get("demos", 0), s.get("info", {}))
@@ -183,7 +187,14 @@ def train_skills(
                     stop.save(d)
             steps.append(
                 TrainedStep(
-                    sd.index, sd.free, sd.held, sd.focus, policy, stop, time.monotonic() - t0
+                    sd.index,
+                    sd.free,
+                    sd.held,
+                    sd.focus,
+                    policy,
+                    stop,
+                    time.monotonic() - t0,
+                    sd.anchor,
                 )
             )
         library.skills[label] = TrainedSkill(

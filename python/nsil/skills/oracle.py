@@ -92,6 +92,8 @@ class View:
     objects: tuple[str, ...]
     extras: tuple[str, ...]
     """Other observation keys kept (an object's own state, e.g. ``bread_doneness``)."""
+    anchor: str | None = None
+    """An object the hand holds: offsets are measured from it instead of from the hand."""
 
     @staticmethod
     def of(
@@ -99,17 +101,20 @@ class View:
         binding: Sequence[str],
         obs_keys: Sequence[tuple[str, int]],
         focus: Sequence[int] | None = None,
+        anchor: int | None = None,
     ) -> View:
         """gamma's objects for ``binding`` (only those at positions ``focus`` of gamma's
-        order, when given: an action step's own objects, see :mod:`nsil.skills.focus`)."""
-        objects = gamma(schema, binding)
-        if focus is not None:
-            objects = tuple(objects[i] for i in focus)
+        order, when given: an action step's own objects, see :mod:`nsil.skills.focus`);
+        ``anchor``: the position in gamma's order of an object the step carries, whose
+        position replaces the hand's as the origin of the offsets (see
+        :func:`nsil.skills.focus.carried`)."""
+        every = gamma(schema, binding)
+        objects = tuple(every[i] for i in focus) if focus is not None else every
         poses = {f"{o}_pos" for o in objects} | {f"{o}_quat" for o in objects}
         extras = tuple(
             k for k, _ in obs_keys if k not in poses and any(k.startswith(f"{o}_") for o in objects)
         )
-        return View(objects, extras)
+        return View(objects, extras, every[anchor] if anchor is not None else None)
 
     @property
     def width(self) -> int:
@@ -117,9 +122,11 @@ class View:
 
     def __call__(self, obs: Mapping[str, NDArray[Any]]) -> NDArray[Any]:
         """The filtered, hand-relative observation: per object its offset from the hand (3,
-        world axes) and its orientation in the hand's frame (6: two rotation-matrix
-        columns); the kept extras; the two finger joints."""
-        eef_p = np.asarray(obs["eef_pos"], dtype=float)
+        world axes; from the carried object with an ``anchor``) and its orientation in the
+        hand's frame (6: two rotation-matrix columns); the kept extras; the two finger
+        joints."""
+        origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
+        eef_p = np.asarray(obs[origin], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
         inv = _conj(eef_q / np.linalg.norm(eef_q))
         parts: list[NDArray[Any]] = []

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
-from nsil.skills.focus import focus
+from nsil.skills.focus import carried, focus
 from nsil.skills.oracle import POSE, View
 from nsil.skills.segment import Segmentation, segment
 
@@ -39,6 +39,10 @@ class StepData:
     leads: list[int]
     """Per episode, how many leading time steps belong to the step before (``overlap`` in
     :func:`step_data`): the policy learns from them, the termination does not."""
+
+    anchor: int | None = None
+    """Position in gamma's order of the object the step carries (offsets are measured from
+    it, see :func:`nsil.skills.focus.carried`), or None."""
 
     def stretches(self) -> list[NDArray[Any]]:
         """The step's own observations per episode (without the borrowed lead)."""
@@ -99,18 +103,17 @@ def step_data(
     schema: Schema,
     episodes: Sequence[Mapping[str, Any]],
     obs_keys: Sequence[tuple[str, int]],
-    overlap: int = 6,
+    overlap: int = 0,
     **segment_options: Any,
 ) -> tuple[Segmentation, list[StepData]]:
     """``episodes``: dataset episodes of ``schema``'s label (``obs``, ``actions``,
     ``entities``). Returns the segmentation and the data of every step.
 
-    A moving step's policy also learns from the last ``overlap`` time steps of the moving
-    step before it (at the same gripper levels): a learned termination ends a step a little
-    early or late, and the scripted demonstrations start each descent within 8 mm of where
-    it should, so a descent learned from them alone had never seen the 1-3 cm a learned
-    move across leaves (it drifted sideways instead); the previous step's last stretch shows
-    closing such a gap."""
+    With ``overlap``, a moving step's policy also learns from the last ``overlap`` time
+    steps of the moving step before it (at the same gripper levels), meant to show it how
+    to close the gap a learned step before it may leave. Off by default: with 6, stack's
+    learned descent to the cube hovered or climbed in 2 of 8 layouts and corrected the gap
+    no better."""
     if not episodes:
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
@@ -127,14 +130,16 @@ def step_data(
         used = [i for i, (lo, hi) in enumerate(cuts) if hi > lo]
         # The offsets lie along the action's translation axes (0-2): those the step drives.
         axes = [d for d in step.pattern.driving if d < 3] or [0, 1, 2]
-        chosen = focus(
-            [obs[i][cuts[i][0] : cuts[i][1]] for i in used], len(views[0].objects), axes=axes
-        )
+        own = [obs[i][cuts[i][0] : cuts[i][1]] for i in used]
+        chosen = focus(own, len(views[0].objects), axes=axes)
+        anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
+        if anchor is not None and len(chosen) > 1 and anchor in chosen:
+            chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
         eps, leads = [], []
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
-            view = View.of(schema, b, obs_keys, focus=chosen)
+            view = View.of(schema, b, obs_keys, focus=chosen, anchor=anchor)
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
             )
@@ -142,5 +147,5 @@ def step_data(
             leads.append(lo - start)
         width = eps[0][0].shape[1]
         candidates = goal_candidates(step.pattern.driving, len(chosen), width)
-        out.append(StepData(k, step.free, step.held, chosen, eps, candidates, leads))
+        out.append(StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor))
     return seg, out
