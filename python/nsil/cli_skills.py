@@ -82,7 +82,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
         for st in skill.steps:
             what = f"outputs {st.free}" if st.policy is not None else "holds every dimension"
             print(
-                f"{label} step {st.index + 1}: {what}; observes objects {st.focus} of gamma's; "
+                f"{label} step {st.index + 1}: {what}; observes objects {st.focus} of gamma's"
+                + (f" from the carried object {st.anchor}" if st.anchor is not None else "")
+                + "; "
                 f"termination accuracy "
                 f"{100 * st.stop.accuracy:.0f} %; {st.seconds:.0f} s"
             )
