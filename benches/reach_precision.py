@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections import deque
 
 import numpy as np
 
@@ -39,10 +38,12 @@ def main() -> None:
     from nsil.cli_envs import key_values
     from nsil.demos import demonstrate
     from nsil.envs import make
-    from nsil.policy import DiffusionPolicy, PolicyConfig, Stopper, Termination
+    from nsil.executor import run_step
+    from nsil.policy import DiffusionPolicy, PolicyConfig, Termination
     from nsil.skills.augment import rotated
+    from nsil.skills.library import TrainedStep
     from nsil.skills.oracle import View
-    from nsil.skills.steps import full_action, step_data
+    from nsil.skills.steps import step_data
 
     schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
     env = make("stack", seed=args.seed)
@@ -72,38 +73,25 @@ def main() -> None:
             )
             policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations))
             stop = Termination(width).fit(sd.stretches(), sd.goal_candidates)
-            trained.append((sd, policy, stop))
+            trained.append(TrainedStep(sd.index, sd.free, sd.held, sd.focus, policy, stop,
+                                       anchor=sd.anchor))
         seconds = time.monotonic() - t0
-        dist, high, lengths = [], [], []
+        dist, high = [], []
         for trial in range(args.trials):
             env.rng = np.random.default_rng(100 + trial)
             env.reset(env.initial_config())
             options = env.skills(env.detect())
             skill = options[trial % len(options)]
             taken = []
-            for sd, policy, stop in trained:
-                view = View.of(schema, skill.entities, env.obs_keys, focus=sd.focus,
-                               anchor=sd.anchor)
-                x = view(env.observation())
-                history = deque([x], maxlen=policy.cfg.n_obs)
-                ends, count = Stopper(stop), 0
-                done = ends(x)
-                while not done:
-                    for free in policy.act(np.stack(history), seed=count):
-                        env.step(full_action(sd.held, sd.free, free))
-                        count += 1
-                        x = view(env.observation())
-                        history.append(x)
-                        done = ends(x)
-                        if done:
-                            break
-                taken.append(count)
+            for step in trained:
+                view = View.of(schema, skill.entities, env.obs_keys, focus=step.focus,
+                               anchor=step.anchor)
+                taken.append(run_step(env, view, step)[0])
             obj = skill.entities[0]
             target = env.scene.pose(obj)[0] + env.grasp_offset(obj)
             gap = env.observation()["eef_pos"] - target
             dist.append(float(np.linalg.norm(gap[:2])))
             high.append(float(gap[2]))
-            lengths.append(taken)
             print(f"  layout {trial + 1}: steps {taken}, {100 * dist[-1]:.1f} cm across, "
                   f"{100 * high[-1]:.1f} cm above the grasp point", flush=True)
         print(

@@ -24,7 +24,7 @@ from nsil.asp.model import LearnedDomain
 from nsil.envs.base import Config, Env
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
-from nsil.skills.library import SkillLibrary
+from nsil.skills.library import SkillLibrary, TrainedStep
 from nsil.skills.oracle import View
 from nsil.skills.steps import full_action
 
@@ -78,6 +78,37 @@ def _parse_config(value: Any) -> Config | None:
     return None
 
 
+def run_step(
+    env: Env, view: View, step: TrainedStep, *, seed: int = 0, action_dim: int = 7
+) -> tuple[int, bool]:
+    """Runs one learned action step from the scene as it is: the policy's action chunks
+    (held dimensions at their values), observed through ``view``, until the step's
+    termination fires or its step limit. Returns the control steps taken and whether the
+    limit ended the step."""
+    from nsil.policy import Stopper
+
+    stop = Stopper(step.stop)
+    n_obs = step.policy.cfg.n_obs if step.policy is not None else 1
+    history: deque[Any] = deque(maxlen=n_obs)
+    x = view(env.observation())
+    history.append(x)
+    taken, done = 0, stop(x)
+    while not done:
+        if step.policy is not None:
+            chunk = step.policy.act(np.stack(history), seed=seed + taken)
+        else:
+            chunk = np.zeros((1, 0))
+        for free in chunk:
+            env.step(full_action(step.held, step.free, free, action_dim))
+            taken += 1
+            x = view(env.observation())
+            history.append(x)
+            done = stop(x)
+            if done:
+                break
+    return taken, stop.limited
+
+
 class Executor:
     def __init__(
         self,
@@ -127,34 +158,16 @@ class Executor:
 
     def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
         """Runs one grounded operator's action steps in the environment."""
-        from nsil.policy import Stopper
-
         schema = self.schemas[name.lower()]
         skill = self.library.skills[schema.label]
         run = OperatorRun(schema.label, args)
         for step in skill.steps:
             view = View.of(schema, args, self.env.obs_keys, focus=step.focus, anchor=step.anchor)
-            stop = Stopper(step.stop)
-            n_obs = step.policy.cfg.n_obs if step.policy is not None else 1
-            history: deque[Any] = deque(maxlen=n_obs)
-            x = view(self.env.observation())
-            history.append(x)
-            taken, done = 0, stop(x)
-            while not done:
-                if step.policy is not None:
-                    chunk = step.policy.act(np.stack(history), seed=self.seed + taken)
-                else:
-                    chunk = np.zeros((1, 0))
-                for free in chunk:
-                    self.env.step(full_action(step.held, step.free, free, self.library.action_dim))
-                    taken += 1
-                    x = view(self.env.observation())
-                    history.append(x)
-                    done = stop(x)
-                    if done:
-                        break
+            taken, limited = run_step(
+                self.env, view, step, seed=self.seed, action_dim=self.library.action_dim
+            )
             run.steps.append(taken)
-            run.limited.append(stop.steps >= step.stop.limit)
+            run.limited.append(limited)
             if self.probe is not None:
                 run.probes.append(self.probe())
         return run

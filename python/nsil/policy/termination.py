@@ -221,4 +221,9 @@ class Stopper:
     def __call__(self, obs: NDArray[Any]) -> bool:
         self.steps += 1
         self.count = self.count + 1 if self.term.done_probability(obs) > 0.5 else 0
-        return self.count >= self.term.cfg.patience or self.steps >= self.term.limit
+        return self.count >= self.term.cfg.patience or self.limited
+
+    @property
+    def limited(self) -> bool:
+        """Whether the step limit (rather than the classifier) ends the step."""
+        return self.steps >= self.term.limit

@@ -112,8 +112,8 @@ def step_data(
     With ``overlap``, a moving step's policy also learns from the last ``overlap`` time
     steps of the moving step before it (at the same gripper levels), meant to show it how
     to close the gap a learned step before it may leave. Off by default: with 6, stack's
-    learned descent to the cube hovered or climbed in 2 of 8 layouts and corrected the gap
-    no better."""
+    learned descent to the cube stopped 13 cm, in a second run 29 cm, above the grasp point
+    in 1 of 8 layouts, and corrected the gap no better."""
     if not episodes:
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
