@@ -1,23 +1,48 @@
-"""How precisely the learned reach (MOVE's action steps before the grasp: across, then down)
-brings the hand to the cube it should grasp, from new stack layouts: each step runs until
-its learned termination fires (or its step limit), as the executor runs it.
+"""How precisely the learned reaches of MOVE bring the hand, or the object it carries, to
+their goal from new stack layouts: each step runs until its learned termination fires (or
+its step limit), as the executor runs it.
 
-    python benches/reach_precision.py --demos 5 --iterations 5000 --trials 10
-    python benches/reach_precision.py --demos 5 --iterations 5000 \
-        --policy obs_floor=0.1 --policy obs_noise=0.05
+    python benches/reach_precision.py --demos 5 --trials 10            # reach-pick
+    python benches/reach_precision.py --demos 5 --trials 10 --drop     # reach-drop
+    python benches/reach_precision.py --drop --miss 0.015 --policy obs_noise=0.05
 
-Records the demonstrations, segments them, trains the reach's steps (diffusion policy on the
-step's focused view with ``--rotations`` turned copies, and termination classifier, as
-``train_skills`` does) and reports, per new layout, the horizontal hand-to-grasp-point
-distance and the height above the grasp point when the last reach step ends.
+reach-pick: the action steps before the grasp (across, then down); reported per layout: the
+horizontal hand-to-grasp-point distance and the height above the grasp point. reach-drop
+(``--drop``): a scripted pick and lift, then the two learned steps after the lift (across
+with the object, down with it); reported: the object's horizontal distance from the
+target's top after each of them, and how high above its resting height the object is when
+the descent ends (a cube let go more than 2 cm off its target, or from high up, tips).
+
+Records the demonstrations (``--miss``: the demonstrator's lining-up error, see
+:class:`nsil.demos.Noise`), segments them, trains the steps (diffusion policy on the step's
+focused view with ``--rotations`` turned copies, and termination classifier, as
+``train_skills`` does).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
 import numpy as np
+
+
+def scripted_lift(env: Any, obj: str, target: str) -> None:
+    """The scripted MOVE up to the end of its lift: across, down, grasp, up."""
+    from nsil.demos.pick_place import CLOSE, OPEN, PickPlace, descend, hold, over, reach
+
+    pp = PickPlace(env, obj, target)
+    safe = max(pp._safe_height(), env.observation()["eef_pos"][2])
+    at = env.scene.pose(obj)[0] + env.grasp_offset(obj)
+    grasp = at + np.array([0.0, 0.0, 0.004])
+    for cmd, _ in (
+        *over(env, lambda: at, safe, OPEN, 0.012, ""),
+        *descend(env, lambda: grasp, OPEN, 0.006, ""),
+        *hold(env, lambda: grasp, CLOSE, 12, ""),
+        *reach(env, lambda: np.array([*grasp[:2], safe]), CLOSE, 0.02, 60, ""),
+    ):
+        env.step(cmd)
 
 
 def main() -> None:
@@ -27,6 +52,9 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--rotations", type=int, default=16)
+    ap.add_argument("--drop", action="store_true", help="reach-drop instead of reach-pick")
+    ap.add_argument("--miss", type=float, default=None,
+                    help="the demonstrator's lining-up error in metres (default: Noise's)")
     ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
 
@@ -36,7 +64,7 @@ def main() -> None:
     import nsil
     from nsil import reference
     from nsil.cli_envs import key_values
-    from nsil.demos import demonstrate
+    from nsil.demos import Noise, demonstrate
     from nsil.envs import make
     from nsil.executor import run_step
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination
@@ -48,6 +76,7 @@ def main() -> None:
     schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
     env = make("stack", seed=args.seed)
     settings = key_values(args.policy, "--policy")
+    noise = Noise() if args.miss is None else Noise(miss=args.miss)
     for n in args.demos:
         rng = np.random.default_rng(args.seed)
         eps = []
@@ -55,16 +84,17 @@ def main() -> None:
             env.reset(env.initial_config())
             options = env.skills(env.detect())
             skill = options[int(rng.integers(len(options)))]
-            d = demonstrate(env, skill, seed=int(rng.integers(2**31)), snapshots=False)
+            d = demonstrate(env, skill, seed=int(rng.integers(2**31)), snapshots=False,
+                            noise=noise)
             if d.success:
                 eps.append({"obs": d.obs, "actions": d.actions, "entities": skill.entities})
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
         seg, data = step_data(schema, eps, keys)
         grasp = next(k for k, s in enumerate(seg.steps) if not s.pattern.moving)
-        reach = data[:grasp]
+        chosen = data[grasp + 2 : grasp + 4] if args.drop else data[:grasp]
         t0 = time.monotonic()
         trained = []
-        for sd in reach:
+        for sd in chosen:
             width = sd.episodes[0][0].shape[1]
             policy = DiffusionPolicy(
                 width,
@@ -76,32 +106,40 @@ def main() -> None:
             trained.append(TrainedStep(sd.index, sd.free, sd.held, sd.focus, policy, stop,
                                        anchor=sd.anchor))
         seconds = time.monotonic() - t0
-        dist, high = [], []
+        first = [sd.index + 1 for sd in chosen]
+        rows = []
         for trial in range(args.trials):
             env.rng = np.random.default_rng(100 + trial)
             env.reset(env.initial_config())
             options = env.skills(env.detect())
             skill = options[trial % len(options)]
-            taken = []
+            obj, target = skill.entities[0], skill.entities[-1]
+            if args.drop:
+                scripted_lift(env, obj, target)
+            taken, gaps = [], []
             for step in trained:
                 view = View.of(schema, skill.entities, env.obs_keys, focus=step.focus,
                                anchor=step.anchor)
                 taken.append(run_step(env, view, step)[0])
-            obj = skill.entities[0]
-            target = env.scene.pose(obj)[0] + env.grasp_offset(obj)
-            gap = env.observation()["eef_pos"] - target
-            dist.append(float(np.linalg.norm(gap[:2])))
-            high.append(float(gap[2]))
-            print(f"  layout {trial + 1}: steps {taken}, {100 * dist[-1]:.1f} cm across, "
-                  f"{100 * high[-1]:.1f} cm above the grasp point", flush=True)
-        print(
-            f"{n} demonstrations, reach = steps 1-{grasp} (trained in {seconds:.0f} s): "
-            f"across median {100 * np.median(dist):.1f} cm, max {100 * np.max(dist):.1f} cm, "
-            f"within 2 cm {sum(d < 0.02 for d in dist)}/{args.trials}; above the grasp point "
-            f"median {100 * np.median(high):.1f} cm, within 2 cm "
-            f"{sum(abs(h) < 0.02 for h in high)}/{args.trials}",
-            flush=True,
-        )
+                if args.drop:
+                    gap = env.scene.pose(obj)[0] - env.top(target)
+                    gap[2] -= env.half(obj)[2]  # above the resting height
+                else:
+                    gap = env.observation()["eef_pos"] - (
+                        env.scene.pose(obj)[0] + env.grasp_offset(obj))
+                gaps.append(gap)
+            rows.append([float(np.linalg.norm(g[:2])) for g in gaps] + [float(gaps[-1][2])])
+            across = ", ".join(f"{100 * d:.1f}" for d in rows[-1][:-1])
+            print(f"  layout {trial + 1}: steps {taken}, {across} cm across after each step, "
+                  f"{100 * rows[-1][-1]:.1f} cm above", flush=True)
+        r = 100 * np.array(rows)
+        what = "the object from the target's top" if args.drop else "the hand from the grasp point"
+        print(f"{n} demonstrations, steps {first} (trained in {seconds:.0f} s), {what}: "
+              f"across at the end median {np.median(r[:, -2]):.1f} cm, max "
+              f"{np.max(r[:, -2]):.1f} cm, within 1 cm {int(np.sum(r[:, -2] < 1))}/{args.trials}"
+              f", within 2 cm {int(np.sum(r[:, -2] < 2))}/{args.trials}; height median "
+              f"{np.median(r[:, -1]):.1f} cm, within 2 cm "
+              f"{int(np.sum(np.abs(r[:, -1]) < 2))}/{args.trials}", flush=True)
 
 
 if __name__ == "__main__":

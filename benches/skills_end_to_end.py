@@ -33,6 +33,8 @@ def main() -> None:
                     help="share of demonstrations recorded after an unrecorded scripted skill "
                          "(the arm where a skill leaves it, not at home)")
     ap.add_argument("--rotations", type=int, default=16, help="turned copies per demonstration")
+    ap.add_argument("--miss", type=float, default=None,
+                    help="the demonstrator's lining-up error in metres (default: Noise's)")
     ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE",
                     help="a PolicyConfig setting (repeatable)")
     args = ap.parse_args()
@@ -42,7 +44,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     import nsil
     from nsil.datasets import Dataset
-    from nsil.demos import demonstrate
+    from nsil.demos import Noise, demonstrate
     from nsil.envs import make
     from nsil.executor import Executor
     from nsil.explore import DetectorMatcher, explore, finish
@@ -67,6 +69,7 @@ def main() -> None:
     print(f"graph {graph.num_nodes}/{graph.num_edges} ({explore_s:.0f} s), domain learned "
           f"in {learn_s:.1f} s", flush=True)
 
+    noise = Noise() if args.miss is None else Noise(miss=args.miss)
     data = Dataset(out / "demos.zarr", env=env.name, mode="a")
     rng = np.random.default_rng(args.seed)
     for label in env.labels:
@@ -86,7 +89,7 @@ def main() -> None:
             if not options:
                 continue
             demo = demonstrate(env, options[int(rng.integers(len(options)))],
-                               seed=int(rng.integers(2**31)))
+                               seed=int(rng.integers(2**31)), noise=noise)
             if demo.success:
                 data.append(demo)
                 have += 1

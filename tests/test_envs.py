@@ -88,6 +88,21 @@ def test_scripted_moves_reach_their_configuration(hanoi23, stack3) -> None:  # t
         assert {"reach-pick", "pick", "reach-drop", "drop"} <= set(demo.phases)
 
 
+def test_lining_up_error_is_corrected_on_the_way_down(stack3) -> None:  # type: ignore[no-untyped-def]
+    from nsil.demos.pick_place import PickPlace
+
+    stack3.rng = np.random.default_rng(0)
+    aims = np.array([PickPlace(stack3, "cube1", "cube2", miss=0.02)._aim() for _ in range(500)])
+    radius = np.linalg.norm(aims[:, :2], axis=1)
+    assert np.all(aims[:, 2] == 0.0) and radius.max() <= 0.02 and radius.mean() > 0.01
+    assert not PickPlace(stack3, "cube1", "cube2")._aim().any()
+    stack3.reset(stack3.initial_config())
+    start = stack3.detect()
+    skill = stack3.skills(start)[0]
+    demo = demonstrate(stack3, skill, seed=3, noise=Noise(miss=0.02), snapshots=False)
+    assert demo.success and demo.noise.to_dict()["miss"] == 0.02
+
+
 def test_noise_follows_the_paper_and_spares_zero_commands() -> None:
     rng = np.random.default_rng(0)
     cmd = np.array([0.4, -0.2, 0.0, 0.0, 0.0, 0.1, -1.0])

@@ -62,7 +62,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     if args.skill not in env.labels:
         raise ValueError(f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}")
     data = Dataset(args.output, env=env.name, env_config=options, mode="a")
-    noise = Noise(args.noise_mean, args.noise_std)
+    noise = Noise(args.noise_mean, args.noise_std, args.noise_miss)
     rng = np.random.default_rng(args.seed)
     saved = failed = 0
     t0 = time.monotonic()
@@ -140,7 +140,7 @@ def _cmd_explore(args: argparse.Namespace) -> int:
             ex = explore(
                 env,
                 m,
-                noise=Noise(args.noise_mean, args.noise_std),
+                noise=Noise(args.noise_mean, args.noise_std, args.noise_miss),
                 seed=args.seed,
                 dataset=data,
                 progress=progress,
@@ -219,4 +219,11 @@ def _common(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.3,
         help="action noise standard deviation, fraction of the command (paper: 0.3)",
+    )
+    p.add_argument(
+        "--noise-miss",
+        type=float,
+        default=0.0,
+        help="lining-up error before a descent, metres at most, corrected on the way down "
+        "(default 0: none)",
     )

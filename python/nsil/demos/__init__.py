@@ -50,13 +50,13 @@ class Demo:
         return len(self.actions)
 
 
-def controller(env: Env, skill: Skill) -> Any:
-    """The scripted controller for ``skill`` in ``env``."""
+def controller(env: Env, skill: Skill, noise: Noise = NO_NOISE) -> Any:
+    """The scripted controller for ``skill`` in ``env`` (``noise``: its lining-up error)."""
     if skill.label == "MOVE":
         from nsil.demos.pick_place import PickPlace
 
         obj, target = env.pick_place_targets(skill)  # type: ignore[attr-defined]
-        return PickPlace(env, obj, target)
+        return PickPlace(env, obj, target, miss=noise.miss)
     if skill.label in ("TURNON", "TURNOFF") and hasattr(env, "button_top"):
         from nsil.demos.press import PressButton
 
@@ -97,7 +97,7 @@ def demonstrate(
     rows: dict[str, list[NDArray[Any]]] = {k: [v] for k, v in obs.items()}
     actions: list[NDArray[Any]] = []
     phases: list[str] = []
-    for command, phase in controller(env, skill).run(obs):
+    for command, phase in controller(env, skill, noise).run(obs):
         if len(actions) >= max_steps:
             break
         action = noise.apply(command, rng)

@@ -86,10 +86,24 @@ def hold(env: Any, goal: Goal, grip: float, steps: int, phase: str) -> Steps:
 
 
 class PickPlace:
-    """Moves ``obj`` onto ``target`` in ``env`` (a :class:`~nsil.envs.blocks.BlocksEnv`)."""
+    """Moves ``obj`` onto ``target`` in ``env`` (a :class:`~nsil.envs.blocks.BlocksEnv`).
 
-    def __init__(self, env: Any, obj: str, target: str) -> None:
-        self.env, self.obj, self.target = env, obj, target
+    ``miss``: each move across lines up over a random point up to this far (metres) from
+    where it should, and the descent that follows corrects the rest, as a person lines up
+    roughly and corrects on the way down; the corrections teach a learned descent to close
+    the gap a learned move across leaves."""
+
+    def __init__(self, env: Any, obj: str, target: str, miss: float = 0.0) -> None:
+        self.env, self.obj, self.target, self.miss = env, obj, target, miss
+
+    def _aim(self) -> NDArray[Any]:
+        """A random horizontal offset within ``miss`` (none when ``miss`` is 0)."""
+        if self.miss <= 0:
+            return np.zeros(3)
+        rng = getattr(self.env, "rng", None) or np.random.default_rng()
+        r = self.miss * np.sqrt(rng.uniform())
+        a = rng.uniform(0.0, 2 * np.pi)
+        return np.array([r * np.cos(a), r * np.sin(a), 0.0])
 
     def _safe_height(self) -> float:
         """High enough above every other box's top to carry ``obj`` over it."""
@@ -107,7 +121,8 @@ class PickPlace:
         # Over the object at a safe height, then straight down onto it.
         safe = max(self._safe_height(), obs["eef_pos"][2])
         grip_at = env.grasp_offset(self.obj)
-        yield from over(env, lambda: obj_pos() + grip_at, safe, OPEN, 0.012, "reach-pick")
+        aim = self._aim()
+        yield from over(env, lambda: obj_pos() + grip_at + aim, safe, OPEN, 0.012, "reach-pick")
         grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
         yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
         yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
@@ -120,7 +135,8 @@ class PickPlace:
             held = env.observation()["eef_pos"] - obj_pos()
             return np.array([*(env.top(self.target)[:2] + held[:2]), z])
 
-        yield from reach(env, lambda: carried_to(safe), CLOSE, 0.007, 90, "reach-drop")
+        aim = self._aim()
+        yield from reach(env, lambda: carried_to(safe) + aim, CLOSE, 0.007, 90, "reach-drop")
         release = env.release_height(self.obj, self.target) + offset
         yield from descend(env, lambda: carried_to(release), CLOSE, 0.005, "reach-drop")
         drop = carried_to(release)
