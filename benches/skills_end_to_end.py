@@ -37,6 +37,9 @@ def main() -> None:
                     help="the demonstrator's lining-up error in metres (default: Noise's)")
     ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE",
                     help="a PolicyConfig setting (repeatable)")
+    ap.add_argument("--termination", action="append", default=[], metavar="KEY=VALUE",
+                    help="a TerminationConfig setting (repeatable; delete the saved "
+                         "termination.pt files to refit them)")
     args = ap.parse_args()
 
     import torch
@@ -48,7 +51,7 @@ def main() -> None:
     from nsil.envs import make
     from nsil.executor import Executor
     from nsil.explore import DetectorMatcher, explore, finish
-    from nsil.policy import PolicyConfig
+    from nsil.policy import PolicyConfig, TerminationConfig
     from nsil.skills.library import SkillLibrary, train_skills
 
     out = Path(args.out) / args.env
@@ -108,7 +111,9 @@ def main() -> None:
 
     settings = key_values(args.policy, "--policy")
     pcfg = PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings})
-    lib = train_skills(episodes, learned, policy_config=pcfg, folder=out / "skills",
+    tcfg = TerminationConfig(**key_values(args.termination, "--termination"))
+    lib = train_skills(episodes, learned, policy_config=pcfg, termination_config=tcfg,
+                       folder=out / "skills",
                        progress=progress, rotations=args.rotations)
     train_s = time.monotonic() - t0
     lib = SkillLibrary.load(out / "skills")
