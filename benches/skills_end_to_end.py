@@ -3,10 +3,11 @@ train every action step, then plan and act on random tasks (the issue's results 
 
     python benches/skills_end_to_end.py stack --demos 5 --episodes 30
     python benches/skills_end_to_end.py hanoi --demos 5 --episodes 30 --iterations 5000
+    python benches/skills_end_to_end.py stack --miss 0.015      # demonstrations that correct
 
 Writes the explored graph, the learned domain, the dataset, the trained skills and
-``results.json`` (per episode: success, operators, which step failed) into ``--out``, plus a
-bar chart of the success rate and the training loss curves.
+``results.json`` (per episode: success, operators, which step failed) into ``--out``, and
+``results.png``: how the tasks ended (solved, each failure cause) and the training losses.
 """
 
 from __future__ import annotations
@@ -159,7 +160,46 @@ def main() -> None:
                "success_rate": float(np.mean([r["success"] for r in results])),
                "episodes": results}
     (out / "results.json").write_text(json.dumps(summary, indent=1))
+    plot(summary, lib, out / "results.png")
+    print(f"wrote {out / 'results.json'} and {out / 'results.png'}")
     print(json.dumps({k: v for k, v in summary.items() if k != "episodes"}, indent=1))
+
+
+def plot(summary: dict[str, Any], lib: Any, path: Path) -> None:
+    """Two panels: how the tasks ended (successes and each kind of failure), and every
+    action step's training loss (a running mean over 100 iterations)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds: dict[str, int] = {"solved": 0}
+    for r in summary["episodes"]:
+        kind = "solved" if r["success"] else (r["cause"].split(":")[0] or "other")
+        kinds[kind] = kinds.get(kind, 0) + 1
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.6))
+    colours = ["#55a868"] + ["#c44e52"] * (len(kinds) - 1)
+    left.bar(list(kinds), list(kinds.values()), color=colours)
+    left.set_ylabel("tasks")
+    left.set_title(f"{summary['env']}: {len(summary['episodes'])} tasks, "
+                   f"{100 * summary['success_rate']:.0f} % solved")
+    left.tick_params(axis="x", labelrotation=20)
+    for label, skill in lib.skills.items():
+        for st in skill.steps:
+            if st.policy is None or not st.policy.losses:
+                continue
+            loss = np.asarray(st.policy.losses)
+            k = min(100, len(loss))
+            right.plot(np.convolve(loss, np.ones(k) / k, mode="valid"),
+                       label=f"{label} step {st.index + 1}", linewidth=1)
+    right.set_yscale("log")
+    right.set_xlabel("iteration")
+    right.set_ylabel("denoising loss")
+    right.set_title("policy training")
+    right.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def cause(op: Any, patterns: list[dict[str, Any]]) -> str:
