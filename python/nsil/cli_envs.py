@@ -224,6 +224,6 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--noise-miss",
         type=float,
         default=0.0,
-        help="lining-up error before putting down, metres at most, corrected on the way down "
+        help="lining-up error before a descent, metres at most, corrected on the way down "
         "(default 0: none)",
     )

@@ -1,7 +1,7 @@
 """Action noise for scripted demonstrations, as the paper's appendix describes it: Gaussian
 noise on every action dimension not explicitly zero, its mean half the current command and
 its standard deviation 30 % of it (diverse trajectories that still reach their goal); and,
-optionally, a lining-up error: the move across with the object ends over a random point up
+optionally, a lining-up error: a move across before a descent ends over a random point up
 to ``miss`` from where it should, and the descent after it corrects the rest (see
 :class:`~nsil.demos.pick_place.PickPlace`)."""
 
@@ -21,7 +21,7 @@ class Noise:
     std: float = 0.3
     """Standard deviation as a fraction of the command's magnitude."""
     miss: float = 0.0
-    """Lining-up error of the move across before putting down (metres, at most)."""
+    """Lining-up error of a move across before a descent (metres, at most)."""
 
     def apply(self, command: NDArray[Any], rng: np.random.Generator) -> NDArray[Any]:
         command = np.asarray(command, dtype=float)

@@ -88,12 +88,11 @@ def hold(env: Any, goal: Goal, grip: float, steps: int, phase: str) -> Steps:
 class PickPlace:
     """Moves ``obj`` onto ``target`` in ``env`` (a :class:`~nsil.envs.blocks.BlocksEnv`).
 
-    ``miss``: the move across with the object lines up over a random point up to this far
-    (metres) from where it should, and the descent that follows corrects the rest, as a
-    person lines up roughly and corrects on the way down; the corrections teach a learned
-    descent to close the gap a learned move across leaves. Only the put-down: with the
-    same error before the grasp too (stack, 5 demonstrations, 30 tasks) 10 tasks failed
-    at the grasp instead of 3 before, while placing failures fell from 23 to 12."""
+    ``miss``: each move across (to the object, and with it to the target) lines up over a
+    random point up to this far (metres) from where it should, and the descent that
+    follows corrects the rest, as a person lines up roughly and corrects on the way down;
+    the corrections teach a learned descent to close the gap a learned move across leaves
+    (without them it drifted sideways instead)."""
 
     def __init__(self, env: Any, obj: str, target: str, miss: float = 0.0) -> None:
         self.env, self.obj, self.target, self.miss = env, obj, target, miss
@@ -123,7 +122,8 @@ class PickPlace:
         # Over the object at a safe height, then straight down onto it.
         safe = max(self._safe_height(), obs["eef_pos"][2])
         grip_at = env.grasp_offset(self.obj)
-        yield from over(env, lambda: obj_pos() + grip_at, safe, OPEN, 0.012, "reach-pick")
+        aim = self._aim()
+        yield from over(env, lambda: obj_pos() + grip_at + aim, safe, OPEN, 0.012, "reach-pick")
         grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
         yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
         yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
