@@ -96,6 +96,8 @@ def test_lining_up_error_is_corrected_on_the_way_down(stack3) -> None:  # type: 
     radius = np.linalg.norm(aims[:, :2], axis=1)
     assert np.all(aims[:, 2] == 0.0) and radius.max() <= 0.02 and radius.mean() > 0.01
     assert not PickPlace(stack3, "cube1", "cube2")._aim().any()
+    with pytest.raises(ValueError, match="miss >= 0"):
+        Noise(miss=-0.01)
     stack3.reset(stack3.initial_config())
     start = stack3.detect()
     skill = stack3.skills(start)[0]

@@ -23,6 +23,12 @@ class Noise:
     miss: float = 0.0
     """Lining-up error of a move across before a descent (metres, at most)."""
 
+    def __post_init__(self) -> None:
+        if self.std < 0 or self.miss < 0:
+            raise ValueError(
+                f"noise needs std >= 0 and miss >= 0, not std={self.std}, miss={self.miss}"
+            )
+
     def apply(self, command: NDArray[Any], rng: np.random.Generator) -> NDArray[Any]:
         command = np.asarray(command, dtype=float)
         noise = rng.normal(self.mean * command, self.std * np.abs(command))

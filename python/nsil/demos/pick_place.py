@@ -101,7 +101,7 @@ class PickPlace:
         """A random horizontal offset within ``miss`` (none when ``miss`` is 0)."""
         if self.miss <= 0:
             return np.zeros(3)
-        rng = getattr(self.env, "rng", None) or np.random.default_rng()
+        rng = self.env.rng  # seeded per demonstration, so a demonstration repeats exactly
         r = self.miss * np.sqrt(rng.uniform())
         a = rng.uniform(0.0, 2 * np.pi)
         return np.array([r * np.cos(a), r * np.sin(a), 0.0])
