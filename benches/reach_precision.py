@@ -23,27 +23,16 @@ from __future__ import annotations
 
 import argparse
 import time
-from itertools import chain
 from typing import Any
 
 import numpy as np
 
 
 def scripted_lift(env: Any, obj: str, target: str) -> None:
-    """The scripted MOVE up to the end of its lift: across, down, grasp, up."""
-    from nsil.demos.pick_place import CLOSE, OPEN, PickPlace, descend, hold, over, reach
+    """The scripted MOVE up to the end of its lift (its across, down, grasp and up)."""
+    from nsil.demos.pick_place import PickPlace
 
-    pp = PickPlace(env, obj, target)
-    safe = max(pp._safe_height(), env.observation()["eef_pos"][2])
-    at = env.scene.pose(obj)[0] + env.grasp_offset(obj)
-    grasp = at + np.array([0.0, 0.0, 0.004])
-    # Chained, not unpacked: each phase reads the scene only once the one before has run.
-    for cmd, _ in chain(
-        over(env, lambda: at, safe, OPEN, 0.012, ""),
-        descend(env, lambda: grasp, OPEN, 0.006, ""),
-        hold(env, lambda: grasp, CLOSE, 12, ""),
-        reach(env, lambda: np.array([*grasp[:2], safe]), CLOSE, 0.02, 60, ""),
-    ):
+    for cmd, _ in PickPlace(env, obj, target).pick(env.observation()):
         env.step(cmd)
 
 

@@ -8,7 +8,7 @@ The waypoint helpers :func:`reach` and :func:`hold` serve the other scripted ski
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from typing import Any
 
 import numpy as np
@@ -110,26 +110,37 @@ class PickPlace:
         """High enough above every other box's top to carry ``obj`` over it."""
         return float(self.env.highest(self.obj) + 2 * self.env.half(self.obj)[2] + 0.06)
 
+    def _obj_pos(self) -> NDArray[Any]:
+        pos: NDArray[Any] = self.env.scene.pose(self.obj)[0]
+        return pos
+
+    def pick(
+        self, obs: dict[str, NDArray[Any]]
+    ) -> Generator[tuple[NDArray[Any], str], None, tuple[float, float]]:
+        """The first half of :meth:`run`: across at a safe height, straight down onto the
+        object, grasp, and up to the safe height again. Returns the safe height and the
+        hand's height above the object's centre in the grasp."""
+        env = self.env
+        safe = max(self._safe_height(), obs["eef_pos"][2])
+        grip_at = env.grasp_offset(self.obj)
+        aim = self._aim()
+        yield from over(
+            env, lambda: self._obj_pos() + grip_at + aim, safe, OPEN, 0.012, "reach-pick"
+        )
+        grasp = self._obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
+        yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
+        yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
+        offset = float(env.observation()["eef_pos"][2] - self._obj_pos()[2])
+        lift = np.array([*grasp[:2], safe])
+        yield from reach(env, lambda: lift, CLOSE, 0.02, 60, "reach-drop")
+        return float(safe), offset
+
     def run(self, obs: dict[str, NDArray[Any]]) -> Steps:
         """Yields (command, phase) until done; each command is sent before the next is
         computed from ``env.observation()``."""
         env = self.env
-
-        def obj_pos() -> NDArray[Any]:
-            pos: NDArray[Any] = env.scene.pose(self.obj)[0]
-            return pos
-
-        # Over the object at a safe height, then straight down onto it.
-        safe = max(self._safe_height(), obs["eef_pos"][2])
-        grip_at = env.grasp_offset(self.obj)
-        aim = self._aim()
-        yield from over(env, lambda: obj_pos() + grip_at + aim, safe, OPEN, 0.012, "reach-pick")
-        grasp = obj_pos() + grip_at + np.array([0.0, 0.0, 0.004])
-        yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
-        yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
-        offset = env.observation()["eef_pos"][2] - obj_pos()[2]
-        lift = np.array([*grasp[:2], safe])
-        yield from reach(env, lambda: lift, CLOSE, 0.02, 60, "reach-drop")
+        obj_pos = self._obj_pos
+        safe, offset = yield from self.pick(obs)
 
         def carried_to(z: float) -> NDArray[Any]:
             # Aim the carried box, not the hand: correct for how it sits in the grasp now.
