@@ -61,7 +61,7 @@ def main() -> None:
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination
     from nsil.skills.augment import rotated
     from nsil.skills.library import TrainedStep
-    from nsil.skills.oracle import View
+    from nsil.skills.oracle import OFFSET, POSE
     from nsil.skills.steps import step_data
 
     schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
@@ -92,10 +92,11 @@ def main() -> None:
                 len(sd.free),
                 PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings}),
             )
-            policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations))
+            pose = POSE if sd.turns else OFFSET
+            policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations, pose=pose))
             stop = Termination(width).fit(sd.stretches(), sd.goal_candidates)
             trained.append(TrainedStep(sd.index, sd.free, sd.held, sd.focus, policy, stop,
-                                       anchor=sd.anchor))
+                                       anchor=sd.anchor, turns=sd.turns))
         seconds = time.monotonic() - t0
         first = [sd.index + 1 for sd in chosen]
         rows = []
@@ -109,8 +110,7 @@ def main() -> None:
                 scripted_lift(env, obj, target)
             taken, gaps = [], []
             for step in trained:
-                view = View.of(schema, skill.entities, env.obs_keys, focus=step.focus,
-                               anchor=step.anchor)
+                view = step.view(schema, skill.entities, env.obs_keys)
                 taken.append(run_step(env, view, step)[0])
                 if args.drop:
                     gap = env.scene.pose(obj)[0] - env.top(target)

@@ -121,6 +121,8 @@ def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
     assert 5 in goal_dims(runs)  # the tilt too ends at one value ...
     candidates = goal_candidates((0, 1), objects=1, width=11)
     assert candidates == [0, 1, 9, 10]  # ... but a move across goes somewhere in x, y only
+    assert goal_candidates((0, 1, 3), objects=1, width=11) == [0, 1, *range(3, 9), 9, 10]
+    assert goal_candidates((0, 1), objects=2, width=8, pose=3) == [0, 1, 3, 4, 6, 7]
     term = Termination(11, TerminationConfig(iterations=600)).fit(runs, candidates)
     assert term.dims == [0, 1]
     assert term.done_probability(runs[0][-1]) > 0.5

@@ -81,8 +81,14 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     # The move across and the descent go to the cube they pick, and see nothing else; the
     # grasp goes nowhere and keeps every object gamma kept.
     assert steps[0].focus == steps[1].focus == [moved]
-    assert steps[0].episodes[0][0].shape[1] == 9 + 2
     assert steps[2].focus == [0, 1, 2]
+    # No step turns the hand, so none sees orientations: offsets (3 per object) and the
+    # fingers only, and the terminations' candidates index that layout.
+    assert not any(sd.turns for sd in steps)
+    assert steps[0].episodes[0][0].shape[1] == 3 + 2
+    assert steps[2].episodes[0][0].shape[1] == 3 * 3 + 2
+    assert steps[1].goal_candidates == [2, 3, 4]  # the descent: its height and the fingers
+    assert steps[2].goal_candidates == list(range(11))  # a still step may end on anything
     # With an overlap, the descent's policy also learns from the last 6 steps of the move
     # across; its termination only from the descent itself. A step after a still one (the
     # grasp, then up) borrows nothing. Off by default.
@@ -161,6 +167,11 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     carry = View.of(move, binding, keys, focus=[2], anchor=0)
     assert carry.objects == ("peg2",) and carry.anchor == "disk1"
     assert np.allclose(carry(obs)[:3], [0.2, -0.2, 0.0], atol=1e-6)
+    # Without orientations: the offsets and the fingers only.
+    flat = View.of(move, binding, keys, turns=False)
+    assert flat.pose == 3 and flat.width == 3 * 3 + 2
+    full = view(obs)
+    assert np.allclose(flat(obs), np.concatenate([full[0:3], full[9:12], full[18:21], full[27:]]))
     with pytest.raises(ValueError, match="takes 3 objects"):
         gamma(move, ("disk1",))
 
@@ -186,5 +197,15 @@ def test_turned_demonstrations_keep_their_geometry() -> None:
         assert np.allclose(dot(o, a), dot(obs, act), atol=1e-5)
         assert np.allclose(o[:, 2:], obs[:, 2:]) and np.allclose(a[:, 2], act[:, 2])
         assert not np.allclose(o[:, :2], obs[:, :2])
+    # Offsets only (3 numbers per object): the same turn, at that layout.
+    two = rng.normal(0, 0.1, (6, 2 * 3 + 2)).astype(np.float32)
+    (_, _), (o, _) = rotated([(two, act)], objects=2, free=[0, 1, 2], copies=1, pose=3)
+    for j in (0, 3):
+        assert np.allclose(
+            np.linalg.norm(o[:, j : j + 2], axis=1),
+            np.linalg.norm(two[:, j : j + 2], axis=1),
+            atol=1e-5,
+        )
+    assert np.allclose(o[:, [2, 5, 6, 7]], two[:, [2, 5, 6, 7]])
     # A step that only moves up and down is not turned.
     assert len(rotated([(obs, act[:, 2:])], objects=1, free=[2], copies=3)) == 1

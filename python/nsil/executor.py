@@ -162,7 +162,7 @@ class Executor:
         skill = self.library.skills[schema.label]
         run = OperatorRun(schema.label, args)
         for step in skill.steps:
-            view = View.of(schema, args, self.env.obs_keys, focus=step.focus, anchor=step.anchor)
+            view = step.view(schema, args, self.env.obs_keys)
             taken, limited = run_step(
                 self.env, view, step, seed=self.seed, action_dim=self.library.action_dim
             )

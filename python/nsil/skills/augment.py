@@ -8,8 +8,9 @@ actions are along the world axes (see :mod:`nsil.skills.oracle`), so turning a
 demonstration about the vertical axis, offsets and horizontal actions together, gives
 another demonstration of the same skill. Orientations are left as they are: the turned
 scene has each object turned back about its own vertical axis, which a top-down grasp does
-not notice (the assumption this makes). Horizontal actions turned past an axis's limit are
-clipped to it, as the controller would.
+not notice (the assumption this makes; a step that holds the hand's rotation sees no
+orientations at all, see :func:`nsil.skills.steps.turns`, so for it the copy is exact).
+Horizontal actions turned past an axis's limit are clipped to it, as the controller would.
 """
 
 from __future__ import annotations
@@ -31,11 +32,12 @@ def rotated(
     free: Sequence[int],
     copies: int,
     seed: int = 0,
+    pose: int = POSE,
 ) -> list[Episode]:
     """``episodes`` and ``copies`` turned copies of each (random angles), for a step whose
-    view has ``objects`` poses first and whose policy outputs the action dimensions
-    ``free``. Steps that do not move the hand horizontally (x and y not both free) are
-    returned unchanged."""
+    view has ``objects`` poses first (``pose`` numbers each, the offset first) and whose
+    policy outputs the action dimensions ``free``. Steps that do not move the hand
+    horizontally (x and y not both free) are returned unchanged."""
     if copies <= 0 or not (0 in free and 1 in free):
         return list(episodes)
     ax, ay = list(free).index(0), list(free).index(1)
@@ -46,8 +48,8 @@ def rotated(
             c, s = np.cos(angle), np.sin(angle)
             o, a = np.array(obs, copy=True), np.array(act, copy=True)
             for j in range(objects):
-                x, y = obs[:, POSE * j], obs[:, POSE * j + 1]
-                o[:, POSE * j], o[:, POSE * j + 1] = c * x - s * y, s * x + c * y
+                x, y = obs[:, pose * j], obs[:, pose * j + 1]
+                o[:, pose * j], o[:, pose * j + 1] = c * x - s * y, s * x + c * y
             x, y = act[:, ax], act[:, ay]
             a[:, ax] = np.clip(c * x - s * y, -1.0, 1.0)
             a[:, ay] = np.clip(s * x + c * y, -1.0, 1.0)

@@ -19,6 +19,7 @@ from typing import Any
 
 from nsil._atomic import write_text
 from nsil.asp.model import LearnedDomain, Schema
+from nsil.skills.oracle import OFFSET, POSE, View
 from nsil.skills.steps import step_data
 
 Progress = Callable[[dict[str, Any]], None]
@@ -36,6 +37,14 @@ class TrainedStep:
     seconds: float = 0.0
     anchor: int | None = None
     """Position in gamma's order of the object the step carries (offsets from it)."""
+    turns: bool = True
+    """Whether the step's view has the objects' orientations."""
+
+    def view(self, schema: Schema, binding: Sequence[str], obs_keys: Any) -> View:
+        """The step's own view of a grounded operator's objects."""
+        return View.of(
+            schema, binding, obs_keys, focus=self.focus, anchor=self.anchor, turns=self.turns
+        )
 
 
 @dataclass
@@ -71,6 +80,7 @@ class SkillLibrary:
                         "held": {str(k): v for k, v in st.held.items()},
                         "focus": st.focus,
                         "anchor": st.anchor,
+                        "turns": st.turns,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
                     }
@@ -101,6 +111,7 @@ class SkillLibrary:
                         Termination.load(d),
                         st.get("seconds", 0.0),
                         st.get("anchor"),
+                        bool(st.get("turns", True)),
                     )
                 )
             skills[label] = TrainedSkill(label, steps, s.get("demos", 0), s.get("info", {}))
@@ -175,7 +186,8 @@ def train_skills(
             if sd.free:
                 obs_dim = sd.episodes[0][0].shape[1]
                 policy = DiffusionPolicy(obs_dim, len(sd.free), pcfg)
-                seen = rotated(sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed)
+                pose = POSE if sd.turns else OFFSET
+                seen = rotated(sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, pose)
                 policy.fit(seen, folder=d, progress=_relay(progress, label, sd.index))
             if d is not None and (d / "termination.pt").exists():
                 stop = Termination.load(d)
@@ -195,6 +207,7 @@ def train_skills(
                     stop,
                     time.monotonic() - t0,
                     sd.anchor,
+                    sd.turns,
                 )
             )
         library.skills[label] = TrainedSkill(

@@ -83,6 +83,8 @@ def _two_columns(q: NDArray[Any]) -> NDArray[Any]:
 
 POSE = 9
 """Numbers per kept object: offset from the hand (3) and orientation in its frame (6)."""
+OFFSET = 3
+"""Numbers per kept object in a view without orientations (``View.turns`` false)."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,10 @@ class View:
     """Other observation keys kept (an object's own state, e.g. ``bread_doneness``)."""
     anchor: str | None = None
     """An object the hand holds: offsets are measured from it instead of from the hand."""
+    turns: bool = True
+    """Whether the objects' orientations are in the view. An action step that holds the
+    hand's rotation cannot act on them, and from five demonstrations they only teach it
+    false cues (see :func:`nsil.skills.steps.step_data`)."""
 
     @staticmethod
     def of(
@@ -102,6 +108,7 @@ class View:
         obs_keys: Sequence[tuple[str, int]],
         focus: Sequence[int] | None = None,
         anchor: int | None = None,
+        turns: bool = True,
     ) -> View:
         """gamma's objects for ``binding`` (only those at positions ``focus`` of gamma's
         order, when given: an action step's own objects, see :mod:`nsil.skills.focus`);
@@ -114,17 +121,22 @@ class View:
         extras = tuple(
             k for k, _ in obs_keys if k not in poses and any(k.startswith(f"{o}_") for o in objects)
         )
-        return View(objects, extras, every[anchor] if anchor is not None else None)
+        return View(objects, extras, every[anchor] if anchor is not None else None, turns)
+
+    @property
+    def pose(self) -> int:
+        """Numbers per kept object (:data:`POSE`, or :data:`OFFSET` without orientations)."""
+        return POSE if self.turns else OFFSET
 
     @property
     def width(self) -> int:
-        return POSE * len(self.objects) + len(self.extras) + 2
+        return self.pose * len(self.objects) + len(self.extras) + 2
 
     def __call__(self, obs: Mapping[str, NDArray[Any]]) -> NDArray[Any]:
         """The filtered, hand-relative observation: per object its offset from the hand (3,
         world axes; from the carried object with an ``anchor``) and its orientation in the
-        hand's frame (6: two rotation-matrix columns); the kept extras; the two finger
-        joints."""
+        hand's frame (6: two rotation-matrix columns; left out unless ``turns``); the kept
+        extras; the two finger joints."""
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
@@ -133,7 +145,7 @@ class View:
         for o in self.objects:
             rel_p = np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p
             rel_q = _mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
-            parts += [rel_p, _two_columns(rel_q)]
+            parts += [rel_p, _two_columns(rel_q)] if self.turns else [rel_p]
         parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]
         parts.append(np.asarray(obs["gripper_qpos"], dtype=float))
         out: NDArray[Any] = np.concatenate(parts).astype(np.float32)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
 from nsil.skills.focus import carried, focus
-from nsil.skills.oracle import POSE, View
+from nsil.skills.oracle import OFFSET, POSE, View
 from nsil.skills.segment import Segmentation, segment
 
 
@@ -43,27 +43,44 @@ class StepData:
     anchor: int | None = None
     """Position in gamma's order of the object the step carries (offsets are measured from
     it, see :func:`nsil.skills.focus.carried`), or None."""
+    turns: bool = True
+    """Whether the step's view has the objects' orientations (see :func:`turns`)."""
 
     def stretches(self) -> list[NDArray[Any]]:
         """The step's own observations per episode (without the borrowed lead)."""
         return [o[lead:] for (o, _), lead in zip(self.episodes, self.leads, strict=True)]
 
 
-def goal_candidates(driving: Sequence[int], objects: int, width: int) -> list[int]:
-    """Dimensions of a step's view that can say where the step is going. A step that
-    drives translation (action dimensions 0-2, the axes the view's offsets lie along)
-    goes somewhere along those axes only; its objects' orientations count when it drives
-    rotation (3-5). A still step (a grasp, a wait) may end on anything."""
+def turns(free: Sequence[int]) -> bool:
+    """Whether a step's view keeps the objects' orientations: only when its policy turns
+    the hand (outputs a rotation dimension, 3-5). A step that holds the hand's rotation
+    cannot act on an orientation, and from five demonstrations it learns false cues from
+    one: stack's descent to the cube halved its speed near the cube when the hand was
+    tilted 0.6 degrees more than in the demonstrations (traced); a still step's
+    termination watched the released cube's orientation and never fired. The turned copies
+    (:mod:`nsil.skills.augment`) also leave orientations unturned, which only a view
+    without them makes exact."""
+    return any(3 <= d < 6 for d in free)
+
+
+def goal_candidates(
+    driving: Sequence[int], objects: int, width: int, pose: int = POSE
+) -> list[int]:
+    """Dimensions of a step's view (``pose`` numbers per object, offset first) that can
+    say where the step is going. A step that drives translation (action dimensions 0-2,
+    the axes the view's offsets lie along) goes somewhere along those axes only; its
+    objects' orientations count when it drives rotation (3-5) and the view has them. A
+    still step (a grasp, a wait) may end on anything."""
     if not driving:
         return list(range(width))
     axes = [d for d in driving if d < 3]
-    turns = any(3 <= d < 6 for d in driving)
+    spin = any(3 <= d < 6 for d in driving) and pose > OFFSET
     out: list[int] = []
     for j in range(objects):
-        out += [POSE * j + a for a in axes]
-        if turns:
-            out += list(range(POSE * j + 3, POSE * (j + 1)))
-    return out + list(range(POSE * objects, width))
+        out += [pose * j + a for a in axes]
+        if spin:
+            out += list(range(pose * j + OFFSET, pose * (j + 1)))
+    return out + list(range(pose * objects, width))
 
 
 def full_action(
@@ -136,16 +153,20 @@ def step_data(
         if anchor is not None and len(chosen) > 1 and anchor in chosen:
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
         eps, leads = [], []
+        spin = turns(step.free)
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
-            view = View.of(schema, b, obs_keys, focus=chosen, anchor=anchor)
+            view = View.of(schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin)
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
             )
             eps.append((o, a[start:hi][:, step.free]))
             leads.append(lo - start)
         width = eps[0][0].shape[1]
-        candidates = goal_candidates(step.pattern.driving, len(chosen), width)
-        out.append(StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor))
+        pose = POSE if spin else OFFSET
+        candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose)
+        out.append(
+            StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin)
+        )
     return seg, out
