@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     import nsil
     from nsil.datasets import Dataset
-    from nsil.demos import Noise, demonstrate
+    from nsil.demos import Noise, demonstrate, least_shown, next_task
     from nsil.envs import make
     from nsil.executor import Executor
     from nsil.explore import DetectorMatcher, explore, finish
@@ -78,24 +79,25 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     for label in env.labels:
         have = sum(1 for ep in data if ep["label"] == label and ep["success"])
+        shown = Counter(ep["entities"][0] for ep in data if ep["label"] == label and ep["success"])
         while have < args.demos:
-            for _ in range(10_000):
-                config = env.random_config()
-                if any(s.label == label for s in env.skills(config)):
-                    break
+            config, skill = next_task(env, label, shown, rng)
             env.reset(config)
             if rng.random() < args.prelude:
-                # Start where another skill leaves the arm, as mid-task operators do.
-                first = env.skills(env.detect())
-                demonstrate(env, first[int(rng.integers(len(first)))],
-                            seed=int(rng.integers(2**31)), snapshots=False)
+                # Start where another skill leaves the arm, as mid-task operators do; one
+                # that leaves the chosen skill possible.
+                first = [s for s in env.skills(env.detect()) if s.entities[0] != skill.entities[0]]
+                if first:
+                    demonstrate(env, first[int(rng.integers(len(first)))],
+                                seed=int(rng.integers(2**31)), snapshots=False)
             options = [s for s in env.skills(env.detect()) if s.label == label]
             if not options:
                 continue
-            demo = demonstrate(env, options[int(rng.integers(len(options)))],
-                               seed=int(rng.integers(2**31)), noise=noise)
+            chosen = least_shown(options, shown, rng)
+            demo = demonstrate(env, chosen, seed=int(rng.integers(2**31)), noise=noise)
             if demo.success:
                 data.append(demo)
+                shown[chosen.entities[0]] += 1
                 have += 1
     episodes = [ep for ep in Dataset(data.path)]
 

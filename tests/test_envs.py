@@ -105,6 +105,46 @@ def test_lining_up_error_is_corrected_on_the_way_down(stack3) -> None:  # type: 
     assert demo.success and demo.noise.to_dict()["miss"] == 0.02
 
 
+def test_every_lift_raises_the_box_by_the_scenes_clearance(stack3) -> None:  # type: ignore[no-untyped-def]
+    from nsil.demos.pick_place import CLOSE, PickPlace, reach
+
+    rises = []
+    for start_z in (None, 1.08):  # from home, and from a hand 7 cm higher
+        stack3.reset(stack3.initial_config())
+        if start_z is not None:
+            here = stack3.observation()["eef_pos"].copy()
+            goal = np.array([here[0], here[1], start_z])
+            for cmd, _ in reach(stack3, lambda g=goal: g, CLOSE, 0.01, 60, "up"):
+                stack3.step(cmd)
+        bottom = stack3.scene.pose("cube1")[0][2] - stack3.half("cube1")[2]
+        for cmd, _ in PickPlace(stack3, "cube1", "cube2").pick(stack3.observation()):
+            stack3.step(cmd)
+        rises.append(stack3.scene.pose("cube1")[0][2] - stack3.half("cube1")[2] - bottom)
+    # The lift stops within its 2 cm tolerance of the clearance, wherever the hand started.
+    assert stack3.clearance() > 0.08 + 0.06  # over a pile of the two other cubes
+    assert all(abs(r - stack3.clearance()) < 0.025 for r in rises), rises
+
+
+def test_demonstrations_are_spread_over_the_objects(hanoi23) -> None:  # type: ignore[no-untyped-def]
+    from collections import Counter
+
+    from nsil.demos import least_shown, next_task
+
+    # Drawn uniformly from the legal moves, the smallest disk (always free, more places
+    # to go) would take most demonstrations; spread, every disk gets its share.
+    shown: Counter[str] = Counter()
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        config, skill = next_task(hanoi23, "MOVE", shown, rng)
+        assert skill in hanoi23.skills(config)
+        shown[skill.entities[0]] += 1
+    assert shown == Counter({"disk1": 2, "disk2": 2})
+    with pytest.raises(ValueError, match="no skill"):
+        least_shown([], shown, rng)
+    with pytest.raises(ValueError, match="offers a TURNON skill"):
+        next_task(hanoi23, "TURNON", shown, rng, tries=5)
+
+
 def test_noise_follows_the_paper_and_spares_zero_commands() -> None:
     rng = np.random.default_rng(0)
     cmd = np.array([0.4, -0.2, 0.0, 0.0, 0.0, 0.1, -1.0])

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections import Counter
 from typing import Any
 
 __all__ = ["add_parsers"]
@@ -55,7 +56,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
 
     from nsil import envs
     from nsil.datasets import Dataset
-    from nsil.demos import Noise, demonstrate
+    from nsil.demos import Noise, demonstrate, next_task
 
     options = key_values(args.set)
     env = envs.make(args.env, seed=args.seed, **options)
@@ -65,6 +66,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     noise = Noise(args.noise_mean, args.noise_std, args.noise_miss)
     rng = np.random.default_rng(args.seed)
     saved = failed = 0
+    shown: Counter[str] = Counter(ep["entities"][0] for ep in data if ep["label"] == args.skill)
     t0 = time.monotonic()
     with _progress(args.n, f"{args.env} {args.skill}") as bar:
         task = bar.add_task(f"{args.env} {args.skill}", total=args.n, rate="", info="")
@@ -73,21 +75,14 @@ def _cmd_demos(args: argparse.Namespace) -> int:
             attempt += 1
             if attempt > 3 * args.n + 10:
                 raise RuntimeError(f"only {saved} of {args.n} demonstrations succeeded")
-            for _ in range(10_000):  # a random configuration where the skill applies
-                config = env.random_config()
-                if any(s.label == args.skill for s in env.skills(config)):
-                    break
+            config, skill = next_task(env, args.skill, shown, rng)
             env.reset(config)
-            skills = [s for s in env.skills(env.detect()) if s.label == args.skill]
-            if not skills:
-                failed += 1
-                continue
-            skill = skills[int(rng.integers(len(skills)))]
             demo = demonstrate(env, skill, seed=int(rng.integers(2**31)), noise=noise)
             if not demo.success:
                 failed += 1
                 continue
             data.append(demo)
+            shown[skill.entities[0]] += 1
             saved += 1
             rate = saved / (time.monotonic() - t0)
             bar.update(

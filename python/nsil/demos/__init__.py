@@ -4,6 +4,7 @@ dataset keeps."""
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,7 +14,7 @@ from numpy.typing import NDArray
 from nsil.demos.noise import NO_NOISE, Noise
 from nsil.envs.base import Config, Env, Skill
 
-__all__ = ["MAX_STEPS", "NO_NOISE", "Demo", "Noise", "demonstrate"]
+__all__ = ["MAX_STEPS", "NO_NOISE", "Demo", "Noise", "demonstrate", "least_shown", "next_task"]
 
 MAX_STEPS = 300
 """The paper's longest demonstration."""
@@ -66,6 +67,42 @@ def controller(env: Env, skill: Skill, noise: Noise = NO_NOISE) -> Any:
 
         return Wait(env, env.awaited(skill))
     raise ValueError(f"{env.name} has no scripted skill {skill.label!r}")
+
+
+def least_shown(options: list[Skill], shown: Counter[str], rng: np.random.Generator) -> Skill:
+    """Of ``options``, a skill whose manipulated object (its first entity) has been
+    demonstrated least so far (``shown``: demonstrations per object), ties at random."""
+    if not options:
+        raise ValueError("no skill to choose from")
+    fewest = min(shown[o.entities[0]] for o in options)
+    ties = [o for o in options if shown[o.entities[0]] == fewest]
+    return ties[int(rng.integers(len(ties)))]
+
+
+def next_task(
+    env: Env, label: str, shown: Counter[str], rng: np.random.Generator, tries: int = 500
+) -> tuple[Config, Skill]:
+    """A configuration and a skill of ``label`` in it for the next demonstration, spread
+    over the objects: the skill moves an object demonstrated least so far (``shown``) when
+    some random configuration offers one. Drawn uniformly from the legal moves, five
+    demonstrations of Hanoi's MOVE were all of disk1 (the smallest disk can always move,
+    and to more places), so the policies never saw a wider disk grasped. Raises
+    ``ValueError`` when no configuration offers the skill."""
+    best: tuple[int, Config, Skill] | None = None
+    for _ in range(tries):
+        config = env.random_config()
+        options = [s for s in env.skills(config) if s.label == label]
+        if not options:
+            continue
+        skill = least_shown(options, shown, rng)
+        count = shown[skill.entities[0]]
+        if best is None or count < best[0]:
+            best = (count, config, skill)
+        if count == 0:
+            break
+    if best is None:
+        raise ValueError(f"{env.name}: no configuration in {tries} offers a {label} skill")
+    return best[1], best[2]
 
 
 def demonstrate(

@@ -118,8 +118,9 @@ class PickPlace:
         self, obs: dict[str, NDArray[Any]]
     ) -> Generator[tuple[NDArray[Any], str], None, tuple[float, float]]:
         """The first half of :meth:`run`: across at a safe height, straight down onto the
-        object, grasp, and up to the safe height again. Returns the safe height and the
-        hand's height above the object's centre in the grasp."""
+        object, grasp, and up by the scene's :meth:`~nsil.envs.blocks.BlocksEnv.clearance`
+        (at least to the safe height). Returns the height the hand carries the object at
+        and the hand's height above the object's centre in the grasp."""
         env = self.env
         safe = max(self._safe_height(), obs["eef_pos"][2])
         grip_at = env.grasp_offset(self.obj)
@@ -131,16 +132,19 @@ class PickPlace:
         yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
         yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
         offset = float(env.observation()["eef_pos"][2] - self._obj_pos()[2])
-        lift = np.array([*grasp[:2], safe])
+        # The same rise in every move (not back to the height the hand came at, which
+        # depends on where it started: the learned lift cannot see that).
+        carry = max(grasp[2] + env.clearance(), self._safe_height())
+        lift = np.array([*grasp[:2], carry])
         yield from reach(env, lambda: lift, CLOSE, 0.02, 60, "reach-drop")
-        return float(safe), offset
+        return float(carry), offset
 
     def run(self, obs: dict[str, NDArray[Any]]) -> Steps:
         """Yields (command, phase) until done; each command is sent before the next is
         computed from ``env.observation()``."""
         env = self.env
         obj_pos = self._obj_pos
-        safe, offset = yield from self.pick(obs)
+        carry, offset = yield from self.pick(obs)
 
         def carried_to(z: float) -> NDArray[Any]:
             # Aim the carried box, not the hand: correct for how it sits in the grasp now.
@@ -148,7 +152,7 @@ class PickPlace:
             return np.array([*(env.top(self.target)[:2] + held[:2]), z])
 
         aim = self._aim()
-        yield from reach(env, lambda: carried_to(safe) + aim, CLOSE, 0.007, 90, "reach-drop")
+        yield from reach(env, lambda: carried_to(carry) + aim, CLOSE, 0.007, 90, "reach-drop")
         release = env.release_height(self.obj, self.target) + offset
         yield from descend(env, lambda: carried_to(release), CLOSE, 0.005, "reach-drop")
         drop = carried_to(release)

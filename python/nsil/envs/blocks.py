@@ -73,6 +73,19 @@ class BlocksEnv(Env):
         tops = [self.top(b)[2] for b in self.movable if b != carried]
         return float(max(tops + [self.top(p)[2] for p in self.places]))
 
+    def clearance(self) -> float:
+        """How far a lift raises the carried box above where it stood, in every move of this
+        scene: over the tallest pile the other boxes could make on the highest support,
+        from the lowest one, with the margin of :meth:`highest`'s users (a hand at the
+        carried box's height plus 6 cm). One rise for every move, so a learned lift can see
+        where it ends (its old support's offset); a rise to a height that depends on what
+        stands elsewhere, or on where the hand started, varies between demonstrations in a
+        way the lift's view does not show."""
+        heights = sorted(2 * float(self.half(b)[2]) for b in self.movable)
+        tops = [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
+        tallest = max(float(self.half(b)[2]) for b in self.movable) if self.movable else 0.0
+        return max(tops) - min(tops) + sum(heights[1:]) + tallest + 0.06
+
     def grasp_offset(self, name: str) -> NDArray[Any]:
         """Where the gripper holds a box, relative to its centre (a cube: the centre)."""
         return np.zeros(3)
