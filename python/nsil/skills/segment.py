@@ -9,7 +9,9 @@ the gripper's open or closed). Everything is read from the actions themselves:
    *rate* dimension; rate dimensions whose typical size is small next to the largest one
    (orientation corrections) never count as motion. Motion dimensions whose sizes rise and
    fall together (correlation of their magnitudes above ``together``) form one *group*: a
-   move across the table drives x and y at once, a descent drives z alone.
+   move across the table drives x and y at once, a descent drives z alone. Measured on
+   stack and Hanoi MOVE datasets: x with y 0.30-0.54, either with z -0.47 to -0.07; at
+   0.3 Hanoi's across split in two (its pegs lie along y, and x moves little).
 2. Each time step gets a pattern: still (the norm of the motion dimensions under a share of
    its typical size), else the groups that drive it (those within a factor ``dominance`` of
    the largest group's norm); and the sign of every level dimension. A reach is thereby
@@ -226,7 +228,7 @@ def segment(
     min_steps: int = 4,
     still: float = 0.05,
     held_spread: float = 0.05,
-    together: float = 0.3,
+    together: float = 0.2,
     dominance: float = 2.0,
 ) -> Segmentation:
     """Splits demonstrations (one ``(T, D)`` action array each) of one operator into steps.
