@@ -76,6 +76,13 @@ def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "learned" / "domain.pddl").exists()
     plan_lines = (tmp_path / "out" / "plan.txt").read_text().splitlines()
     assert sum(line.startswith("(move disk") for line in plan_lines) == 7
+    # The robot half: the shipped skills build the tower in the simulator.
+    assert "solved     True" in r.stdout
+    robot = json.loads((tmp_path / "out" / "robot.json").read_text())
+    assert robot["success"] and robot["moves"] >= 2 and robot["moves_missed"] == 0
+    assert (tmp_path / "out" / "robot-end.png").read_bytes().startswith(b"\x89PNG")
+    r = run("demo", "-o", str(tmp_path / "plan-only"), "--no-robot")
+    assert r.returncode == 0 and "the robot" not in r.stdout
 
 
 def test_plan_and_validate_commands(tmp_path: Path) -> None:

@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 __all__ = ["main"]
 
@@ -53,7 +54,39 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         f"  wrote      {s['out_dir']}/hanoi-3x3-minimal.json, .dot, classes.json, learned/, "
         "plan.txt"
     )
-    return 0 if ok else 1
+    if args.no_robot:
+        return 0 if ok else 1
+    return _demo_robot(args.output) if ok else 1
+
+
+def _demo_robot(out: str) -> int:
+    """The demo's second half: the learned skills stack three cubes in the simulator."""
+    from nsil.demo import run_robot
+
+    print("nsil demo: the robot (robosuite, shipped skills trained from 5 MOVE demonstrations)")
+    count = [0]
+
+    def moved(op: Any) -> None:
+        count[0] += 1
+        what = "ok" if op.success else f"missed: reached {op.reached or 'no known state'}"
+        print(
+            f"  move {count[0]:<2}     {op.label}({', '.join(op.args)}) in {sum(op.steps)} "
+            f"control steps: {what}",
+            flush=True,
+        )
+
+    r = run_robot(out, on_operator=moved)
+    print(
+        f"  domain     learned from the explored graph ({r['graph_nodes']} states, "
+        f"{r['graph_edges']} moves) in {float(str(r['learn_seconds'])):.1f} s"
+    )
+    print(
+        f"  solved     {r['success']}: {r['moves']} moves ({r['moves_missed']} missed), "
+        f"{r['plans']} plan(s), {r['control_steps']} control steps in "
+        f"{float(str(r['seconds'])):.0f} s" + ("" if r["success"] else f" [{r['reason']}]")
+    )
+    print(f"  wrote      {out}/robot-start.png, robot-end.png, robot.json")
+    return 0 if r["success"] else 1
 
 
 def _describe(g: object) -> str:
@@ -238,6 +271,11 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="run the main job on the embedded default example")
     d.add_argument(
         "-o", "--output", default="nsil-demo", help="output folder (default: %(default)s)"
+    )
+    d.add_argument(
+        "--no-robot",
+        action="store_true",
+        help="stop after planning (skip solving the task with the robot in the simulator)",
     )
     d.set_defaults(func=_cmd_demo)
 

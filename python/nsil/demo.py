@@ -7,17 +7,27 @@ states); each edge names the entities its move manipulated. Bisimulation, told o
 pictures are the start and the goal, merges the duplicates (checked node for node against
 the exact state graph); clingo learns the domain from the minimal graph (verified by the
 planner's induced graph); the planner then solves start -> goal with the learned domain and
-the plan is validated. Policies and the robot join in later releases.
+the plan is validated.
+
+Then the robot (:func:`run_robot`): the shipped explored graph of the simulated stacking
+scene (``data/stack-3-robot/graph.json``, 13 states found by the explorer) gives the learned
+domain the executor plans with, and the shipped skills (``data/stack-3-robot/skills/``,
+diffusion policies and termination classifiers trained from five scripted MOVE
+demonstrations, shipped by ``scripts/ship_demo_skills.py``) build a tower of the three
+cubes in robosuite. Stack, not Hanoi: the learned skills solve stacking (30 of 30 random
+tasks measured) but not yet Hanoi (see docs/architecture.md, "Where the skills stand").
 """
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
-from nsil._atomic import write_text
+from nsil._atomic import write_bytes, write_text
 from nsil.asp import learn_domain
 from nsil.bisimulation import minimise
 from nsil.examples import hanoi
@@ -25,14 +35,84 @@ from nsil.graph import Graph
 from nsil.isomorphism import isomorphism
 from nsil.planning import plan, validate
 
-__all__ = ["DEFAULT_GRAPH", "run_demo"]
+__all__ = ["DEFAULT_GRAPH", "ROBOT_DATA", "run_demo", "run_robot"]
 
 DEFAULT_GRAPH = "hanoi-3x3-sessions.json"
+ROBOT_DATA = "stack-3-robot"
+GOAL = {("on", "cube1", "cube2"), ("on", "cube2", "cube3"), ("on", "cube3", "table")}
+"""The tower cube1 on cube2 on cube3, as the detector reads it."""
 
 
 def default_graph_path() -> Path:
     """Path of the shipped example graph."""
     return Path(str(resources.files("nsil") / "data" / DEFAULT_GRAPH))
+
+
+def robot_data_path() -> Path:
+    """Folder of the shipped explored graph and skills."""
+    return Path(str(resources.files("nsil") / "data" / ROBOT_DATA))
+
+
+def run_robot(
+    out_dir: str | Path = "nsil-demo",
+    *,
+    seed: int = 0,
+    data: str | Path | None = None,
+    on_operator: Callable[[Any], None] | None = None,
+) -> dict[str, object]:
+    """Stacks three cubes in the simulator with the shipped skills: learns the domain from
+    the shipped explored graph, plans from the scene's start to the tower, and runs
+    each planned MOVE's learned steps (replanning when a move misses). Writes the start and
+    end pictures and ``robot.json`` under ``out_dir``."""
+    from nsil.envs import make
+    from nsil.executor import Executor
+    from nsil.skills.library import SkillLibrary
+
+    root = Path(data) if data is not None else robot_data_path()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    graph = Graph.load(root / "graph.json")
+    t0 = time.perf_counter()
+    learned = learn_domain(graph, timeout=300)
+    learn_seconds = time.perf_counter() - t0
+    library = SkillLibrary.load(root / "skills", device="cpu")
+    start = next(n for n in graph.nodes if graph.node_attrs(n).get("init"))
+    goal = next(
+        n
+        for n in graph.nodes
+        if {tuple(a) for a in graph.node_attrs(n).get("detected", [])} == GOAL
+    )
+    env = make("stack", seed=seed)
+    try:
+        env.reset(env.initial_config())
+        write_bytes(out / "robot-start.png", env.snapshot(256))
+        runner = Executor(env, learned, library, graph, seed=seed)
+        episode = runner.solve(goal, start=start, on_operator=on_operator)
+        write_bytes(out / "robot-end.png", env.snapshot(256))
+    finally:
+        env.close()
+    summary: dict[str, object] = {
+        "graph": str(root / "graph.json"),
+        "graph_nodes": graph.num_nodes,
+        "graph_edges": graph.num_edges,
+        "learn_seconds": learn_seconds,
+        "start": start,
+        "goal": goal,
+        "success": episode.success,
+        "moves": len(episode.operators),
+        "moves_missed": sum(not op.success for op in episode.operators),
+        "plans": episode.plans,
+        "control_steps": sum(sum(op.steps) for op in episode.operators),
+        "seconds": episode.seconds,
+        "reason": episode.failed_step or episode.reason,
+        "operators": [
+            {"move": [op.label, *op.args], "steps": op.steps, "reached": op.reached,
+             "expected": op.expected, "success": op.success}
+            for op in episode.operators
+        ],
+    }  # fmt: skip
+    write_text(out / "robot.json", json.dumps(summary, indent=1) + "\n")
+    return summary
 
 
 def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
