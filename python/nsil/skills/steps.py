@@ -56,8 +56,7 @@ def turns(free: Sequence[int]) -> bool:
     the hand (outputs a rotation dimension, 3-5). A step that holds the hand's rotation
     cannot act on an orientation, and from five demonstrations it learns false cues from
     one: stack's descent to the cube halved its speed near the cube when the hand was
-    tilted 0.6 degrees more than in the demonstrations (traced); a still step's
-    termination watched the released cube's orientation and never fired. The turned copies
+    tilted 0.6 degrees more than in the demonstrations (traced). The turned copies
     (:mod:`nsil.skills.augment`) also leave orientations unturned, which only a view
     without them makes exact."""
     return any(3 <= d < 6 for d in free)
