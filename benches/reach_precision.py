@@ -61,7 +61,6 @@ def main() -> None:
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination
     from nsil.skills.augment import rotated
     from nsil.skills.library import TrainedStep
-    from nsil.skills.oracle import OFFSET, POSE
     from nsil.skills.steps import step_data
 
     schema = nsil.learn_domain(reference.anonymous_graph(reference.stack(3))).actions[0]
@@ -92,8 +91,7 @@ def main() -> None:
                 len(sd.free),
                 PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings}),
             )
-            pose = POSE if sd.turns else OFFSET
-            policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations, pose=pose))
+            policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations, pose=sd.pose))
             stop = Termination(width).fit(sd.stretches(), sd.goal_candidates)
             trained.append(TrainedStep(sd.index, sd.free, sd.held, sd.focus, policy, stop,
                                        anchor=sd.anchor, turns=sd.turns))

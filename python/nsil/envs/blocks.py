@@ -81,10 +81,9 @@ class BlocksEnv(Env):
         where it ends (its old support's offset); a rise to a height that depends on what
         stands elsewhere, or on where the hand started, varies between demonstrations in a
         way the lift's view does not show."""
-        heights = sorted(2 * float(self.half(b)[2]) for b in self.movable)
+        heights = sorted(2 * float(self.half(b)[2]) for b in self.movable) or [0.0]
         tops = [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
-        tallest = max(float(self.half(b)[2]) for b in self.movable) if self.movable else 0.0
-        return max(tops) - min(tops) + sum(heights[1:]) + tallest + 0.06
+        return max(tops) - min(tops) + sum(heights[1:]) + heights[-1] / 2 + 0.06
 
     def grasp_offset(self, name: str) -> NDArray[Any]:
         """Where the gripper holds a box, relative to its centre (a cube: the centre)."""

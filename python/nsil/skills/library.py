@@ -19,7 +19,7 @@ from typing import Any
 
 from nsil._atomic import write_text
 from nsil.asp.model import LearnedDomain, Schema
-from nsil.skills.oracle import OFFSET, POSE, View
+from nsil.skills.oracle import View
 from nsil.skills.steps import step_data
 
 Progress = Callable[[dict[str, Any]], None]
@@ -186,8 +186,9 @@ def train_skills(
             if sd.free:
                 obs_dim = sd.episodes[0][0].shape[1]
                 policy = DiffusionPolicy(obs_dim, len(sd.free), pcfg)
-                pose = POSE if sd.turns else OFFSET
-                seen = rotated(sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, pose)
+                seen = rotated(
+                    sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, sd.pose
+                )
                 policy.fit(seen, folder=d, progress=_relay(progress, label, sd.index))
             if d is not None and (d / "termination.pt").exists():
                 stop = Termination.load(d)

@@ -87,6 +87,12 @@ OFFSET = 3
 """Numbers per kept object in a view without orientations (``View.turns`` false)."""
 
 
+def pose_numbers(turns: bool) -> int:
+    """Numbers per kept object in a view with (:data:`POSE`) or without (:data:`OFFSET`)
+    the objects' orientations."""
+    return POSE if turns else OFFSET
+
+
 @dataclass(frozen=True)
 class View:
     """alpha for one grounded operator: which objects, and the vector layout."""
@@ -99,7 +105,7 @@ class View:
     turns: bool = True
     """Whether the objects' orientations are in the view. An action step that holds the
     hand's rotation cannot act on them, and from five demonstrations they only teach it
-    false cues (see :func:`nsil.skills.steps.step_data`)."""
+    false cues (see :func:`nsil.skills.steps.turns`)."""
 
     @staticmethod
     def of(
@@ -125,8 +131,8 @@ class View:
 
     @property
     def pose(self) -> int:
-        """Numbers per kept object (:data:`POSE`, or :data:`OFFSET` without orientations)."""
-        return POSE if self.turns else OFFSET
+        """Numbers per kept object (:func:`pose_numbers`)."""
+        return pose_numbers(self.turns)
 
     @property
     def width(self) -> int:

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
 from nsil.skills.focus import carried, focus
-from nsil.skills.oracle import OFFSET, POSE, View
+from nsil.skills.oracle import OFFSET, POSE, View, pose_numbers
 from nsil.skills.segment import Segmentation, segment
 
 
@@ -45,6 +45,11 @@ class StepData:
     it, see :func:`nsil.skills.focus.carried`), or None."""
     turns: bool = True
     """Whether the step's view has the objects' orientations (see :func:`turns`)."""
+
+    @property
+    def pose(self) -> int:
+        """Numbers per object in the step's view (the offset first)."""
+        return pose_numbers(self.turns)
 
     def stretches(self) -> list[NDArray[Any]]:
         """The step's own observations per episode (without the borrowed lead)."""
@@ -163,8 +168,7 @@ def step_data(
             eps.append((o, a[start:hi][:, step.free]))
             leads.append(lo - start)
         width = eps[0][0].shape[1]
-        pose = POSE if spin else OFFSET
-        candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose)
+        candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose_numbers(spin))
         out.append(
             StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin)
         )
