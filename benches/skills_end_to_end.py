@@ -83,14 +83,19 @@ def main() -> None:
         while have < args.demos:
             config, skill = next_task(env, label, shown, rng)
             env.reset(config)
+            moved = None
             if rng.random() < args.prelude:
                 # Start where another skill leaves the arm, as mid-task operators do; one
                 # that leaves the chosen skill possible.
                 first = [s for s in env.skills(env.detect()) if s.entities[0] != skill.entities[0]]
                 if first:
-                    demonstrate(env, first[int(rng.integers(len(first)))],
-                                seed=int(rng.integers(2**31)), snapshots=False)
+                    before = first[int(rng.integers(len(first)))]
+                    demonstrate(env, before, seed=int(rng.integers(2**31)), snapshots=False)
+                    moved = before.entities[0]
             options = [s for s in env.skills(env.detect()) if s.label == label]
+            # Not the object the prelude just put down (the hand is still right above it,
+            # so there would be no move across to learn), as plans rarely move one twice.
+            options = [s for s in options if s.entities[0] != moved] or options
             if not options:
                 continue
             chosen = least_shown(options, shown, rng)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -45,7 +46,11 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         assert any(st.policy is not None for st in move.steps)
         # Saved step by step and loaded back.
         again = SkillLibrary.load(tmp_path / "skills")
-        assert [s.free for s in again.skills["MOVE"].steps] == [s.free for s in move.steps]
+
+        def layout(skill: Any) -> list[Any]:
+            return [(s.free, s.focus, s.anchor, s.turns, s.axes) for s in skill.steps]
+
+        assert layout(again.skills["MOVE"]) == layout(move)
         # One short episode from the initial state to the farthest node.
         env.reset(env.initial_config())
         runner = Executor(env, learned, again, graph, max_plans=1, probe=env.detect)

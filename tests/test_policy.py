@@ -97,8 +97,46 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     assert (tmp_path / "ship" / "policy.pt").stat().st_size < 0.6 * full
     shipped = DiffusionPolicy.load(tmp_path / "ship")
     assert np.allclose(shipped.act(obs[:2]), chunk, atol=1e-5)
+    assert shipped.losses == [] and len(policy.losses) == 300  # no loss history shipped
     with pytest.raises(ValueError, match="acting weights only"):
         DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "ship")
+
+
+def test_unreadable_checkpoints_are_clear_errors(tmp_path: Path) -> None:
+    import json
+
+    from nsil.errors import CheckpointError
+    from nsil.policy import Termination
+    from nsil.skills.library import SkillLibrary
+
+    cfg = PolicyConfig(**{**TINY, "iterations": 5, "warmup": 1})  # type: ignore[arg-type]
+    DiffusionPolicy(4, 2, cfg).fit(_episodes(2), folder=tmp_path / "p")
+    with pytest.raises(CheckpointError, match="no such checkpoint") as e:
+        DiffusionPolicy.load(tmp_path / "nowhere")
+    assert e.value.path == str(tmp_path / "nowhere" / "policy.pt")
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "policy.pt").write_bytes(b"not a checkpoint")
+    (tmp_path / "bad" / "termination.pt").write_bytes(b"")
+    with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+        DiffusionPolicy.load(tmp_path / "bad")
+    with pytest.raises(CheckpointError, match=r"termination\.pt: not a readable"):
+        Termination.load(tmp_path / "bad")
+    # A setting this version does not know (a newer version's checkpoint) is named.
+    state = torch.load(tmp_path / "p" / "policy.pt", weights_only=False)
+    state["config"]["future_knob"] = 3
+    torch.save(state, tmp_path / "p" / "policy.pt")
+    with pytest.raises(CheckpointError, match="future_knob are unknown"):
+        DiffusionPolicy.load(tmp_path / "p")
+    del state["ema"]
+    torch.save(state, tmp_path / "p" / "policy.pt")
+    with pytest.raises(CheckpointError, match="lacks ema"):
+        DiffusionPolicy.load(tmp_path / "p")
+    with pytest.raises(CheckpointError, match="not a skill library"):
+        SkillLibrary.load(tmp_path / "bad")
+    (tmp_path / "bad" / "skills.json").write_text('{"skills": \n oops}')
+    with pytest.raises(CheckpointError, match=r"skills\.json:2:"):
+        SkillLibrary.load(tmp_path / "bad")
+    assert json.loads((tmp_path / "p" / "config.json").read_text())["iterations"] == 5
 
 
 def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
@@ -123,6 +161,9 @@ def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
     assert candidates == [0, 1, 9, 10]  # ... but a move across goes somewhere in x, y only
     assert goal_candidates((0, 1, 3), objects=1, width=11) == [0, 1, *range(3, 9), 9, 10]
     assert goal_candidates((0, 1), objects=2, width=8, pose=3) == [0, 1, 3, 4, 6, 7]
+    # Offsets along z only (a lift's view): the one number per object is its height.
+    assert goal_candidates((2,), objects=2, width=4, pose=1, axes=(2,)) == [0, 1, 2, 3]
+    assert goal_candidates((0, 1), objects=1, width=4, pose=2, axes=(0, 1)) == [0, 1, 2, 3]
     term = Termination(11, TerminationConfig(iterations=600)).fit(runs, candidates)
     assert term.dims == [0, 1]
     assert term.done_probability(runs[0][-1]) > 0.5

@@ -82,13 +82,19 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     # grasp goes nowhere and keeps every object gamma kept.
     assert steps[0].focus == steps[1].focus == [moved]
     assert steps[2].focus == [0, 1, 2]
-    # No step turns the hand, so none sees orientations: offsets (3 per object) and the
-    # fingers only, and the terminations' candidates index that layout.
+    # No step turns the hand, so none sees orientations: offsets and the fingers only, and
+    # the terminations' candidates index that layout. The move across only holds the
+    # hand's height (every demonstration starts at home): it sees the offset along x and
+    # y; the descent also closes the horizontal gap, so it sees all three; the grasp, still,
+    # all three of every object.
     assert not any(sd.turns for sd in steps)
-    assert steps[0].episodes[0][0].shape[1] == 3 + 2
+    assert [sd.axes for sd in steps[:3]] == [(0, 1), (0, 1, 2), (0, 1, 2)]
+    assert steps[0].episodes[0][0].shape[1] == 2 + 2
     assert steps[2].episodes[0][0].shape[1] == 3 * 3 + 2
+    assert steps[0].goal_candidates == [0, 1, 2, 3]
     assert steps[1].goal_candidates == [2, 3, 4]  # the descent: its height and the fingers
     assert steps[2].goal_candidates == list(range(11))  # a still step may end on anything
+    assert steps[7].axes == (2,)  # the retreat moves up only
     # With an overlap, the descent's policy also learns from the last 6 steps of the move
     # across; its termination only from the descent itself. A step after a still one (the
     # grasp, then up) borrows nothing. Off by default.
@@ -127,6 +133,42 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert carried(runs, 2) == 0
     assert carried([r[:1].repeat(10, axis=0) for r in runs], 2) is None  # nothing moves
     assert focus([np.zeros((5, 20))] * 2, 2) == [0, 1]  # no travel: keep both
+
+
+def test_a_step_sees_the_offsets_it_drives_or_closes() -> None:
+    from nsil.skills.steps import offset_axes
+
+    rng = np.random.default_rng(0)
+    runs = []
+    for _ in range(5):
+        # A move across (x and y) from a random start: the height offset stays where it
+        # began, while x and y close on one point.
+        run = np.zeros((10, 9 + 2))
+        start = rng.uniform(-0.3, 0.3, 3)
+        run[:, 0] = np.linspace(start[0], 0.0, 10)
+        run[:, 1] = np.linspace(start[1], 0.0, 10)
+        run[:, 2] = start[2] + rng.normal(0, 1e-3, 10)
+        runs.append(run)
+    # Driving x and y, free in all three: z is left out, its offset only says where it began.
+    assert offset_axes(runs, [0], None, driving=(0, 1), free=(0, 1, 2)) == (0, 1)
+    # A descent (z) that also closes the horizontal gap keeps x and y.
+    assert offset_axes(runs, [0], None, driving=(2,), free=(0, 1, 2)) == (0, 1, 2)
+    # Measured from a carried object (the anchor, object 1): object 0 relative to it.
+    carry = [np.concatenate([r[:, :9], r[:, :9] * 0 + r[0, :9], r[:, 9:]], axis=1) for r in runs]
+    assert offset_axes(carry, [0], 1, driving=(0, 1), free=(0, 1, 2)) == (0, 1)
+    # A still step keeps every axis: it may end on any of them.
+    assert offset_axes(runs, [0], None, driving=(), free=()) == (0, 1, 2)
+    # The view then keeps those axes, in order, and rejects anything else.
+    graph = reference.anonymous_graph(reference.hanoi(2, 3))
+    move = nsil.learn_domain(graph, timeout=120).actions[0]
+    keys = [(f"{o}_{k}", w) for o in ("disk1", "peg2") for k, w in (("pos", 3), ("quat", 4))]
+    keys += [("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
+    obs = {k: np.zeros(w) for k, w in keys}
+    obs["disk1_pos"], obs["eef_quat"] = np.array([0.1, 0.2, 0.8]), np.array([1.0, 0, 0, 0])
+    view = View.of(move, ("disk1", "disk2", "peg2"), keys, focus=[0], turns=False, axes=(0, 1))
+    assert view.pose == 2 and np.allclose(view(obs), [0.1, 0.2, 0.0, 0.0])
+    with pytest.raises(ValueError, match="increasing"):
+        View.of(move, ("disk1", "disk2", "peg2"), keys, axes=(1, 0))
 
 
 def test_segmenting_nothing_is_an_error() -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "CheckpointError",
     "DomainNotFound",
     "GraphError",
     "GraphFormatError",
@@ -62,6 +63,11 @@ def _rebuild(
     cls: type[InputError], reason: str, path: str | None, line: int | None, column: int | None
 ) -> InputError:
     return cls(reason, path=path, line=line, column=column)
+
+
+class CheckpointError(InputError):
+    """A saved policy, termination or skill library cannot be read: the file is missing or
+    damaged, or it was written by a version with settings this one does not know."""
 
 
 class GraphFormatError(InputError):

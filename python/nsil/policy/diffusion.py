@@ -28,6 +28,7 @@ import torch
 from numpy.typing import NDArray
 
 from nsil._atomic import write_text, write_with
+from nsil.policy import checkpoint
 from nsil.policy.denoiser import TransformerDenoiser
 from nsil.policy.normalizer import MinMax
 from nsil.policy.schedule import Schedule
@@ -251,8 +252,8 @@ class DiffusionPolicy:
         self, folder: str | os.PathLike[str], optimizer: Any = None, *, for_acting: bool = False
     ) -> Path:
         """Writes ``policy.pt`` (and ``config.json``) into ``folder``, atomically.
-        ``for_acting``: only what acting needs (the EMA weights and normalisers, about a
-        third of the size), for shipping; such a checkpoint cannot resume training."""
+        ``for_acting``: only what acting needs (the EMA weights and normalisers, without
+        the loss history), for shipping; such a checkpoint cannot resume training."""
         assert self.obs_norm is not None and self.act_norm is not None
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
@@ -262,7 +263,7 @@ class DiffusionPolicy:
             "action_dim": self.action_dim,
             "ema": self.ema.state_dict(),
             "step": self.step,
-            "losses": self.losses,
+            "losses": [] if for_acting else self.losses,
             "obs_norm": self.obs_norm.to_dict(),
             "act_norm": self.act_norm.to_dict(),
         }
@@ -283,7 +284,7 @@ class DiffusionPolicy:
         if optimizer is not None and state.get("optimizer") is not None:
             optimizer.load_state_dict(state["optimizer"])
         self.step = int(state["step"])
-        self.losses = list(state["losses"])
+        self.losses = list(state.get("losses", []))
         self.obs_norm = MinMax.from_dict(state["obs_norm"])
         self.act_norm = MinMax.from_dict(state["act_norm"])
         if state.get("generator") is not None:
@@ -293,8 +294,10 @@ class DiffusionPolicy:
 
     @staticmethod
     def load(folder: str | os.PathLike[str], device: str = "auto") -> DiffusionPolicy:
-        state = torch.load(Path(folder) / "policy.pt", map_location="cpu", weights_only=False)
-        cfg = PolicyConfig(**{**state["config"], "device": device})
+        path = Path(folder) / "policy.pt"
+        needs = ("config", "obs_dim", "action_dim", "ema", "step", "obs_norm", "act_norm")
+        state = checkpoint.read(path, needs)
+        cfg = checkpoint.config(PolicyConfig, state["config"], path, device=device)
         policy = DiffusionPolicy(state["obs_dim"], state["action_dim"], cfg)
         policy._load_state(state)
         policy.model.eval()

@@ -31,6 +31,7 @@ import torch
 from numpy.typing import NDArray
 
 from nsil._atomic import write_with
+from nsil.policy import checkpoint
 
 
 @dataclass
@@ -201,8 +202,11 @@ class Termination:
 
     @staticmethod
     def load(folder: str | os.PathLike[str]) -> Termination:
-        state = torch.load(Path(folder) / "termination.pt", map_location="cpu", weights_only=False)
-        t = Termination(state["obs_dim"], TerminationConfig(**state["config"]))
+        path = Path(folder) / "termination.pt"
+        needs = ("config", "obs_dim", "dims", "center", "scale", "net", "limit", "accuracy")
+        state = checkpoint.read(path, needs)
+        cfg = checkpoint.config(TerminationConfig, state["config"], path)
+        t = Termination(state["obs_dim"], cfg)
         t.dims = [int(d) for d in state["dims"]]
         t.center = np.asarray(state["center"], dtype=np.float64)
         t.scale = np.asarray(state["scale"], dtype=np.float64)

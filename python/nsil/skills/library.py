@@ -19,7 +19,8 @@ from typing import Any
 
 from nsil._atomic import write_text
 from nsil.asp.model import LearnedDomain, Schema
-from nsil.skills.oracle import View
+from nsil.errors import CheckpointError
+from nsil.skills.oracle import AXES, View
 from nsil.skills.steps import step_data
 
 Progress = Callable[[dict[str, Any]], None]
@@ -39,11 +40,19 @@ class TrainedStep:
     """Position in gamma's order of the object the step carries (offsets from it)."""
     turns: bool = True
     """Whether the step's view has the objects' orientations."""
+    axes: tuple[int, ...] = AXES
+    """The world axes of the offsets in the step's view."""
 
     def view(self, schema: Schema, binding: Sequence[str], obs_keys: Any) -> View:
         """The step's own view of a grounded operator's objects."""
         return View.of(
-            schema, binding, obs_keys, focus=self.focus, anchor=self.anchor, turns=self.turns
+            schema,
+            binding,
+            obs_keys,
+            focus=self.focus,
+            anchor=self.anchor,
+            turns=self.turns,
+            axes=self.axes,
         )
 
 
@@ -81,6 +90,7 @@ class SkillLibrary:
                         "focus": st.focus,
                         "anchor": st.anchor,
                         "turns": st.turns,
+                        "axes": list(st.axes),
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
                     }
@@ -91,10 +101,18 @@ class SkillLibrary:
 
     @staticmethod
     def load(folder: str | os.PathLike[str], device: str = "auto") -> SkillLibrary:
+        """The library saved in ``folder``; a missing or unreadable part raises
+        :class:`~nsil.errors.CheckpointError` naming its file."""
         from nsil.policy import DiffusionPolicy, Termination
 
         root = Path(folder)
-        meta = json.loads((root / "skills.json").read_text())
+        index = root / "skills.json"
+        if not index.is_file():
+            raise CheckpointError("no skills.json here: not a skill library", path=str(root))
+        try:
+            meta = json.loads(index.read_text())
+        except json.JSONDecodeError as e:
+            raise CheckpointError(e.msg, path=str(index), line=e.lineno, column=e.colno) from e
         skills = {}
         for label, s in meta["skills"].items():
             steps = []
@@ -112,6 +130,7 @@ class SkillLibrary:
                         st.get("seconds", 0.0),
                         st.get("anchor"),
                         bool(st.get("turns", True)),
+                        tuple(st.get("axes", AXES)),
                     )
                 )
             skills[label] = TrainedSkill(label, steps, s.get("demos", 0), s.get("info", {}))
@@ -209,6 +228,7 @@ def train_skills(
                     time.monotonic() - t0,
                     sd.anchor,
                     sd.turns,
+                    sd.axes,
                 )
             )
         library.skills[label] = TrainedSkill(

@@ -86,11 +86,14 @@ POSE = 9
 OFFSET = 3
 """Numbers per kept object in a view without orientations (``View.turns`` false)."""
 
+AXES = (0, 1, 2)
+"""The offset's world axes a view keeps by default: all three."""
 
-def pose_numbers(turns: bool) -> int:
-    """Numbers per kept object in a view with (:data:`POSE`) or without (:data:`OFFSET`)
-    the objects' orientations."""
-    return POSE if turns else OFFSET
+
+def pose_numbers(turns: bool, axes: int = OFFSET) -> int:
+    """Numbers per kept object in a view with or without the objects' orientations, whose
+    offset keeps ``axes`` of its three numbers (:data:`POSE` for a full view)."""
+    return axes + (POSE - OFFSET if turns else 0)
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,10 @@ class View:
     """Whether the objects' orientations are in the view. An action step that holds the
     hand's rotation cannot act on them, and from five demonstrations they only teach it
     false cues (see :func:`nsil.skills.steps.turns`)."""
+    axes: tuple[int, ...] = AXES
+    """The world axes (0-2: x, y, z) of each offset the view keeps, in order. A step that
+    moves the hand along some axes only sees its offsets along those (see
+    :func:`nsil.skills.steps.offset_axes`)."""
 
     @staticmethod
     def of(
@@ -115,6 +122,7 @@ class View:
         focus: Sequence[int] | None = None,
         anchor: int | None = None,
         turns: bool = True,
+        axes: Sequence[int] = AXES,
     ) -> View:
         """gamma's objects for ``binding`` (only those at positions ``focus`` of gamma's
         order, when given: an action step's own objects, see :mod:`nsil.skills.focus`);
@@ -127,29 +135,32 @@ class View:
         extras = tuple(
             k for k, _ in obs_keys if k not in poses and any(k.startswith(f"{o}_") for o in objects)
         )
-        return View(objects, extras, every[anchor] if anchor is not None else None, turns)
+        if not axes or sorted(set(axes)) != list(axes) or not set(axes) <= set(AXES):
+            raise ValueError(f"offset axes must be increasing, from 0-2: {list(axes)}")
+        carried = every[anchor] if anchor is not None else None
+        return View(objects, extras, carried, turns, tuple(axes))
 
     @property
     def pose(self) -> int:
         """Numbers per kept object (:func:`pose_numbers`)."""
-        return pose_numbers(self.turns)
+        return pose_numbers(self.turns, len(self.axes))
 
     @property
     def width(self) -> int:
         return self.pose * len(self.objects) + len(self.extras) + 2
 
     def __call__(self, obs: Mapping[str, NDArray[Any]]) -> NDArray[Any]:
-        """The filtered, hand-relative observation: per object its offset from the hand (3,
-        world axes; from the carried object with an ``anchor``) and its orientation in the
-        hand's frame (6: two rotation-matrix columns; left out unless ``turns``); the kept
-        extras; the two finger joints."""
+        """The filtered, hand-relative observation: per object its offset from the hand
+        (along the world ``axes``; from the carried object with an ``anchor``) and its
+        orientation in the hand's frame (6: two rotation-matrix columns; left out unless
+        ``turns``); the kept extras; the two finger joints."""
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
         inv = _conj(eef_q / np.linalg.norm(eef_q))
         parts: list[NDArray[Any]] = []
         for o in self.objects:
-            rel_p = np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p
+            rel_p = (np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p)[list(self.axes)]
             rel_q = _mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
             parts += [rel_p, _two_columns(rel_q)] if self.turns else [rel_p]
         parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]

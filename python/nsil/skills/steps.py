@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
 from nsil.skills.focus import carried, focus
-from nsil.skills.oracle import OFFSET, POSE, View, pose_numbers
+from nsil.skills.oracle import AXES, POSE, View, pose_numbers
 from nsil.skills.segment import Segmentation, segment
 
 
@@ -45,11 +45,13 @@ class StepData:
     it, see :func:`nsil.skills.focus.carried`), or None."""
     turns: bool = True
     """Whether the step's view has the objects' orientations (see :func:`turns`)."""
+    axes: tuple[int, ...] = AXES
+    """The world axes of the offsets in the step's view (see :func:`offset_axes`)."""
 
     @property
     def pose(self) -> int:
         """Numbers per object in the step's view (the offset first)."""
-        return pose_numbers(self.turns)
+        return pose_numbers(self.turns, len(self.axes))
 
     def stretches(self) -> list[NDArray[Any]]:
         """The step's own observations per episode (without the borrowed lead)."""
@@ -67,23 +69,66 @@ def turns(free: Sequence[int]) -> bool:
     return any(3 <= d < 6 for d in free)
 
 
+def offset_axes(
+    stretches: Sequence[NDArray[Any]],
+    objects: Sequence[int],
+    anchor: int | None,
+    driving: Sequence[int],
+    free: Sequence[int],
+    pose: int = POSE,
+    closes: float = 0.5,
+) -> tuple[int, ...]:
+    """The world axes of the offsets a step's view keeps: those it drives, and those of its
+    other free translation dimensions along which it closes an offset: the demonstrations'
+    offsets there, to some of the step's ``objects``, end spread less than ``closes`` times
+    their spread at the start (a descent's small corrections under the cube). An offset the
+    step leaves as it found it only says where the step started, and from five
+    demonstrations a policy reads it as a cue: Hanoi's learned move across stood still
+    from the tasks' start 6 cm above the tower, where every demonstrated across ran 15-21
+    cm above its disk (traced: the height offset normalised to 3.9, against -1..1 in
+    training; its height commands only hold the hand up). A step that moves the hand along
+    no axis (a grasp, a release) keeps all three: it may end on any of them.
+
+    ``stretches``: the step's observations per demonstration in the full view (``pose``
+    numbers per object of gamma, offsets from the hand); ``objects``: the step's focus;
+    ``anchor``: the carried object, whose position is the origin instead."""
+    moved = {d for d in driving if d < 3}
+    keep = set(moved)
+    for a in sorted({d for d in free if d < 3} - moved):
+        for j in objects:
+
+            def offset(s: NDArray[Any], t: int, j: int = j, a: int = a) -> float:
+                base = s[t, pose * anchor + a] if anchor is not None else 0.0
+                return float(s[t, pose * j + a] - base)
+
+            start = np.std([offset(s, 0) for s in stretches])
+            end = np.std([offset(s, -1) for s in stretches])
+            if end < closes * start:
+                keep.add(a)
+    return tuple(sorted(keep)) or AXES
+
+
 def goal_candidates(
-    driving: Sequence[int], objects: int, width: int, pose: int = POSE
+    driving: Sequence[int],
+    objects: int,
+    width: int,
+    pose: int = POSE,
+    axes: Sequence[int] = AXES,
 ) -> list[int]:
-    """Dimensions of a step's view (``pose`` numbers per object, offset first) that can
-    say where the step is going. A step that drives translation (action dimensions 0-2,
-    the axes the view's offsets lie along) goes somewhere along those axes only; its
-    objects' orientations count when it drives rotation (3-5) and the view has them. A
+    """Dimensions of a step's view (``pose`` numbers per object, first its offset along
+    the world ``axes``, then any orientation) that can say where the step is going. A step
+    that drives translation (action dimensions 0-2) goes somewhere along those axes only;
+    its objects' orientations count when it drives rotation (3-5) and the view has them. A
     still step (a grasp, a wait) may end on anything."""
     if not driving:
         return list(range(width))
-    axes = [d for d in driving if d < 3]
-    spin = any(3 <= d < 6 for d in driving) and pose > OFFSET
+    moved = [list(axes).index(d) for d in driving if d < 3 and d in axes]
+    spin = any(3 <= d < 6 for d in driving) and pose > len(axes)
     out: list[int] = []
     for j in range(objects):
-        out += [pose * j + a for a in axes]
+        out += [pose * j + a for a in moved]
         if spin:
-            out += list(range(pose * j + OFFSET, pose * (j + 1)))
+            out += list(range(pose * j + len(axes), pose * (j + 1)))
     return out + list(range(pose * objects, width))
 
 
@@ -158,18 +203,22 @@ def step_data(
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
         eps, leads = [], []
         spin = turns(step.free)
+        seen = offset_axes(own, chosen, anchor, step.pattern.driving, step.free)
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
-            view = View.of(schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin)
+            view = View.of(
+                schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen
+            )
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
             )
             eps.append((o, a[start:hi][:, step.free]))
             leads.append(lo - start)
         width = eps[0][0].shape[1]
-        candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose_numbers(spin))
+        pose = pose_numbers(spin, len(seen))
+        candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose, seen)
         out.append(
-            StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin)
+            StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin, seen)
         )
     return seg, out
