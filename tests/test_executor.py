@@ -48,7 +48,7 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         again = SkillLibrary.load(tmp_path / "skills")
 
         def layout(skill: Any) -> list[Any]:
-            return [(s.free, s.focus, s.anchor, s.turns, s.axes) for s in skill.steps]
+            return [(s.free, s.focus, s.anchor, s.turns, s.axes, s.attitude) for s in skill.steps]
 
         assert layout(again.skills["MOVE"]) == layout(move)
         # One short episode from the initial state to the farthest node.

@@ -178,3 +178,28 @@ def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
     again = Termination.load(term.save(tmp_path).parent)
     assert again.dims == term.dims
     assert again.done_probability(runs[0][-1]) == pytest.approx(term.done_probability(runs[0][-1]))
+    assert term.duration is None  # a moving step is never timed
+
+
+def test_a_still_step_of_even_length_is_a_timed_hold(tmp_path: Path) -> None:
+    from nsil.policy import Stopper, Termination, TerminationConfig
+
+    # Grasps of disks of three widths: 12 control steps each, the fingers closing to a
+    # different width, so no observation marks the end.
+    runs = []
+    for width, n in ((0.016, 12), (0.022, 11), (0.028, 13), (0.016, 12)):
+        run = np.zeros((n, 5))
+        run[:, 3:] = np.maximum(0.04 - 0.004 * np.arange(n), width)[:, None]
+        runs.append(run)
+    cfg = TerminationConfig(iterations=50)
+    term = Termination(5, cfg).fit(runs, still=True)
+    assert term.duration == 12 and term.limit == 20
+    stop = Stopper(term)
+    ended = [stop(runs[0][min(t, 11)]) for t in range(14)]
+    # The first call sees the step's start; it ends after 12 control steps, not at its limit.
+    assert ended.index(True) == 12 and not stop.limited
+    assert Termination.load(term.save(tmp_path).parent).duration == 12
+    # Lengths that vary (a wait on a cook timer) keep the classifier; so does a moving step.
+    uneven = [np.zeros((n, 5)) for n in (5, 12, 30)]
+    assert Termination(5, cfg).fit(uneven, still=True).duration is None
+    assert Termination(5, cfg).fit(runs).duration is None

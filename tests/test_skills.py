@@ -95,6 +95,10 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert steps[1].goal_candidates == [2, 3, 4]  # the descent: its height and the fingers
     assert steps[2].goal_candidates == list(range(11))  # a still step may end on anything
     assert steps[7].axes == (2,)  # the retreat moves up only
+    # Every step holds the hand's orientation the way the demonstrator did: its commands
+    # follow the tilt with the scripted gain (2) times the noise's mean (1.5).
+    gains = [sd.attitude.gain for sd in steps if sd.attitude is not None]
+    assert len(gains) == 8 and all(2.5 < g < 3.5 for g in gains)
     # With an overlap, the descent's policy also learns from the last 6 steps of the move
     # across; its termination only from the descent itself. A step after a still one (the
     # grasp, then up) borrows nothing. Off by default.

@@ -24,6 +24,7 @@ from nsil.asp.model import LearnedDomain
 from nsil.envs.base import Config, Env
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
+from nsil.skills.attitude import ROTATION
 from nsil.skills.library import SkillLibrary, TrainedStep
 from nsil.skills.oracle import View
 from nsil.skills.steps import full_action
@@ -90,7 +91,8 @@ def run_step(
     stop = Stopper(step.stop)
     n_obs = step.policy.cfg.n_obs if step.policy is not None else 1
     history: deque[Any] = deque(maxlen=n_obs)
-    x = view(env.observation())
+    obs = env.observation()
+    x = view(obs)
     history.append(x)
     taken, done = 0, stop(x)
     while not done:
@@ -99,9 +101,13 @@ def run_step(
         else:
             chunk = np.zeros((1, 0))
         for free in chunk:
-            env.step(full_action(step.held, step.free, free, action_dim))
+            action = full_action(step.held, step.free, free, action_dim)
+            if step.attitude is not None:  # hold the hand's orientation, not its command
+                action[list(ROTATION)] = step.attitude.command(obs["eef_quat"])
+            env.step(action)
             taken += 1
-            x = view(env.observation())
+            obs = env.observation()
+            x = view(obs)
             history.append(x)
             done = stop(x)
             if done:

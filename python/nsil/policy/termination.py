@@ -16,7 +16,9 @@ end alike in five demonstrations, and a classifier that wanted them too never fi
 Hanoi's move across.
 
 At run time a step ends when the classifier says done ``patience`` times in a row, or at
-``limit`` steps (the longest demonstrated step times ``slack``), whichever comes first."""
+``limit`` steps (the longest demonstrated step times ``slack``), whichever comes first. A
+still step whose demonstrations all last about as long (a grasp, a release) ends after that
+length instead (:meth:`Termination.fit`)."""
 
 from __future__ import annotations
 
@@ -52,6 +54,9 @@ class TerminationConfig:
     radius: float = 0.03
     """Least radius of the "done" region, in units of each dimension's change; negatives
     lie beyond twice the ends' radius."""
+    timed_spread: float = 0.2
+    """A still step whose demonstrated lengths spread (std) under this fraction of their
+    mean ends after their median length instead (see :meth:`Termination.fit`)."""
     seed: int = 0
 
 
@@ -99,6 +104,8 @@ class Termination:
         self.center = np.zeros(0)
         self.scale = np.ones(0)
         self.limit = 0
+        self.duration: int | None = None
+        """Control steps after which a timed still step ends (None: the classifier)."""
         self.accuracy = 0.0
         self.net: torch.nn.Module = torch.nn.Identity()
 
@@ -120,16 +127,31 @@ class Termination:
         return out
 
     def fit(
-        self, steps: Sequence[NDArray[Any]], candidates: Sequence[int] | None = None
+        self,
+        steps: Sequence[NDArray[Any]],
+        candidates: Sequence[int] | None = None,
+        still: bool = False,
     ) -> Termination:
         """``steps``: the observations ``(T_i, Do)`` of each demonstrated execution of this
         action step, from its first observation to its last; ``candidates``: the
         dimensions that may be goal dimensions (default: all; see
-        :func:`nsil.skills.steps.goal_candidates`)."""
+        :func:`nsil.skills.steps.goal_candidates`).
+
+        ``still``: the step moves nothing (a grasp, a release, a wait). When its
+        demonstrations all last about as long (``timed_spread``), it is a hold of that
+        length and ends after their median length: what it waits for leaves no common mark
+        on one observation. Hanoi's fingers close to a different width on each disk, so a
+        grasp's classifier watched the disk's height in the hand (it moves 3 mm) and fired
+        on disk1 while the fingers were still closing (the disk slipped out) or ran to its
+        limit (107 of 130 moves). A wait whose length varies (a cook timer) keeps its
+        classifier. The classifier is trained either way."""
         c = self.cfg
         if not steps or any(len(s) == 0 for s in steps):
             raise ValueError("termination needs at least one non-empty demonstrated step")
         runs = [np.asarray(s, dtype=np.float64) for s in steps]
+        lengths = np.array([len(r) for r in runs], dtype=float)
+        even = lengths.std() <= c.timed_spread * lengths.mean()
+        self.duration = int(np.median(lengths)) if still and even else None
         _, last, change = _ends(runs)
         self.dims = _select(last, change, c.travel, c.spread, candidates)
         self.center = last[:, self.dims].mean(axis=0)
@@ -195,6 +217,7 @@ class Termination:
             "scale": self.scale.tolist(),
             "net": self.net.state_dict(),
             "limit": self.limit,
+            "duration": self.duration,
             "accuracy": self.accuracy,
         }
         write_with(path, lambda f: torch.save(state, f))
@@ -213,6 +236,8 @@ class Termination:
         t._build(len(t.dims))
         t.net.load_state_dict(state["net"])
         t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
+        duration = state.get("duration")  # absent in older checkpoints: not timed
+        t.duration = int(duration) if duration is not None else None
         return t
 
 
@@ -224,6 +249,8 @@ class Stopper:
 
     def __call__(self, obs: NDArray[Any]) -> bool:
         self.steps += 1
+        if self.term.duration is not None:  # the first call sees the step's start
+            return self.steps > self.term.duration or self.limited
         self.count = self.count + 1 if self.term.done_probability(obs) > 0.5 else 0
         return self.count >= self.term.cfg.patience or self.limited
 

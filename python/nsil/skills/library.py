@@ -20,6 +20,7 @@ from typing import Any
 from nsil._atomic import write_text
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.errors import CheckpointError
+from nsil.skills.attitude import Attitude
 from nsil.skills.oracle import AXES, View
 from nsil.skills.steps import step_data
 
@@ -42,6 +43,8 @@ class TrainedStep:
     """Whether the step's view has the objects' orientations."""
     axes: tuple[int, ...] = AXES
     """The world axes of the offsets in the step's view."""
+    attitude: Attitude | None = None
+    """The hold of the hand's orientation (:mod:`nsil.skills.attitude`), or None."""
 
     def view(self, schema: Schema, binding: Sequence[str], obs_keys: Any) -> View:
         """The step's own view of a grounded operator's objects."""
@@ -91,6 +94,7 @@ class SkillLibrary:
                         "anchor": st.anchor,
                         "turns": st.turns,
                         "axes": list(st.axes),
+                        "attitude": st.attitude.to_dict() if st.attitude else None,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
                     }
@@ -131,6 +135,7 @@ class SkillLibrary:
                         st.get("anchor"),
                         bool(st.get("turns", True)),
                         tuple(st.get("axes", AXES)),
+                        Attitude.from_dict(st["attitude"]) if st.get("attitude") else None,
                     )
                 )
             skills[label] = TrainedSkill(label, steps, s.get("demos", 0), s.get("info", {}))
@@ -213,7 +218,7 @@ def train_skills(
                 stop = Termination.load(d)
             else:
                 stop = Termination(sd.episodes[0][0].shape[1], tcfg).fit(
-                    sd.stretches(), sd.goal_candidates
+                    sd.stretches(), sd.goal_candidates, still=not sd.free
                 )
                 if d is not None:
                     stop.save(d)
@@ -229,6 +234,7 @@ def train_skills(
                     sd.anchor,
                     sd.turns,
                     sd.axes,
+                    sd.attitude,
                 )
             )
         library.skills[label] = TrainedSkill(

@@ -18,6 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
+from nsil.skills import attitude as hold
+from nsil.skills.attitude import ROTATION, Attitude
 from nsil.skills.focus import carried, focus
 from nsil.skills.oracle import AXES, POSE, View, pose_numbers
 from nsil.skills.segment import Segmentation, segment
@@ -47,6 +49,9 @@ class StepData:
     """Whether the step's view has the objects' orientations (see :func:`turns`)."""
     axes: tuple[int, ...] = AXES
     """The world axes of the offsets in the step's view (see :func:`offset_axes`)."""
+    attitude: Attitude | None = None
+    """How the step holds the hand's orientation when it does not turn it
+    (:mod:`nsil.skills.attitude`), or None (the held constants)."""
 
     @property
     def pose(self) -> int:
@@ -218,7 +223,14 @@ def step_data(
         width = eps[0][0].shape[1]
         pose = pose_numbers(spin, len(seen))
         candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose, seen)
+        steady = None
+        if all(d in step.held for d in ROTATION) and all("eef_quat" in e["obs"] for e in episodes):
+            spans = [(i, slice(*cuts[i])) for i in used]
+            quats = [np.asarray(episodes[i]["obs"]["eef_quat"])[t] for i, t in spans]
+            steady = hold.fit(quats, [actions[i][t][:, list(ROTATION)] for i, t in spans])
         out.append(
-            StepData(k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin, seen)
+            StepData(
+                k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin, seen, steady
+            )
         )
     return seg, out

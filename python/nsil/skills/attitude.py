@@ -1,0 +1,110 @@
+"""Holding the hand's orientation in a step that does not turn it: the simple controller for
+the held rotation dimensions, learned from the demonstrations.
+
+A step whose policy leaves the rotation dimensions (3-5) out would send their constant
+held values, and the OSC controller then keeps whatever orientation the hand has now: each
+contact and each carried box tilts it a little and nothing brings it back. Over a Hanoi
+task the hand's pitch grew by about 4 degrees a move, to 16 degrees by the sixth, where
+the widest disk (6.8 cm, in fingers that open to 8) no longer fits between tilted fingers
+(traced). The demonstrator corrected its orientation all along, in commands too small to
+count as motion; :func:`fit` reads that correction back: the orientation the hand held
+(the mean over the step's demonstrations) and the gain of the commands on the error from
+it, a least-squares fit of ``command = gain * error`` (axis-angle, the OSC delta's own
+parametrisation). At run time :meth:`Attitude.command` replaces the constants.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+ROTATION = (3, 4, 5)
+"""The action's rotation dimensions (axis-angle deltas)."""
+
+
+def _mul(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+    """Hamilton product of (x, y, z, w) quaternions, over leading axes."""
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
+
+
+def error(target: NDArray[Any], quats: NDArray[Any]) -> NDArray[Any]:
+    """The axis-angle rotations (..., 3) taking orientations ``quats`` (..., 4; x, y, z, w)
+    to ``target`` (4,), each the short way round."""
+    q = np.asarray(quats, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    inverse = q * np.array([-1.0, -1.0, -1.0, 1.0])
+    d = _mul(np.broadcast_to(target, q.shape), inverse)
+    d = np.where(d[..., 3:4] < 0, -d, d)  # the short way round
+    v = d[..., :3]
+    s = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, d[..., 3:4])
+    out: NDArray[Any] = np.where(s > 1e-12, v / np.maximum(s, 1e-12) * angle, 2.0 * v)
+    return out
+
+
+def mean_orientation(quats: NDArray[Any]) -> NDArray[Any]:
+    """The average of nearby orientations (N, 4): signs aligned to the first, normalised."""
+    q = np.asarray(quats, dtype=float).reshape(-1, 4)
+    q = np.where((q @ q[0])[:, None] < 0, -q, q)
+    m = q.mean(axis=0)
+    out: NDArray[Any] = m / np.linalg.norm(m)
+    return out
+
+
+@dataclass(frozen=True)
+class Attitude:
+    """Holds the hand at ``target`` (x, y, z, w) with commands ``gain * error``."""
+
+    target: tuple[float, float, float, float]
+    gain: float
+
+    def command(self, quat: NDArray[Any]) -> NDArray[Any]:
+        """The rotation command (3,) for the hand's orientation ``quat`` now."""
+        e = error(np.asarray(self.target), np.asarray(quat, dtype=float))
+        out: NDArray[Any] = np.clip(self.gain * e, -1.0, 1.0)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"target": list(self.target), "gain": self.gain}
+
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Attitude:
+        t = [float(x) for x in d["target"]]
+        return Attitude((t[0], t[1], t[2], t[3]), float(d["gain"]))
+
+
+def fit(
+    quats: Sequence[NDArray[Any]], commands: Sequence[NDArray[Any]], least: float = 0.1
+) -> Attitude | None:
+    """The orientation hold of a step from its demonstrations: ``quats`` the hand's
+    orientation before each action (T_i, 4), ``commands`` the rotation commands sent (T_i,
+    3). None when the commands do not follow the error (a fitted gain under ``least``, or
+    no error to fit on): the constants are kept then."""
+    if not quats or sum(len(q) for q in quats) == 0:
+        return None
+    q = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 4) for x in quats])
+    c = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 3) for x in commands])
+    target = mean_orientation(q)
+    e = error(target, q)
+    energy = float((e * e).sum())
+    if energy < 1e-12:
+        return None
+    gain = float((c * e).sum() / energy)
+    if not np.isfinite(gain) or gain < least:
+        return None
+    t = [float(x) for x in target]
+    return Attitude((t[0], t[1], t[2], t[3]), gain)
