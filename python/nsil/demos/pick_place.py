@@ -157,5 +157,8 @@ class PickPlace:
         yield from descend(env, lambda: carried_to(release), CLOSE, 0.005, "reach-drop")
         drop = carried_to(release)
         yield from hold(env, lambda: drop, OPEN, 10, "drop")
-        up = drop + np.array([0.0, 0.0, 0.06])
-        yield from reach(env, lambda: up, OPEN, 0.015, 20, "drop")
+        # Up by the same rise as the lift: the next move across then starts above every
+        # pile and crosses at the height it starts at. After a 6 cm retreat it had to rise
+        # first, to a height set by piles its learned policy cannot see (it kept rising).
+        up = drop + np.array([0.0, 0.0, env.clearance()])
+        yield from reach(env, lambda: up, OPEN, 0.02, 60, "drop")
