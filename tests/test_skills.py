@@ -95,6 +95,12 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert steps[1].goal_candidates == [2, 3, 4]  # the descent: its height and the fingers
     assert steps[2].goal_candidates == list(range(11))  # a still step may end on anything
     assert steps[7].axes == (2,)  # the retreat moves up only
+    # A step acts along the axes it sees: the across holds its height, the lift and the
+    # retreat their x and y (at the demonstrations' median command), the descents correct
+    # all three.
+    assert [sd.free for sd in steps] == [[0, 1], [0, 1, 2], [], [2], [0, 1], [0, 1, 2], [], [2]]
+    assert 2 in steps[0].held and {0, 1} <= set(steps[7].held)
+    assert all(sd.episodes[0][1].shape[1] == len(sd.free) for sd in steps)
     # Every step holds the hand's orientation the way the demonstrator did: its commands
     # follow the tilt with the scripted gain (2) times the noise's mean (1.5).
     gains = [sd.attitude.gain for sd in steps if sd.attitude is not None]

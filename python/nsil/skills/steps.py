@@ -170,6 +170,38 @@ def _lead(seg: Segmentation, demo: int, k: int, lo: int, overlap: int) -> int:
     return n
 
 
+def _acting_axes(
+    step: Any,
+    own: Sequence[NDArray[Any]],
+    chosen: Sequence[int],
+    anchor: int | None,
+    actions: Sequence[NDArray[Any]],
+    cuts: Sequence[tuple[int, int]],
+    used: Sequence[int],
+) -> tuple[list[int], dict[int, float], tuple[int, ...]]:
+    """A moving step's free dimensions, held values and view axes: it sees the offsets
+    along the axes it drives or closes (:func:`offset_axes`, judged on all three) and acts
+    along exactly those; x and y go together (a move across turns as one, see
+    :mod:`nsil.skills.augment`). A translation dimension it does not see is held at the
+    demonstrations' median command: a policy that outputs it cannot tell what to send.
+    Stack's retreat output x and y blind (their spread in the demonstrations passed the
+    segmentation's threshold) and drifted sideways; its descent with the cube had x and y
+    held (their spread just under the threshold) and did not correct the across's error,
+    so cubes tipped off their targets. Still steps keep the segmentation's choice."""
+    if not step.pattern.moving:
+        return list(step.free), dict(step.held), AXES
+    seen = set(offset_axes(own, chosen, anchor, step.pattern.driving, AXES))
+    if seen & {0, 1}:
+        seen |= {0, 1}
+    free = sorted(seen | {d for d in step.free if d >= 3})
+    commands = np.concatenate([actions[i][cuts[i][0] : cuts[i][1]] for i in used])
+    held = {d: v for d, v in step.held.items() if d not in free}
+    for d in AXES:
+        if d not in free and d not in held:
+            held[d] = float(np.median(commands[:, d]))
+    return free, dict(sorted(held.items())), tuple(sorted(seen))
+
+
 def step_data(
     schema: Schema,
     episodes: Sequence[Mapping[str, Any]],
@@ -206,9 +238,9 @@ def step_data(
         anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
         if anchor is not None and len(chosen) > 1 and anchor in chosen:
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
+        free, held, seen = _acting_axes(step, own, chosen, anchor, actions, cuts, used)
         eps, leads = [], []
-        spin = turns(step.free)
-        seen = offset_axes(own, chosen, anchor, step.pattern.driving, step.free)
+        spin = turns(free)
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
@@ -218,19 +250,17 @@ def step_data(
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
             )
-            eps.append((o, a[start:hi][:, step.free]))
+            eps.append((o, a[start:hi][:, free]))
             leads.append(lo - start)
         width = eps[0][0].shape[1]
         pose = pose_numbers(spin, len(seen))
         candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose, seen)
         steady = None
-        if all(d in step.held for d in ROTATION) and all("eef_quat" in e["obs"] for e in episodes):
+        if all(d in held for d in ROTATION) and all("eef_quat" in e["obs"] for e in episodes):
             spans = [(i, slice(*cuts[i])) for i in used]
             quats = [np.asarray(episodes[i]["obs"]["eef_quat"])[t] for i, t in spans]
             steady = hold.fit(quats, [actions[i][t][:, list(ROTATION)] for i, t in spans])
         out.append(
-            StepData(
-                k, step.free, step.held, chosen, eps, candidates, leads, anchor, spin, seen, steady
-            )
+            StepData(k, free, held, chosen, eps, candidates, leads, anchor, spin, seen, steady)
         )
     return seg, out
