@@ -1,47 +1,56 @@
-"""Ships the skills `nsil demo` runs: copies an explored stack (3 cubes) graph and the
-skills trained on it, as acting-only checkpoints, into ``python/nsil/data/stack-3-robot/``.
+"""Ships the skills `nsil demo` runs: copies an explored graph and the skills trained on it,
+as acting-only checkpoints, with the task to solve, into a folder under
+``python/nsil/data/`` (the demo's is ``nsil.demo.ROBOT_DATA``).
 
-    python benches/skills_end_to_end.py stack --demos 5 --episodes 30 --miss 0.015 \
+    python benches/skills_end_to_end.py hanoi --demos 5 --episodes 30 --miss 0.015 \\
         --out bench-results/e2e
-    python scripts/ship_demo_skills.py bench-results/e2e/stack
+    python scripts/ship_demo_skills.py bench-results/e2e/hanoi \\
+        --to python/nsil/data/hanoi-3x3-robot \\
+        --goal "on disk1 disk2" --goal "on disk2 disk3" --goal "on disk3 peg3"
 
 The source folder is what the end-to-end bench writes for one environment (``graph.json``,
-``skills/``); its ``results.json``, when present, is copied too, so the shipped skills
-carry the success rate they were measured at.
+``skills/``, ``results.json``); ``results.json`` is copied as ``measured.json``, so the
+shipped skills carry the success rate they were measured at, and names the environment.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 from pathlib import Path
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("source", help="the bench's output folder for stack (graph.json, skills/)")
-    ap.add_argument(
-        "--to",
-        default=str(Path(__file__).resolve().parents[1] / "python/nsil/data/stack-3-robot"),
-    )
+    ap.add_argument("source", help="the bench's output folder for one environment")
+    ap.add_argument("--to", required=True, help="the folder to ship into (replaced)")
+    ap.add_argument("--goal", action="append", required=True, metavar="ATOM",
+                    help='one atom of the goal, as the detector reads it ("on disk1 disk2")')
     args = ap.parse_args()
 
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
 
     src, dst = Path(args.source), Path(args.to)
+    measured = json.loads((src / "results.json").read_text())
+    goal = [atom.split() for atom in args.goal]
     graph = Graph.load(src / "graph.json")
+    if not any({tuple(a) for a in graph.node_attrs(n).get("detected", [])}
+               == {tuple(a) for a in goal} for n in graph.nodes):
+        raise SystemExit(f"no explored state of {src / 'graph.json'} is the goal {args.goal}")
     library = SkillLibrary.load(src / "skills", device="cpu")
     if dst.exists():
         shutil.rmtree(dst)
     dst.mkdir(parents=True)
     graph.save(dst / "graph.json")
     library.save(dst / "skills", for_acting=True)
-    if (src / "results.json").exists():
-        shutil.copy(src / "results.json", dst / "measured.json")
+    shutil.copy(src / "results.json", dst / "measured.json")
+    (dst / "task.json").write_text(json.dumps({"env": measured["env"], "goal": goal}, indent=1))
     size = sum(f.stat().st_size for f in dst.rglob("*") if f.is_file())
     print(f"shipped {graph.num_nodes} states, {sum(len(s.steps) for s in library.skills.values())}"
-          f" steps into {dst} ({size / 1e6:.1f} MB)")
+          f" steps of {measured['env']} ({100 * measured['success_rate']:.0f} % measured) into "
+          f"{dst} ({size / 1e6:.1f} MB)")
 
 
 if __name__ == "__main__":

@@ -60,7 +60,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _demo_robot(out: str) -> int:
-    """The demo's second half: the learned skills stack three cubes in the simulator."""
+    """The demo's second half: the learned skills solve the shipped task (Hanoi 3x3: the
+    tower from the first peg to the third) in the simulator."""
     from nsil.demo import run_robot
 
     print("nsil demo: the robot (robosuite, shipped skills trained from 5 MOVE demonstrations)")

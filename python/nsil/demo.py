@@ -9,13 +9,13 @@ the exact state graph); clingo learns the domain from the minimal graph (verifie
 planner's induced graph); the planner then solves start -> goal with the learned domain and
 the plan is validated.
 
-Then the robot (:func:`run_robot`): the shipped explored graph of the simulated stacking
-scene (``data/stack-3-robot/graph.json``, 13 states found by the explorer) gives the learned
-domain the executor plans with, and the shipped skills (``data/stack-3-robot/skills/``,
-diffusion policies and termination classifiers trained from five scripted MOVE
-demonstrations, shipped by ``scripts/ship_demo_skills.py``) build a tower of the three
-cubes in robosuite. Stack, not Hanoi: the learned skills solve stacking (30 of 30 random
-tasks measured) but not yet Hanoi (see docs/architecture.md, "Where the skills stand").
+Then the robot (:func:`run_robot`): the shipped explored graph of the simulated Hanoi scene
+(``data/hanoi-3x3-robot/graph.json``, the 27 states found by the explorer) gives the learned
+domain the executor plans with, and the shipped skills (``data/hanoi-3x3-robot/skills/``,
+diffusion policies and termination conditions trained from five scripted MOVE
+demonstrations by the end-to-end bench, shipped by ``scripts/ship_demo_skills.py``; 29 of
+30 random tasks measured, ``measured.json``) move the tower of three disks from the first
+peg to the third in robosuite (``task.json``).
 """
 
 from __future__ import annotations
@@ -38,9 +38,10 @@ from nsil.planning import plan, validate
 __all__ = ["DEFAULT_GRAPH", "ROBOT_DATA", "run_demo", "run_robot"]
 
 DEFAULT_GRAPH = "hanoi-3x3-sessions.json"
-ROBOT_DATA = "stack-3-robot"
-GOAL = {("on", "cube1", "cube2"), ("on", "cube2", "cube3"), ("on", "cube3", "table")}
-"""The tower cube1 on cube2 on cube3, as the detector reads it."""
+ROBOT_DATA = "hanoi-3x3-robot"
+TASK = "task.json"
+"""In a shipped robot folder: the environment and the goal, as the detector reads it
+(``{"env": "stack", "goal": [["on", "cube1", "cube2"], ...]}``)."""
 
 
 def default_graph_path() -> Path:
@@ -60,29 +61,36 @@ def run_robot(
     data: str | Path | None = None,
     on_operator: Callable[[Any], None] | None = None,
 ) -> dict[str, object]:
-    """Stacks three cubes in the simulator with the shipped skills: learns the domain from
-    the shipped explored graph, plans from the scene's start to the tower, and runs
-    each planned MOVE's learned steps (replanning when a move misses). Writes the start and
-    end pictures and ``robot.json`` under ``out_dir``."""
+    """Solves the shipped task in the simulator with the shipped skills (``data``: a
+    folder with ``graph.json``, ``skills/`` and ``task.json``; default the shipped one):
+    learns the domain from the explored graph, plans from the scene's start to the goal,
+    and runs each planned operator's learned steps (replanning when one misses). Writes the
+    start and end pictures and ``robot.json`` under ``out_dir``."""
     from nsil.envs import make
+    from nsil.errors import InputError
     from nsil.executor import Executor
     from nsil.skills.library import SkillLibrary
 
     root = Path(data) if data is not None else robot_data_path()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    task = json.loads((root / TASK).read_text())
+    wanted = {tuple(a) for a in task["goal"]}
     graph = Graph.load(root / "graph.json")
     t0 = time.perf_counter()
     learned = learn_domain(graph, timeout=300)
     learn_seconds = time.perf_counter() - t0
     library = SkillLibrary.load(root / "skills", device="cpu")
     start = next(n for n in graph.nodes if graph.node_attrs(n).get("init"))
-    goal = next(
+    goals = [
         n
         for n in graph.nodes
-        if {tuple(a) for a in graph.node_attrs(n).get("detected", [])} == GOAL
-    )
-    env = make("stack", seed=seed)
+        if {tuple(a) for a in graph.node_attrs(n).get("detected", [])} == wanted
+    ]
+    if not goals:
+        raise InputError("no explored state matches the task's goal", path=str(root / TASK))
+    goal = goals[0]
+    env = make(task["env"], seed=seed)
     try:
         env.reset(env.initial_config())
         write_bytes(out / "robot-start.png", env.snapshot(256))
@@ -92,6 +100,7 @@ def run_robot(
     finally:
         env.close()
     summary: dict[str, object] = {
+        "env": task["env"],
         "graph": str(root / "graph.json"),
         "graph_nodes": graph.num_nodes,
         "graph_edges": graph.num_edges,
