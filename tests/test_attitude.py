@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from nsil.skills.attitude import Attitude, error, fit, mean_orientation
+from nsil.skills.quaternions import mul
 
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # the hand pointing down (x, y, z, w)
 
@@ -18,16 +19,7 @@ def turned(q: np.ndarray, rotvec: np.ndarray) -> np.ndarray:
         return q
     axis = rotvec / angle
     r = np.array([*(np.sin(angle / 2) * axis), np.cos(angle / 2)])
-    x1, y1, z1, w1 = r
-    x2, y2, z2, w2 = q
-    return np.array(
-        [
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        ]
-    )
+    return mul(r, q)
 
 
 def test_the_error_is_the_rotation_back_to_the_target() -> None:

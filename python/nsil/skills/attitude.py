@@ -22,23 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.skills.quaternions import conj, mul
+
 ROTATION = (3, 4, 5)
 """The action's rotation dimensions (axis-angle deltas)."""
-
-
-def _mul(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
-    """Hamilton product of (x, y, z, w) quaternions, over leading axes."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        axis=-1,
-    )
 
 
 def error(target: NDArray[Any], quats: NDArray[Any]) -> NDArray[Any]:
@@ -46,8 +33,7 @@ def error(target: NDArray[Any], quats: NDArray[Any]) -> NDArray[Any]:
     to ``target`` (4,), each the short way round."""
     q = np.asarray(quats, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    inverse = q * np.array([-1.0, -1.0, -1.0, 1.0])
-    d = _mul(np.broadcast_to(target, q.shape), inverse)
+    d = mul(np.broadcast_to(target, q.shape), conj(q))
     d = np.where(d[..., 3:4] < 0, -d, d)  # the short way round
     v = d[..., :3]
     s = np.linalg.norm(v, axis=-1, keepdims=True)

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
+from nsil.skills.quaternions import conj, mul
 
 
 def changed_parameters(schema: Schema) -> list[int]:
@@ -47,27 +48,9 @@ def gamma(schema: Schema, binding: Sequence[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _conj(q: NDArray[Any]) -> NDArray[Any]:
-    return np.array([-q[0], -q[1], -q[2], q[3]])
-
-
-def _mul(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
-    """Hamilton product of (x, y, z, w) quaternions."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ]
-    )
-
-
 def _rotate(q: NDArray[Any], v: NDArray[Any]) -> NDArray[Any]:
     """``v`` rotated by the unit quaternion ``q`` (x, y, z, w)."""
-    out: NDArray[Any] = _mul(_mul(q, np.array([*v, 0.0])), _conj(q))[:3]
+    out: NDArray[Any] = mul(mul(q, np.array([*v, 0.0])), conj(q))[:3]
     return out
 
 
@@ -157,11 +140,11 @@ class View:
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
-        inv = _conj(eef_q / np.linalg.norm(eef_q))
+        inv = conj(eef_q / np.linalg.norm(eef_q))
         parts: list[NDArray[Any]] = []
         for o in self.objects:
             rel_p = (np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p)[list(self.axes)]
-            rel_q = _mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
+            rel_q = mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
             parts += [rel_p, _two_columns(rel_q)] if self.turns else [rel_p]
         parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]
         parts.append(np.asarray(obs["gripper_qpos"], dtype=float))
