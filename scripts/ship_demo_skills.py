@@ -29,6 +29,7 @@ def main() -> None:
                     help='one atom of the goal, as the detector reads it ("on disk1 disk2")')
     args = ap.parse_args()
 
+    from nsil.demo import goal_node
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
 
@@ -36,8 +37,7 @@ def main() -> None:
     measured = json.loads((src / "results.json").read_text())
     goal = [atom.split() for atom in args.goal]
     graph = Graph.load(src / "graph.json")
-    if not any({tuple(a) for a in graph.node_attrs(n).get("detected", [])}
-               == {tuple(a) for a in goal} for n in graph.nodes):
+    if goal_node(graph, goal) is None:
         raise SystemExit(f"no explored state of {src / 'graph.json'} is the goal {args.goal}")
     library = SkillLibrary.load(src / "skills", device="cpu")
     if dst.exists():

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -54,6 +54,16 @@ def robot_data_path() -> Path:
     return Path(str(resources.files("nsil") / "data" / ROBOT_DATA))
 
 
+def goal_node(graph: Graph, atoms: Iterable[Sequence[str]]) -> str | None:
+    """The explored state whose detector reading is exactly ``atoms`` (``[name, *args]``
+    each), or None."""
+    wanted = {tuple(a) for a in atoms}
+    for n in graph.nodes:
+        if {tuple(a) for a in graph.node_attrs(n).get("detected", [])} == wanted:
+            return n
+    return None
+
+
 def run_robot(
     out_dir: str | Path = "nsil-demo",
     *,
@@ -75,21 +85,15 @@ def run_robot(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     task = json.loads((root / TASK).read_text())
-    wanted = {tuple(a) for a in task["goal"]}
     graph = Graph.load(root / "graph.json")
     t0 = time.perf_counter()
     learned = learn_domain(graph, timeout=300)
     learn_seconds = time.perf_counter() - t0
     library = SkillLibrary.load(root / "skills", device="cpu")
     start = next(n for n in graph.nodes if graph.node_attrs(n).get("init"))
-    goals = [
-        n
-        for n in graph.nodes
-        if {tuple(a) for a in graph.node_attrs(n).get("detected", [])} == wanted
-    ]
-    if not goals:
+    goal = goal_node(graph, task["goal"])
+    if goal is None:
         raise InputError("no explored state matches the task's goal", path=str(root / TASK))
-    goal = goals[0]
     env = make(task["env"], seed=seed)
     try:
         env.reset(env.initial_config())

@@ -22,7 +22,7 @@ from nsil.skills import attitude as hold
 from nsil.skills.attitude import ROTATION, Attitude
 from nsil.skills.focus import carried, focus
 from nsil.skills.oracle import AXES, POSE, View, pose_numbers
-from nsil.skills.segment import Segmentation, segment
+from nsil.skills.segment import Segmentation, Step, segment
 
 
 @dataclass
@@ -171,7 +171,7 @@ def _lead(seg: Segmentation, demo: int, k: int, lo: int, overlap: int) -> int:
 
 
 def _acting_axes(
-    step: Any,
+    step: Step,
     own: Sequence[NDArray[Any]],
     chosen: Sequence[int],
     anchor: int | None,
