@@ -74,21 +74,31 @@ def minimise(
     key), or the name of a node attribute whose values serve as keys (nodes without it share
     one key).
     """
+    from nsil.errors import GraphError, InputTypeError
+
+    expect_graph(graph)
     keys: list[int] | None = None
     if initial is not None:
         ids: dict[object, int] = {}
         if isinstance(initial, str):
-            attr = initial
-            values = [graph.node_attrs(n).get(attr) for n in graph.nodes]
-            values = [_hashable(v) for v in values]
-        else:
+            attrs = [graph.node_attrs(n) for n in graph.nodes]
+            if attrs and not any(initial in a for a in attrs):
+                raise GraphError(f"no node has the attribute {initial!r} to keep nodes apart by")
+            values = [_hashable(a.get(initial)) for a in attrs]
+        elif isinstance(initial, Mapping):
             unknown = [n for n in initial if n not in graph]
             if unknown:
-                from nsil.errors import GraphError
-
                 raise GraphError(f"initial partition names unknown node {unknown[0]!r}")
             values = [initial.get(n) for n in graph.nodes]
-        keys = [ids.setdefault(v, len(ids)) for v in values]
+        else:
+            raise InputTypeError(
+                "initial must be a mapping from node id to key or a node attribute's name, "
+                f"not {type(initial).__name__}"
+            )
+        try:
+            keys = [ids.setdefault(v, len(ids)) for v in values]
+        except TypeError:
+            raise InputTypeError("the initial partition's keys must be hashable") from None
     core, class_of = _core.minimise(graph._g, keys)
     return Minimised(Graph._wrap(core), graph, class_of)
 
@@ -102,12 +112,22 @@ def _hashable(v: object) -> Hashable:
     return v
 
 
+def expect_graph(value: object, name: str = "graph") -> Graph:
+    """``value`` if it is a :class:`~nsil.Graph`; :class:`nsil.errors.InputTypeError`
+    otherwise (rather than an ``AttributeError`` from deep inside)."""
+    if not isinstance(value, Graph):
+        from nsil.errors import InputTypeError
+
+        raise InputTypeError(f"{name} must be an nsil.Graph, not {type(value).__name__}")
+    return value
+
+
 def is_minimal(graph: Graph) -> bool:
     """Whether no two distinct nodes of ``graph`` are bisimilar."""
-    return _core.is_minimal(graph._g)
+    return _core.is_minimal(expect_graph(graph)._g)
 
 
 def bisimilar(a: Graph, b: Graph) -> bool:
     """Whether every node of ``a`` is bisimilar to some node of ``b`` and vice versa
     (labels compared by name)."""
-    return _core.bisimilar(a._g, b._g)
+    return _core.bisimilar(expect_graph(a, "a")._g, expect_graph(b, "b")._g)

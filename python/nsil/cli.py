@@ -115,18 +115,22 @@ def _cmd_graph_info(args: argparse.Namespace) -> int:
 def _cmd_graph_minimise(args: argparse.Namespace) -> int:
     from nsil.bisimulation import minimise
     from nsil.graph import Graph
+    from nsil.outputs import Outputs
 
-    g = Graph.load(args.graph)
-    t0 = time.perf_counter()
-    m = minimise(g, initial=args.initial)
-    dt = time.perf_counter() - t0
-    m.graph.save(args.output)
-    if args.dot:
-        m.graph.save_dot(args.dot)
-    if args.classes:
-        from nsil._atomic import write_text
-
-        write_text(args.classes, json.dumps(m.classes, indent=1) + "\n")
+    with Outputs() as out:
+        target = out.file(args.output)
+        dot = out.file(args.dot) if args.dot else None
+        classes = out.file(args.classes) if args.classes else None
+        g = Graph.load(args.graph)
+        t0 = time.perf_counter()
+        m = minimise(g, initial=args.initial)
+        dt = time.perf_counter() - t0
+        out.put(target, m.graph.to_json())
+        if dot is not None:
+            out.put(dot, m.graph.to_dot())
+        if classes is not None:
+            out.put(classes, json.dumps(m.classes, indent=1) + "\n")
+        out.commit()
     print(f"{args.graph}: {g.num_nodes} nodes, {g.num_edges} edges")
     print(
         f"minimised: {m.num_classes} classes, {m.graph.num_edges} edges "
@@ -139,12 +143,16 @@ def _cmd_graph_minimise(args: argparse.Namespace) -> int:
 
 def _cmd_graph_dot(args: argparse.Namespace) -> int:
     from nsil.graph import Graph
+    from nsil.outputs import Outputs
 
-    g = Graph.load(args.graph)
-    if args.output:
-        g.save_dot(args.output)
-    else:
-        sys.stdout.write(g.to_dot())
+    with Outputs() as out:
+        target = out.file(args.output) if args.output else None
+        g = Graph.load(args.graph)
+        if target is None:
+            sys.stdout.write(g.to_dot())
+        else:
+            out.put(target, g.to_dot())
+            out.commit()
     return 0
 
 
@@ -153,7 +161,7 @@ def _cmd_graph_iso(args: argparse.Namespace) -> int:
     from nsil.isomorphism import isomorphism
 
     a, b = Graph.load(args.a), Graph.load(args.b)
-    m = isomorphism(a, b)
+    m = isomorphism(a, b, timeout=args.timeout)
     if m is None:
         print(f"not isomorphic: {args.a} ({_describe(a)}) and {args.b} ({_describe(b)})")
         return 1
@@ -164,12 +172,16 @@ def _cmd_graph_iso(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from nsil.outputs import Outputs
     from nsil.planning import plan
 
-    p = plan(args.domain, args.problem, search=args.search, heuristic=args.heuristic,
-             timeout=args.timeout)
-    if args.output:
-        p.save(args.output)
+    with Outputs() as out:
+        target = out.file(args.output) if args.output else None
+        p = plan(args.domain, args.problem, search=args.search, heuristic=args.heuristic,
+                 timeout=args.timeout)
+        if target is not None:
+            out.put(target, p.to_ipc())
+            out.commit()
     if not args.quiet:
         sys.stdout.write(p.to_ipc())
     print(f"; {p.summary()}", file=sys.stdout if not args.quiet else sys.stderr)
@@ -192,12 +204,24 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     from rich.text import Text
 
     from nsil.asp import fit_instance, learn_domain
+    from nsil.asp.model import check_folder
+    from nsil.errors import InputError
     from nsil.graph import Graph
+    from nsil.outputs import Outputs
 
+    folder = check_folder(args.output)
     graphs = [Graph.load(g) for g in args.graphs]
+    checks = [Graph.load(g) for g in args.verify or []]
     entities: list[list[str]] | None = None
     if args.entities:
-        lists = [e.split(",") for e in args.entities]
+        lists = [[x.strip() for x in e.split(",")] for e in args.entities]
+        if any(not x for names in lists for x in names):
+            raise InputError("--entities needs comma-separated names, none of them empty")
+        if len(lists) not in (1, len(graphs)):
+            raise InputError(
+                f"--entities is given {len(lists)} times for {len(graphs)} graphs: give it "
+                "once for all of them or once per graph"
+            )
         entities = lists * len(graphs) if len(lists) == 1 else lists
     console = Console(stderr=True)
     start = time.monotonic()
@@ -249,11 +273,14 @@ def _cmd_learn(args: argparse.Namespace) -> int:
                 f"graph {gi}: missing {tr['label']}({', '.join(tr['args'])}) "
                 f"from {tr['source']} to {target}"
             )
-    for path in args.verify or []:
+    for path, big in zip(args.verify or [], checks, strict=True):
         t = time.monotonic()
-        fit_instance(learned, Graph.load(path), timeout=args.timeout, threads=args.threads)
+        fit_instance(learned, big, timeout=args.timeout, threads=args.threads)
         print(f"generalises to {path}: an instance induces it ({time.monotonic() - t:.2f} s)")
-    for p in learned.save(args.output):
+    with Outputs() as out:
+        written = learned.save(folder, outputs=out)
+        out.commit()
+    for p in written:
         print(f"wrote {p}")
     if not args.quiet:
         sys.stdout.write(learned.domain_pddl)
@@ -261,7 +288,10 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    from nsil.asp.learner import MAX_PREDICATES, MAX_THREADS
+    from nsil.cli_args import Parser, count, seconds
+
+    p = Parser(
         prog="nsil",
         description="Neuro-symbolic imitation learning: graphs of demonstrated states, "
         "learned PDDL domains, planning and learned skills.",
@@ -287,7 +317,8 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--search", choices=["ff", "ehc", "gbfs"], default="ff",
                     help="ff: hill-climbing then best-first (default); ehc; gbfs")
     pl.add_argument("--heuristic", choices=["ff", "add"], default="ff")
-    pl.add_argument("--timeout", type=float, metavar="SECONDS", help="time limit")
+    pl.add_argument("--timeout", type=seconds, metavar="SECONDS",
+                    help="time limit for parsing, grounding and search together")
     pl.add_argument("-q", "--quiet", action="store_true", help="print only the statistics")
     pl.set_defaults(func=_cmd_plan)
 
@@ -305,15 +336,18 @@ def _parser() -> argparse.ArgumentParser:
                     "default: the entities named by the edges' 'entities' attribute")
     le.add_argument("--verify", action="append", metavar="GRAPH",
                     help="also check that the domain has an instance inducing this graph")
-    le.add_argument("--max-predicates", type=int, default=4)
-    le.add_argument("--max-predicate-arity", type=int, default=2)
-    le.add_argument("--max-action-arity", type=int, default=3)
-    le.add_argument("--max-merged", type=int, default=0, metavar="K",
+    le.add_argument("--max-predicates", type=count(1, MAX_PREDICATES), default=4,
+                    metavar=f"1..{MAX_PREDICATES}")
+    le.add_argument("--max-predicate-arity", type=count(0, 3), default=2, metavar="0..3")
+    le.add_argument("--max-action-arity", type=count(0, 3), default=3, metavar="0..3")
+    le.add_argument("--max-merged", type=count(0), default=0, metavar="K",
                     help="tolerate up to K node pairs that are one state seen twice")
-    le.add_argument("--max-missing", type=int, default=0, metavar="K",
+    le.add_argument("--max-missing", type=count(0), default=0, metavar="K",
                     help="tolerate up to K transitions missing from the graphs")
-    le.add_argument("--timeout", type=float, default=600.0, metavar="SECONDS")
-    le.add_argument("--threads", type=int, default=1,
+    le.add_argument("--timeout", type=seconds, default=600.0, metavar="SECONDS",
+                    help="time limit for the whole search, clingo's grounding included")
+    le.add_argument("--threads", type=count(1, MAX_THREADS), default=1,
+                    metavar=f"1..{MAX_THREADS}",
                     help="clingo threads (more can be faster; one is reproducible)")
     le.add_argument("-q", "--quiet", action="store_true", help="do not print the domain")
     le.set_defaults(func=_cmd_learn)
@@ -349,29 +383,67 @@ def _parser() -> argparse.ArgumentParser:
     iso.add_argument("a")
     iso.add_argument("b")
     iso.add_argument("--mapping", action="store_true", help="print the node mapping")
+    iso.add_argument("--timeout", type=seconds, metavar="SECONDS", help="time limit")
     iso.set_defaults(func=_cmd_graph_iso)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``nsil`` console script; returns the exit status."""
+    """Entry point of the ``nsil`` console script; returns the exit status: 0 done, 1 no
+    result (no plan, no domain, an invalid plan, a time limit, an interrupt, a bug), 2 bad
+    input. Every failure is one line on standard error (``NSIL_TRACEBACK=1`` adds the
+    traceback of a bug)."""
     args = _parser().parse_args(argv)
-    from nsil.errors import DomainNotFound, InvalidPlan, NsilError, PlanningError
+    from nsil import errors
+
+    def say(message: str) -> None:
+        sys.stderr.write(f"nsil: error: {message}\n")
 
     try:
         return int(args.func(args))
-    except PlanningError as e:
-        print(f"nsil: no plan: {e}", file=sys.stderr)
+    except KeyboardInterrupt:
+        say("interrupted; no output was written beyond what is complete")
+        return 130
+    except (errors.PlanningError, errors.TimeLimitExceeded) as e:
+        say(f"no plan: {e}" if isinstance(e, errors.PlanningError) else f"time limit: {e}")
         return 1
-    except InvalidPlan as e:
-        print(f"nsil: invalid plan: {e}", file=sys.stderr)
+    except errors.InvalidPlan as e:
+        say(f"invalid plan: {e}")
         return 1
-    except DomainNotFound as e:
-        print(f"nsil: no domain: {e}", file=sys.stderr)
+    except errors.DomainNotFound as e:
+        say(f"no domain: {e}")
         return 1
-    except (NsilError, OSError, ValueError) as e:
-        print(f"nsil: error: {e}", file=sys.stderr)
+    except errors.NoResult as e:
+        say(f"no result: {e}")
+        return 1
+    except errors.InternalError as e:
+        say(str(e))
+        return 1
+    except (errors.InputError, errors.GraphError) as e:
+        say(str(e))
         return 2
+    except OSError as e:
+        say(_os_message(e))
+        return 2
+    except Exception as e:  # a bug: one line, and the traceback on request
+        import os
+
+        if os.environ.get("NSIL_TRACEBACK"):
+            import traceback
+
+            traceback.print_exc()
+        say(
+            f"internal error: {type(e).__name__}: {e} (a bug in nsil: please report it; "
+            "NSIL_TRACEBACK=1 shows where)"
+        )
+        return 1
+
+
+def _os_message(e: OSError) -> str:
+    """``path: reason`` for a failed file operation."""
+    if e.filename is not None and e.strerror:
+        return f"{e.filename}: {e.strerror}"
+    return str(e)
 
 
 if __name__ == "__main__":

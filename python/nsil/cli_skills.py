@@ -25,8 +25,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.datasets import Dataset
     from nsil.policy import PolicyConfig, TerminationConfig
-    from nsil.skills.library import train_skills
+    from nsil.skills.library import check_folder, train_skills
 
+    folder = check_folder(args.output)
     if args.threads:
         import torch
 
@@ -74,7 +75,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             labels=args.labels,
             policy_config=cfg,
             termination_config=TerminationConfig(seed=args.seed),
-            folder=args.output,
+            folder=folder,
             progress=progress,
             rotations=args.rotations,
         )
@@ -96,17 +97,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from nsil import envs
+    from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
     from nsil.cli_envs import key_values
+    from nsil.errors import InputError
     from nsil.executor import Executor
     from nsil.explore import matcher
     from nsil.graph import Graph
+    from nsil.outputs import check_file
     from nsil.skills.library import SkillLibrary
 
-    env = envs.make(args.env, seed=args.seed, **key_values(args.set))
+    report = check_file(args.json) if args.json else None
     graph = Graph.load(args.graph)
     if args.task not in graph:
-        raise ValueError(f"--task must be a node of {args.graph}, not {args.task!r}")
+        raise InputError(f"--task must be a node of {args.graph}, not {args.task!r}")
+    env = envs.make(args.env, seed=args.seed, **key_values(args.set))
     runner = Executor(
         env,
         LearnedDomain.load(args.domain),
@@ -135,12 +140,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         successes += ep.success
     rate = successes / max(1, len(results))
     print(f"success {successes}/{len(results)} ({100 * rate:.0f} %)")
-    if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=1))
+    if report is not None:
+        write_text(report, json.dumps(results, indent=1) + "\n")
     return 0 if rate > 0 else 1
 
 
 def add_parsers(sub: Any) -> None:
+    from nsil.cli_args import count, seed
     from nsil.envs import ENVIRONMENTS
 
     tr = sub.add_parser("train", help="train every action step's policy from a dataset")
@@ -148,12 +154,13 @@ def add_parsers(sub: Any) -> None:
     tr.add_argument("--domain", required=True, help="folder written by `nsil learn`")
     tr.add_argument("-o", "--output", required=True, help="skills folder (resumed if present)")
     tr.add_argument("--labels", nargs="+", help="only these skills (default: all)")
-    tr.add_argument("--iterations", type=int, default=5000, help="per policy")
+    tr.add_argument("--iterations", type=count(1), default=5000, help="per policy")
     tr.add_argument("--device", default="auto", help="auto (a GPU if present), cpu, cuda")
-    tr.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
-    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--threads", type=count(0, 1024), default=0,
+                    help="torch CPU threads (0: torch's default)")
+    tr.add_argument("--seed", type=seed, default=0)
     tr.add_argument(
-        "--rotations", type=int, default=16, help="turned copies per demonstration (0: none)"
+        "--rotations", type=count(0), default=16, help="turned copies per demonstration (0: none)"
     )
     tr.add_argument(
         "--policy",
@@ -172,9 +179,9 @@ def add_parsers(sub: Any) -> None:
     ru.add_argument("--graph", required=True, help="the explored graph the domain came from")
     ru.add_argument("--skills", required=True, help="folder written by `nsil train`")
     ru.add_argument("--task", required=True, metavar="NODE", help="the goal state (a node)")
-    ru.add_argument("--episodes", type=int, default=1)
+    ru.add_argument("--episodes", type=count(1), default=1)
     ru.add_argument("--matcher", choices=["detector", "image"], default="detector")
     ru.add_argument("--set", action="append", metavar="KEY=VALUE")
-    ru.add_argument("--seed", type=int, default=0)
+    ru.add_argument("--seed", type=seed, default=0)
     ru.add_argument("--json", help="also write the per-episode results here")
     ru.set_defaults(func=_cmd_run)

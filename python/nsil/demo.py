@@ -27,12 +27,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from nsil._atomic import write_bytes, write_text
 from nsil.asp import learn_domain
 from nsil.bisimulation import minimise
 from nsil.examples import hanoi
 from nsil.graph import Graph
 from nsil.isomorphism import isomorphism
+from nsil.outputs import Outputs
 from nsil.planning import plan, validate
 
 __all__ = ["DEFAULT_GRAPH", "ROBOT_DATA", "run_demo", "run_robot"]
@@ -64,6 +64,19 @@ def goal_node(graph: Graph, atoms: Iterable[Sequence[str]]) -> str | None:
     return None
 
 
+def check_folder(out_dir: str | Path) -> Path:
+    """``out_dir`` as the demo's output folder: absent, empty, or an earlier demo's
+    (``plan.txt`` or ``robot.json`` in it). Raises :class:`nsil.errors.OutputError`
+    otherwise, before any work."""
+    from nsil import outputs
+
+    return outputs.check_folder(
+        out_dir,
+        lambda p: (p / "plan.txt").is_file() or (p / "robot.json").is_file(),
+        "demo output folder",
+    )
+
+
 def run_robot(
     out_dir: str | Path = "nsil-demo",
     *,
@@ -82,8 +95,7 @@ def run_robot(
     from nsil.skills.library import SkillLibrary
 
     root = Path(data) if data is not None else robot_data_path()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_folder(out_dir)
     task = json.loads((root / TASK).read_text())
     graph = Graph.load(root / "graph.json")
     t0 = time.perf_counter()
@@ -95,12 +107,16 @@ def run_robot(
     if goal is None:
         raise InputError("no explored state matches the task's goal", path=str(root / TASK))
     env = make(task["env"], seed=seed)
+    files = Outputs()
     try:
         env.reset(env.initial_config())
-        write_bytes(out / "robot-start.png", env.snapshot(256))
+        files.put(out / "robot-start.png", env.snapshot(256))
         runner = Executor(env, learned, library, graph, seed=seed)
         episode = runner.solve(goal, start=start, on_operator=on_operator)
-        write_bytes(out / "robot-end.png", env.snapshot(256))
+        files.put(out / "robot-end.png", env.snapshot(256))
+    except BaseException:
+        files.abort()
+        raise
     finally:
         env.close()
     summary: dict[str, object] = {
@@ -124,14 +140,16 @@ def run_robot(
             for op in episode.operators
         ],
     }  # fmt: skip
-    write_text(out / "robot.json", json.dumps(summary, indent=1) + "\n")
+    with files:
+        files.put(out / "robot.json", json.dumps(summary, indent=1) + "\n")
+        files.commit()
     return summary
 
 
 def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
-    """Runs the demo, writes its outputs under ``out_dir`` and returns a summary."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    """Runs the demo, writes its outputs under ``out_dir`` (all at the end, or none) and
+    returns a summary."""
+    out = check_folder(out_dir)
     src = default_graph_path()
     graph = Graph.load(src)
     t0 = time.perf_counter()
@@ -141,9 +159,6 @@ def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
     mapping = isomorphism(m.graph, reference)
     # Node ids are "session:state": every class must hold the copies of exactly one state.
     pure = all(len({n.split(":", 1)[1] for n in ms}) == 1 for ms in m.members().values())
-    m.graph.save(out / "hanoi-3x3-minimal.json")
-    m.graph.save_dot(out / "hanoi-3x3-minimal.dot")
-    write_text(out / "classes.json", json.dumps(m.classes, indent=1) + "\n")
 
     # Learn the domain from the minimal graph, then plan from the start to the goal picture.
     # Classes keep their members' role (the initial partition), on the quotient's nodes.
@@ -153,11 +168,16 @@ def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
     t1 = time.perf_counter()
     learned = learn_domain(m.graph, timeout=300)
     learn_seconds = time.perf_counter() - t1
-    learned.save(out / "learned")
     problem = learned.problem_pddl(0, init_node=start, goal_node=goal)
-    write_text(out / "learned" / "task.pddl", problem)
     p = plan(learned.domain_pddl, problem)
-    p.save(out / "plan.txt")
+    with Outputs() as files:
+        files.put(out / "hanoi-3x3-minimal.json", m.graph.to_json())
+        files.put(out / "hanoi-3x3-minimal.dot", m.graph.to_dot())
+        files.put(out / "classes.json", json.dumps(m.classes, indent=1) + "\n")
+        learned.save(out / "learned", outputs=files)
+        files.put(out / "learned" / "task.pddl", problem)
+        files.put(out / "plan.txt", p.to_ipc())
+        files.commit()
     valid = validate(learned.domain_pddl, problem, p) == len(p)
     return {
         "input": str(src),

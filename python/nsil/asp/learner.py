@@ -14,7 +14,6 @@ from __future__ import annotations
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from importlib import resources
 from typing import Any
 
@@ -26,7 +25,8 @@ from nsil.asp.signature import (
     atoms_needed,
     enumerate_signatures,
 )
-from nsil.errors import DomainNotFound, GraphError, InternalError
+from nsil.asp.solve import Outcome, solve
+from nsil.errors import DomainNotFound, GraphError, InputError, InputTypeError, InternalError
 from nsil.graph import Graph
 
 Progress = Callable[[dict[str, Any]], None]
@@ -38,37 +38,85 @@ def _encoding() -> str:
     return resources.files("nsil.asp").joinpath("domain.lp").read_text(encoding="utf-8")
 
 
-@dataclass
-class _Outcome:
-    status: str  # "unsat", "optimal", "model" (time ran out with a model), "timeout"
-    symbols: list[Any] | None
-    models: int
+MAX_PREDICATES = 16
+"""The most predicates a signature may have: beyond it the signatures alone do not fit in
+memory, and no reference domain needs more than four."""
+
+MAX_THREADS = 64
+"""clingo's limit on solving threads."""
 
 
-def _solve(program: str, threads: int, seconds: float, progress: Progress | None) -> _Outcome:
-    import clingo
+def _check_int(name: str, value: object, low: int, high: int | None) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputTypeError(f"{name} must be an integer, not {type(value).__name__}")
+    if value < low or (high is not None and value > high):
+        span = f"from {low} to {high}" if high is not None else f"at least {low}"
+        raise InputError(f"{name} must be {span}, not {value}")
 
-    ctl = clingo.Control(["--warn=none", f"--parallel-mode={max(1, threads)}", "--opt-mode=opt"])
-    ctl.add("base", [], program)
-    ctl.ground([("base", [])])
-    best: dict[str, Any] = {"symbols": None, "models": 0}
 
-    def on_model(m: Any) -> None:
-        best["symbols"] = list(m.symbols(shown=True))
-        best["models"] += 1
+def _check_limits(timeout: object, threads: object) -> None:
+    """A time limit in seconds (not NaN, not negative) and a clingo thread count."""
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)):
+        raise InputTypeError(f"timeout must be a number of seconds, not {type(timeout).__name__}")
+    if not timeout >= 0:  # NaN fails this too
+        raise InputError(f"timeout must be a non-negative number of seconds, not {timeout}")
+    _check_int("threads", threads, 1, MAX_THREADS)
+
+
+def _graphs(graphs: object) -> list[Graph]:
+    """One graph or a sequence of them, as a non-empty list."""
+    if isinstance(graphs, Graph):
+        return [graphs]
+    if isinstance(graphs, (str, bytes)) or not isinstance(graphs, Sequence):
+        raise InputTypeError(
+            f"graphs must be an nsil.Graph or a list of them, not {type(graphs).__name__}"
+        )
+    bad = [type(g).__name__ for g in graphs if not isinstance(g, Graph)]
+    if bad:
+        raise InputTypeError(f"graphs must be nsil.Graph objects, not {bad[0]}")
+    if not graphs:
+        raise GraphError("no graphs given")
+    return list(graphs)
+
+
+def _entity_lists(entities: object, graphs: int) -> list[list[str]] | None:
+    """``entities`` as one list of names per graph: one list of names for all graphs, or
+    one list per graph. A bare string is refused (it would be taken letter by letter)."""
+    if entities is None:
+        return None
+    outer = _sequence(entities, "entities")
+    if outer and all(isinstance(e, str) for e in outer):
+        return [_names(outer, "entities")] * graphs
+    lists = [_names(_sequence(e, f"entities[{i}]"), f"entities[{i}]") for i, e in enumerate(outer)]
+    if len(lists) != graphs:
+        raise InputError(f"{len(lists)} entity lists for {graphs} graphs")
+    return lists
+
+
+def _sequence(value: object, what: str) -> list[object]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        shown = f"{type(value).__name__}" + (f" {value!r}" if isinstance(value, str) else "")
+        raise InputTypeError(f"{what} must be a list of entity names, not {shown}")
+    return list(value)
+
+
+def _names(values: list[object], what: str) -> list[str]:
+    out = []
+    for x in values:
+        if not isinstance(x, str) or not x:
+            raise InputTypeError(f"{what} must hold non-empty names (strings), not {x!r}")
+        out.append(x)
+    if len(set(out)) != len(out):
+        raise InputError(f"{what} names an entity twice")
+    return out
+
+
+def _solve(program: str, threads: int, seconds: float, progress: Progress | None) -> Outcome:
+    def on_model(cost: list[int], models: int) -> None:
         if progress:
-            progress({"event": "model", "cost": list(m.cost), "models": best["models"]})
+            progress({"event": "model", "cost": cost, "models": models})
 
-    with ctl.solve(on_model=on_model, async_=True) as handle:
-        finished = handle.wait(max(0.0, seconds))
-        if not finished:
-            handle.cancel()
-        result = handle.get()
-    if finished and result.unsatisfiable:
-        return _Outcome("unsat", None, 0)
-    if best["symbols"] is None:
-        return _Outcome("timeout", None, 0)
-    return _Outcome("optimal" if finished else "model", best["symbols"], best["models"])
+    return solve(program, threads, seconds, on_model)
 
 
 def _graph_data(
@@ -88,9 +136,16 @@ def _graph_data(
         check_reachable(g, root)
         hinted: list[list[str]] = []
         if hints is not None:
-            for k in range(g.num_edges):
+            for k, e in enumerate(g.edges):
                 h = g.edge_attrs(k).get(hints)
-                hinted.append([str(x) for x in h] if isinstance(h, list) else [])
+                if h is not None and not (
+                    isinstance(h, list) and all(isinstance(x, str) and x for x in h)
+                ):
+                    raise GraphError(
+                        f"graph {gi}, edge {k} ({e.source} -{e.label}-> {e.target}): its "
+                        f"{hints!r} hint must be a list of entity names, not {h!r}"
+                    )
+                hinted.append(h or [])
         if entities is not None:
             objects = [str(x) for x in entities[gi]]
         else:
@@ -185,25 +240,17 @@ def learn_domain(
     :class:`nsil.errors.GraphError` for unusable graphs.
     """
     start = time.monotonic()
-    if not 0 <= max_predicate_arity <= 3:
-        raise ValueError(f"max_predicate_arity must be 0..3, not {max_predicate_arity}")
-    if not 0 <= max_action_arity <= 3:
-        raise ValueError(f"max_action_arity must be 0..3, not {max_action_arity}")
-    if max_predicates < 1:
-        raise ValueError(f"max_predicates must be at least 1, not {max_predicates}")
-    gs = [graphs] if isinstance(graphs, Graph) else list(graphs)
-    if not gs:
-        raise GraphError("no graphs given")
+    _check_int("max_predicate_arity", max_predicate_arity, 0, 3)
+    _check_int("max_action_arity", max_action_arity, 0, 3)
+    _check_int("max_predicates", max_predicates, 1, MAX_PREDICATES)
+    _check_int("max_merged", max_merged, 0, None)
+    _check_int("max_missing", max_missing, 0, None)
+    _check_int("max_objects", max_objects, 1, None)
+    _check_limits(timeout, threads)
+    gs = _graphs(graphs)
     if not any(g.num_edges for g in gs):
         raise GraphError("the graphs have no edges: there are no actions to learn")
-    per_graph: Sequence[Sequence[str]] | None = None
-    if entities is not None:
-        if entities and all(isinstance(e, str) for e in entities):
-            per_graph = [list(entities)] * len(gs)  # type: ignore[arg-type]
-        else:
-            per_graph = [list(e) for e in entities]
-            if len(per_graph) != len(gs):
-                raise ValueError(f"{len(per_graph)} entity lists for {len(gs)} graphs")
+    per_graph = _entity_lists(entities, len(gs))
     hinted = hints is not None and any(
         isinstance(g.edge_attrs(k).get(hints), list) for g in gs for k in range(g.num_edges)
     )
@@ -583,13 +630,17 @@ def fit_instance(
     raises :class:`nsil.errors.DomainNotFound` if there is none (``proven``) or the time ran
     out first."""
     start = time.monotonic()
+    _check_limits(timeout, threads)
+    if not isinstance(learned, LearnedDomain):
+        raise InputTypeError(f"learned must be a LearnedDomain, not {type(learned).__name__}")
+    graph = _graphs(graph)[0]
     labels = [a.label for a in learned.actions]
     unknown = sorted({e.label for e in graph.edges} - set(labels))
     if unknown:
         raise GraphError(f"label {unknown[0]!r} has no learned action")
     data = _graph_data(
         [graph],
-        None if entities is None else [list(entities)],
+        _entity_lists(entities, 1),
         hints,
         constants=learned.constants if learned.constants else None,
     )

@@ -16,6 +16,7 @@ state is bisimilar to every other, so an unpartitioned minimisation would collap
 from __future__ import annotations
 
 import os
+import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -25,12 +26,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil._atomic import write_bytes
 from nsil.datasets import Dataset
 from nsil.demos import Noise, demonstrate
 from nsil.envs.base import Config, Env
+from nsil.errors import NoResult
 from nsil.explore.matchers import Matcher, Snapshot
 from nsil.graph import Graph
+from nsil.outputs import Outputs, check_folder
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -108,7 +110,7 @@ def explore(
             j = matcher.find(snap, snaps)
             if j is None:
                 if len(snaps) >= max_nodes:
-                    raise RuntimeError(f"more than {max_nodes} states: stopping the exploration")
+                    raise NoResult(f"more than {max_nodes} states: stopping the exploration")
                 node = _add_node(g, snaps, snap)
                 states.append(demo.end_state)
                 frontier.append(len(snaps) - 1)
@@ -154,18 +156,55 @@ def graph_from_dataset(
     return out
 
 
-def save_snapshots(ex: Exploration, folder: str | os.PathLike[str], relative_to: Path) -> None:
-    """Writes each node's snapshot as ``folder/<node>.png`` (atomically) and records its
-    path, relative to ``relative_to`` (the graph file's folder), as the node's ``snapshot``
-    attribute: the pictures a person or the executor's matcher compares against."""
-    out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
-    for i, snap in enumerate(ex.snapshots):
-        node = f"s{i}"
-        path = out / f"{node}.png"
-        write_bytes(path, snap.png)
-        attrs = ex.graph.node_attrs(node)  # set_node_attrs replaces: keep init, detected
-        ex.graph.set_node_attrs(node, **attrs, snapshot=os.path.relpath(path, relative_to))
+def save_snapshots(
+    ex: Exploration,
+    folder: str | os.PathLike[str],
+    relative_to: Path,
+    *,
+    outputs: Outputs | None = None,
+) -> None:
+    """Writes each node's snapshot as ``folder/<node>.png`` and records its path, relative
+    to ``relative_to`` (the graph file's folder), as the node's ``snapshot`` attribute: the
+    pictures a person or the executor's matcher compares against.
+
+    ``folder`` must be new, empty or an earlier snapshot folder (:func:`check_snapshots`);
+    pictures of nodes an earlier, bigger graph had are deleted. With ``outputs`` the
+    pictures are staged there for the caller to commit; otherwise they are written at once,
+    all or none."""
+    out = check_snapshots(folder)
+    own = outputs if outputs is not None else Outputs()
+    try:
+        names = set()
+        for i, snap in enumerate(ex.snapshots):
+            node = f"s{i}"
+            path = out / f"{node}.png"
+            names.add(path.name)
+            own.put(path, snap.png)
+            attrs = ex.graph.node_attrs(node)  # set_node_attrs replaces: keep init, detected
+            ex.graph.set_node_attrs(node, **attrs, snapshot=os.path.relpath(path, relative_to))
+        if out.is_dir():
+            for stale in out.iterdir():
+                if stale.name not in names and _SNAPSHOT.fullmatch(stale.name):
+                    own.remove(stale)
+        if outputs is None:
+            own.commit()
+    finally:
+        if outputs is None:
+            own.abort()
+
+
+_SNAPSHOT = re.compile(r"s\d+\.png")
+
+
+def check_snapshots(folder: str | os.PathLike[str]) -> Path:
+    """``folder`` as a place for node pictures: absent, empty, or holding only pictures
+    named as :func:`save_snapshots` names them. Raises :class:`nsil.errors.OutputError`
+    otherwise, before anything is written."""
+    return check_folder(
+        folder,
+        lambda p: all(_SNAPSHOT.fullmatch(f.name) for f in p.iterdir()),
+        "snapshot folder (s0.png, s1.png, ...)",
+    )
 
 
 def finish(graph: Graph) -> Graph:
@@ -176,4 +215,11 @@ def finish(graph: Graph) -> Graph:
     return minimise(graph, initial={n: n for n in graph.nodes}).graph
 
 
-__all__ = ["Exploration", "explore", "finish", "graph_from_dataset", "save_snapshots"]
+__all__ = [
+    "Exploration",
+    "check_snapshots",
+    "explore",
+    "finish",
+    "graph_from_dataset",
+    "save_snapshots",
+]

@@ -11,6 +11,7 @@ evaluation and the detector stand-in only, the simulator's configuration.
 
 from __future__ import annotations
 
+import re
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -20,7 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil._atomic import write_with
 from nsil.envs.base import Config
+from nsil.errors import InputError
 
 
 @dataclass
@@ -56,7 +59,7 @@ class DetectorMatcher(Matcher):
 
     def same(self, a: Snapshot, b: Snapshot) -> bool:
         if a.config is None or b.config is None:
-            raise ValueError("the detector matcher needs snapshots with configurations")
+            raise InputError("the detector matcher needs snapshots with configurations")
         return a.config == b.config
 
 
@@ -80,7 +83,7 @@ class ImageMatcher(Matcher):
         """The share of clearly different pixels."""
         x, y = self._image(a), self._image(b)
         if x.shape != y.shape:
-            raise ValueError(f"snapshots of different sizes: {x.shape} and {y.shape}")
+            raise InputError(f"snapshots of different sizes: {x.shape} and {y.shape}")
         return float(np.mean(np.max(np.abs(x - y), axis=2) > self.threshold))
 
     def same(self, a: Snapshot, b: Snapshot) -> bool:
@@ -97,7 +100,7 @@ class ImageMatcher(Matcher):
         m = ImageMatcher(threshold)
         scored = sorted((m.distance(a, b), same) for a, b, same in pairs)
         if not scored:
-            raise ValueError("no labelled pairs to calibrate on")
+            raise InputError("no labelled pairs to calibrate on")
         best, cut = len(scored) + 1, m.max_changed
         # Cut after position i: pairs 0..i are "same", the rest "different".
         errors = sum(1 for _, s in scored if s)  # cut before everything
@@ -119,7 +122,13 @@ class InteractiveMatcher(Matcher):
     def __init__(
         self, folder: str | Path = "nsil-matching", ask: Callable[[str], str] = input
     ) -> None:
-        self.folder = Path(folder)
+        from nsil.outputs import check_folder
+
+        self.folder = check_folder(
+            folder,
+            lambda p: all(re.fullmatch(r"pair-\d+\.png", f.name) for f in p.iterdir()),
+            "folder of matching pictures (pair-0001.png, ...)",
+        )
         self.ask = ask
         self.asked = 0
 
@@ -131,9 +140,16 @@ class InteractiveMatcher(Matcher):
         path = self.folder / f"pair-{self.asked:04d}.png"
         x, y = a.rgb(), b.rgb()
         gap = np.full((max(x.shape[0], y.shape[0]), 8, 3), 255, dtype=np.uint8)
-        Image.fromarray(np.concatenate([x, gap, y], axis=1)).save(path)
+        picture = Image.fromarray(np.concatenate([x, gap, y], axis=1))
+        write_with(path, lambda f: picture.save(f, format="PNG"))
         while True:
-            answer = self.ask(f"Same state? (left and right in {path}) [y/n] ").strip().lower()
+            try:
+                answer = self.ask(f"Same state? (left and right in {path}) [y/n] ")
+            except EOFError:
+                raise InputError(
+                    "no answer: the input ended while a snapshot pair was asked about"
+                ) from None
+            answer = answer.strip().lower()
             if answer in ("y", "yes"):
                 return True
             if answer in ("n", "no"):
@@ -149,4 +165,4 @@ def matcher(name: str, **kw: Any) -> Matcher:
         return ImageMatcher(**kw)
     if name == "ask":
         return InteractiveMatcher(**kw)
-    raise ValueError(f"unknown matcher {name!r}; choose detector, image or ask")
+    raise InputError(f"unknown matcher {name!r}; choose detector, image or ask")
