@@ -150,7 +150,7 @@ def test_learn_time_limit_and_interrupt(tmp_path: Path) -> None:
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2)
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=30)
+    _, err = p.communicate(timeout=30)
     assert p.returncode == 130, err
     assert err.strip().splitlines() == ["nsil: error: interrupted; no output was written "
                                         "beyond what is complete"]
@@ -211,7 +211,7 @@ def test_learn_api_type_errors() -> None:
     bad.add_node("a", init=True)
     bad.add_node("b")
     bad.add_edge("a", "b", "MOVE", entities="cube1")
-    with pytest.raises(GraphError, match="edge 0 .* list of entity names"):
+    with pytest.raises(GraphError, match=r"edge 0 .* list of entity names"):
         nsil.learn_domain(bad)
 
 

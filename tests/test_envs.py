@@ -66,7 +66,7 @@ def test_detector_reads_back_every_configuration_it_was_reset_into() -> None:
 
 
 def test_bad_environment_options_are_refused() -> None:
-    with pytest.raises(ValueError, match="1-7 disks"):
+    with pytest.raises(ValueError, match="disks: must be an integer from 1 to 7, not 8"):
         make("hanoi", disks=8)
     with pytest.raises(ValueError, match="peg_jitter"):
         make("hanoi", peg_jitter=0.2)
@@ -197,6 +197,7 @@ def test_dataset_round_trip_append_and_interrupted_write(  # type: ignore[no-unt
         Dataset(tmp_path / "nothing.zarr")
 
 
+@pytest.mark.slow
 def test_explored_hanoi_is_the_reference_state_graph_and_images_agree(
     hanoi23,
     tmp_path: Path,  # type: ignore[no-untyped-def]
@@ -227,6 +228,7 @@ def test_explored_hanoi_is_the_reference_state_graph_and_images_agree(
     assert nsil.isomorphic(finish(rebuilt.graph), graph)
 
 
+@pytest.mark.slow
 def test_explored_stack_is_the_reference_state_graph(stack3) -> None:  # type: ignore[no-untyped-def]
     ex = explore(stack3, DetectorMatcher(), seed=1)
     assert not ex.failures
@@ -249,6 +251,7 @@ def test_interactive_matcher_asks_with_both_pictures(hanoi23, tmp_path: Path) ->
     assert len(questions) == 2 and (tmp_path / "pairs" / "pair-0001.png").exists()
 
 
+@pytest.mark.slow
 def test_explored_nut_assembly_is_its_reference_state_graph() -> None:
     env = make("nut-assembly", seed=0)
     try:
@@ -311,6 +314,7 @@ def test_cli_records_demonstrations_and_builds_their_graph(tmp_path: Path) -> No
     assert main(["demos", "stack", "--skill", "TURNON", "-n", "1", "-o", str(data)]) == 2
 
 
+@pytest.mark.slow
 def test_training_after_rendering_does_not_crash() -> None:
     # Mesa's llvmpipe and triton (imported by torch's optimisers) each bring an LLVM;
     # triton imported after the first render used to kill the process. In a subprocess, so

@@ -393,14 +393,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     result (no plan, no domain, an invalid plan, a time limit, an interrupt, a bug), 2 bad
     input. Every failure is one line on standard error (``NSIL_TRACEBACK=1`` adds the
     traceback of a bug)."""
-    args = _parser().parse_args(argv)
     from nsil import errors
 
     def say(message: str) -> None:
         sys.stderr.write(f"nsil: error: {message}\n")
 
     try:
+        args = _parser().parse_args(argv)
         return int(args.func(args))
+    except BrokenPipeError:  # the reader went away (`nsil graph dot G | head`): stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except KeyboardInterrupt:
         say("interrupted; no output was written beyond what is complete")
         return 130

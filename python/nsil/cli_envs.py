@@ -8,24 +8,62 @@ import argparse
 import json
 import time
 from collections import Counter
-from typing import Any
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from nsil.options import Option
 
 __all__ = ["add_parsers"]
 
 
-def key_values(pairs: list[str] | None, flag: str = "--set") -> dict[str, Any]:
+def key_values(
+    pairs: list[str] | None,
+    flag: str = "--set",
+    *,
+    options: Mapping[str, Option] | None = None,
+    owner: str | None = None,
+    flags: Mapping[str, str] | None = None,
+) -> dict[str, Any]:
     """Repeated ``KEY=VALUE`` options (``--set disks=4``, ``--policy width=64``) ->
-    keyword arguments, values read as JSON where they parse."""
+    keyword arguments. With ``options`` (those ``owner`` declares), each value is read as
+    its option's type and checked, and an unknown key names the known ones; without, a
+    value must be JSON. A value that does not parse is an error, never kept as a string
+    (unless its option is a string). ``flags``: keys set by their own flag instead
+    (``{"seed": "--seed"}``)."""
+    from nsil.errors import OptionError, OptionTypeError
+    from nsil.options import unknown
+
     out: dict[str, Any] = {}
     for pair in pairs or []:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise ValueError(f"{flag} needs KEY=VALUE, not {pair!r}")
+        key, sep, text = pair.partition("=")
+        name = key.strip().replace("-", "_")
+        if not sep or not name:
+            raise OptionError(f"{flag} needs KEY=VALUE, not {pair!r}")
+        if flags and name in flags:
+            raise OptionError(f"{flag} {key}: set it with {flags[name]}, not {flag}")
+        if options is not None:
+            if name not in options:
+                raise unknown(owner or flag, name, [n for n in options if n not in (flags or {})])
+            out[name] = options[name].parse(text, flag)
+            continue
         try:
-            out[key.replace("-", "_")] = json.loads(value)
-        except json.JSONDecodeError:
-            out[key.replace("-", "_")] = value
+            out[name] = json.loads(text)
+        except (json.JSONDecodeError, RecursionError):
+            raise OptionTypeError(
+                f"{flag} {key}: {text!r} is not a JSON value (a string goes in quotes: "
+                f"{key}='\"{text}\"')"
+            ) from None
     return out
+
+
+def env_options(env: str) -> dict[str, Any]:
+    """How :func:`key_values` reads ``--set`` for environment ``env``: its declared options
+    (``seed`` has its own flag)."""
+    from nsil.envs.options import OPTIONS
+
+    return {"options": OPTIONS[env], "owner": env, "flags": {"seed": "--seed"}}
 
 
 def _progress(total: int | None, what: str) -> Any:
@@ -57,16 +95,23 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil.datasets import Dataset
     from nsil.demos import Noise, demonstrate, next_task
+    from nsil.errors import InputError, NoResult
 
-    options = key_values(args.set)
+    options = key_values(args.set, **env_options(args.env))
+    Dataset.check(args.output, args.env, options)  # made when the first one is kept
+    data: Dataset | None = None
     env = envs.make(args.env, seed=args.seed, **options)
     if args.skill not in env.labels:
-        raise ValueError(f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}")
-    data = Dataset(args.output, env=env.name, env_config=options, mode="a")
+        raise InputError(
+            f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}"
+        )
     noise = Noise(args.noise_mean, args.noise_std, args.noise_miss)
     rng = np.random.default_rng(args.seed)
     saved = failed = 0
-    shown: Counter[str] = Counter(ep["entities"][0] for ep in data if ep["label"] == args.skill)
+    shown: Counter[str] = Counter()
+    if (Path(args.output) / "zarr.json").exists():
+        data = Dataset(args.output, env=args.env, mode="a")
+        shown.update(ep["entities"][0] for ep in data if ep["label"] == args.skill)
     t0 = time.monotonic()
     with _progress(args.n, f"{args.env} {args.skill}") as bar:
         task = bar.add_task(f"{args.env} {args.skill}", total=args.n, rate="", info="")
@@ -74,13 +119,19 @@ def _cmd_demos(args: argparse.Namespace) -> int:
         while saved < args.n:
             attempt += 1
             if attempt > 3 * args.n + 10:
-                raise RuntimeError(f"only {saved} of {args.n} demonstrations succeeded")
+                kept = f"; the {saved} kept are in {args.output}" if saved else ""
+                raise NoResult(
+                    f"only {saved} of {args.n} demonstrations succeeded in {attempt - 1} "
+                    f"attempts{kept}"
+                )
             config, skill = next_task(env, args.skill, shown, rng)
             env.reset(config)
             demo = demonstrate(env, skill, seed=int(rng.integers(2**31)), noise=noise)
             if not demo.success:
                 failed += 1
                 continue
+            if data is None:
+                data = Dataset(args.output, env=args.env, env_config=options, mode="a")
             data.append(demo)
             shown[skill.entities[0]] += 1
             saved += 1
@@ -91,6 +142,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
                 rate=f"{rate:.2f} demos/s",
                 info=f"{env.steps_per_second():.0f} steps/s, {failed} failed",
             )
+    assert data is not None  # n >= 1 were kept
     print(
         f"wrote {saved} {args.skill} demonstrations to {args.output} "
         f"({len(data)} in the dataset; {failed} failed attempts not kept)"
@@ -100,73 +152,80 @@ def _cmd_demos(args: argparse.Namespace) -> int:
 
 def _cmd_explore(args: argparse.Namespace) -> int:
     from nsil.datasets import Dataset
-    from nsil.demos import Noise
-    from nsil.explore import explore, finish, graph_from_dataset, matcher
+    from nsil.explore import finish, graph_from_dataset, matcher, save_snapshots
+    from nsil.explore.explorer import check_snapshots
+    from nsil.outputs import Outputs
 
-    kw: dict[str, Any] = {}
-    if args.matcher == "ask":
-        kw["folder"] = args.pairs
-    m = matcher(args.matcher, **kw)
-    if args.from_dataset:
-        ex = graph_from_dataset(Dataset(args.from_dataset), m)
-    else:
-        from nsil import envs
-
-        options = key_values(args.set)
-        env = envs.make(args.env, seed=args.seed, **options)
-        data = (
-            Dataset(args.dataset, env=env.name, env_config=options, mode="a")
-            if args.dataset
-            else None
-        )
-        with _progress(None, f"exploring {args.env}") as bar:
-            task = bar.add_task(f"exploring {args.env}", total=None, rate="", info="")
-            t0 = time.monotonic()
-
-            def progress(ev: dict[str, Any]) -> None:
-                rate = ev["demos"] / max(1e-9, time.monotonic() - t0)
-                bar.update(
-                    task,
-                    rate=f"{rate:.2f} demos/s",
-                    info=f"{ev['nodes']} states, {ev['edges']} transitions, "
-                    f"{ev['frontier']} to visit",
-                )
-
-            ex = explore(
-                env,
-                m,
-                noise=Noise(args.noise_mean, args.noise_std, args.noise_miss),
-                seed=args.seed,
-                dataset=data,
-                progress=progress,
-            )
-        print(
-            f"{ex.demos} demonstrations, {ex.steps} steps in {ex.seconds:.1f} s "
-            f"({env.steps_per_second():.0f} control steps/s)"
-        )
-        for f in ex.failures:
-            print(f"failed every try: {f}")
-    from pathlib import Path
-
-    from nsil.explore import save_snapshots
-
-    out = Path(args.output)
-    pictures = out.with_name(out.stem + "-snapshots")
-    save_snapshots(ex, pictures, out.parent)
-    g = finish(ex.graph)
-    g.save(out)
-    print(f"wrote {out}: {g.num_nodes} states, {g.num_edges} transitions; "
+    with Outputs() as out:
+        target = out.file(args.output)
+        pictures = check_snapshots(target.with_name(target.stem + "-snapshots"))
+        kw: dict[str, Any] = {}
+        if args.matcher == "ask":
+            kw["folder"] = args.pairs
+        m = matcher(args.matcher, **kw)
+        if args.from_dataset:
+            ex = graph_from_dataset(Dataset(args.from_dataset), m)
+        else:
+            ex = _explore_env(args, m)
+        save_snapshots(ex, pictures, target.parent, outputs=out)
+        g = finish(ex.graph)
+        out.put(target, g.to_json())
+        out.commit()
+    print(f"wrote {target}: {g.num_nodes} states, {g.num_edges} transitions; "
           f"node pictures in {pictures}/")
     return 0
 
 
+def _explore_env(args: argparse.Namespace, m: Any) -> Any:
+    """``nsil explore ENV``: runs the explorer with a progress line."""
+    from nsil import envs
+    from nsil.datasets import Dataset
+    from nsil.demos import Noise
+    from nsil.explore import explore
+
+    options = key_values(args.set, **env_options(args.env))
+    data = None
+    if args.dataset:
+        data = Dataset(args.dataset, env=args.env, env_config=options, mode="a")
+    env = envs.make(args.env, seed=args.seed, **options)
+    with _progress(None, f"exploring {args.env}") as bar:
+        task = bar.add_task(f"exploring {args.env}", total=None, rate="", info="")
+        t0 = time.monotonic()
+
+        def progress(ev: dict[str, Any]) -> None:
+            rate = ev["demos"] / max(1e-9, time.monotonic() - t0)
+            bar.update(
+                task,
+                rate=f"{rate:.2f} demos/s",
+                info=f"{ev['nodes']} states, {ev['edges']} transitions, "
+                f"{ev['frontier']} to visit",
+            )
+
+        ex = explore(
+            env,
+            m,
+            noise=Noise(args.noise_mean, args.noise_std, args.noise_miss),
+            seed=args.seed,
+            dataset=data,
+            progress=progress,
+        )
+    print(
+        f"{ex.demos} demonstrations, {ex.steps} steps in {ex.seconds:.1f} s "
+        f"({env.steps_per_second():.0f} control steps/s)"
+    )
+    for f in ex.failures:
+        print(f"failed every try: {f}")
+    return ex
+
+
 def add_parsers(sub: Any) -> None:
+    from nsil.cli_args import count
     from nsil.envs import ENVIRONMENTS
 
     de = sub.add_parser("demos", help="record scripted demonstrations into a zarr dataset")
     de.add_argument("env", choices=ENVIRONMENTS)
     de.add_argument("--skill", default="MOVE", help="skill label (default: %(default)s)")
-    de.add_argument("-n", type=int, default=5, help="demonstrations (default: %(default)s)")
+    de.add_argument("-n", type=count(1), default=5, help="demonstrations (default: %(default)s)")
     de.add_argument("-o", "--output", required=True, help="dataset folder (X.zarr); appended to")
     _common(de)
     de.set_defaults(func=_cmd_demos)
@@ -196,28 +255,30 @@ def add_parsers(sub: Any) -> None:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
+    from nsil.cli_args import seed, share
+
     p.add_argument(
         "--set",
         action="append",
         metavar="KEY=VALUE",
         help="environment option, e.g. --set disks=4 --set pegs=3",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument(
         "--noise-mean",
-        type=float,
+        type=share,
         default=0.5,
         help="action noise mean, as a fraction of the command (paper: 0.5)",
     )
     p.add_argument(
         "--noise-std",
-        type=float,
+        type=share,
         default=0.3,
         help="action noise standard deviation, fraction of the command (paper: 0.3)",
     )
     p.add_argument(
         "--noise-miss",
-        type=float,
+        type=share,
         default=0.0,
         help="lining-up error before a descent, metres at most, corrected on the way down "
         "(default 0: none)",

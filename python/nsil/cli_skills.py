@@ -41,7 +41,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             "iterations": args.iterations,
             "seed": args.seed,
             "device": args.device,
-            **key_values(args.policy, "--policy"),
+            **key_values(args.policy, "--policy", options=PolicyConfig.options, owner="policy"),
         }
     )
     columns = [
@@ -78,6 +78,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             folder=folder,
             progress=progress,
             rotations=args.rotations,
+            source=args.dataset,
         )
     for label, skill in lib.skills.items():
         for st in skill.steps:
@@ -99,7 +100,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_envs import key_values
+    from nsil.cli_envs import env_options, key_values
     from nsil.errors import InputError
     from nsil.executor import Executor
     from nsil.explore import matcher
@@ -111,7 +112,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     graph = Graph.load(args.graph)
     if args.task not in graph:
         raise InputError(f"--task must be a node of {args.graph}, not {args.task!r}")
-    env = envs.make(args.env, seed=args.seed, **key_values(args.set))
+    env = envs.make(args.env, seed=args.seed, **key_values(args.set, **env_options(args.env)))
     runner = Executor(
         env,
         LearnedDomain.load(args.domain),

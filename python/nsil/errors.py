@@ -11,17 +11,26 @@ from typing import Any
 
 __all__ = [
     "CheckpointError",
+    "DatasetError",
     "DomainNotFound",
+    "EdgeIndexError",
     "GraphError",
     "GraphFormatError",
     "InputError",
+    "InputTypeError",
     "InternalError",
     "InvalidPlan",
+    "LearnedDomainError",
+    "NoResult",
     "NsilError",
+    "OptionError",
+    "OptionTypeError",
+    "OutputError",
     "PddlError",
     "PlanningError",
     "PlanningTimeout",
     "SearchFailed",
+    "TimeLimitExceeded",
     "Unsolvable",
 ]
 
@@ -48,6 +57,8 @@ class InputError(NsilError, ValueError):
         super().__init__(self._message())
 
     def _message(self) -> str:
+        if self.path is None and self.line is None:
+            return self.reason
         where = self.path if self.path is not None else "<string>"
         if self.line is not None:
             where += f":{self.line}"
@@ -70,12 +81,58 @@ class CheckpointError(InputError):
     damaged, or it was written by a version with settings this one does not know."""
 
 
+class DatasetError(InputError):
+    """A demonstration dataset that cannot be read, created, appended to or trained from:
+    a damaged or incomplete file (``path`` names it), a folder that is not a dataset, a
+    dataset of another environment, no usable demonstrations."""
+
+    def _message(self) -> str:  # a dataset given as episodes in memory has no path
+        return super()._message() if self.path is not None else self.reason
+
+
+class LearnedDomainError(InputError):
+    """A ``learned.json`` (what ``nsil learn`` saves) that cannot be read: missing, not
+    JSON, or with missing keys, wrong types or an unknown format or version."""
+
+
 class GraphFormatError(InputError):
     """A graph file (or JSON text) is malformed: syntax, schema, unknown or duplicate nodes."""
 
 
 class GraphError(NsilError, ValueError):
     """An operation on a graph is invalid: unknown node, duplicate id, wrong-sized partition."""
+
+
+class InputTypeError(InputError, TypeError):
+    """An argument or value of the wrong type (a string where a list of names is needed,
+    text where a number is): a :class:`TypeError`, as Python has it, and bad input."""
+
+
+class OptionError(InputError):
+    """A setting (an environment's ``--set KEY=VALUE``, a policy's ``--policy``) that is
+    unknown or out of range; the message names the setting and what it must be."""
+
+    def _message(self) -> str:  # options come from arguments, not files
+        return super()._message() if self.path is not None else self.reason
+
+
+class OptionTypeError(OptionError, InputTypeError):
+    """A setting of the wrong type (text or ``true`` where an integer is needed)."""
+
+
+class NoResult(NsilError):
+    """The work ran but gave nothing to keep: every demonstration failed, say. The CLI
+    exits with status 1, as for "no plan"."""
+
+
+class OutputError(InputError):
+    """An output path nsil must not or cannot write: a folder that is not nsil's own, a
+    symlink, FIFO or device, a file where a folder is needed (or the reverse), a parent that
+    cannot be created. Raised before any work starts; nothing is written."""
+
+
+class EdgeIndexError(GraphError, IndexError):
+    """An edge index outside the graph's edges: an :class:`IndexError`, as Python has it."""
 
 
 class PddlError(InputError):
@@ -92,7 +149,19 @@ class Unsolvable(PlanningError):
     by grounding, or a complete search that exhausted the state space)."""
 
 
-class PlanningTimeout(PlanningError, TimeoutError):
+class TimeLimitExceeded(NsilError, TimeoutError):
+    """A time limit passed before the work was done: ``seconds`` (the limit) and ``stage``
+    (what was running) say which."""
+
+    def __init__(
+        self, message: str, *, seconds: float | None = None, stage: str | None = None
+    ) -> None:
+        self.seconds = seconds
+        self.stage = stage
+        super().__init__(message)
+
+
+class PlanningTimeout(PlanningError, TimeLimitExceeded):
     """The time limit passed before a plan was found."""
 
     def __init__(
@@ -104,11 +173,9 @@ class PlanningTimeout(PlanningError, TimeoutError):
         expanded: int = 0,
         evaluated: int = 0,
     ) -> None:
-        self.seconds = seconds
-        self.stage = stage
         self.expanded = expanded
         self.evaluated = evaluated
-        super().__init__(message)
+        super().__init__(message, seconds=seconds, stage=stage)
 
 
 class SearchFailed(PlanningError):

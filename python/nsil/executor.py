@@ -22,6 +22,7 @@ import numpy as np
 
 from nsil.asp.model import LearnedDomain
 from nsil.envs.base import Config, Env
+from nsil.errors import InputError
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
 from nsil.skills.attitude import ROTATION
@@ -115,6 +116,36 @@ def run_step(
     return taken, stop.limited
 
 
+def _check_parts(
+    learned: LearnedDomain, library: SkillLibrary, graph: Graph, graph_index: int, max_plans: int
+) -> None:
+    """Raises :class:`nsil.errors.InputError` unless the domain, the skills and the graph
+    belong together: the graph is the one instance ``graph_index`` was learned from, and
+    every operator has its skill."""
+    if not 0 <= graph_index < len(learned.instances):
+        raise InputError(
+            f"graph_index {graph_index}: the domain has {len(learned.instances)} instance(s)"
+        )
+    inst = learned.instances[graph_index]
+    if len(inst.groundings) != graph.num_edges or set(inst.valuations) != set(graph.nodes):
+        raise InputError(
+            f"the graph ({graph.num_nodes} nodes, {graph.num_edges} edges) is not the one the "
+            f"domain's instance {graph_index} was learned from ({len(inst.valuations)} states, "
+            f"{len(inst.groundings)} transitions)"
+        )
+    labels = {a.label for a in learned.actions}
+    unknown = sorted({e.label for e in graph.edges} - labels)
+    if unknown:
+        raise InputError(f"the graph's label {unknown[0]!r} has no action in the domain")
+    missing = sorted(labels - set(library.skills))
+    if missing:
+        raise InputError(
+            f"the skills have no {missing[0]!r} (they have {', '.join(library.skills) or 'none'})"
+        )
+    if max_plans < 1:
+        raise InputError(f"max_plans must be at least 1, not {max_plans}")
+
+
 class Executor:
     def __init__(
         self,
@@ -139,6 +170,7 @@ class Executor:
         self.max_plans = max_plans
         self.seed = seed
         self.probe = probe
+        _check_parts(learned, library, graph, graph_index, max_plans)
         base = Path(pictures) if pictures is not None else None
         self.nodes = list(graph.nodes)
         self.snapshots = []
@@ -146,7 +178,13 @@ class Executor:
             attrs = graph.node_attrs(n)
             png = b""
             if base is not None and attrs.get("snapshot"):
-                png = (base / str(attrs["snapshot"])).read_bytes()
+                picture = base / str(attrs["snapshot"])
+                try:
+                    png = picture.read_bytes()
+                except OSError as err:
+                    raise InputError(
+                        f"node {n}'s snapshot cannot be read: {err.strerror}", path=str(picture)
+                    ) from None
             self.snapshots.append(Snapshot(png, _parse_config(attrs.get("detected"))))
         inst = learned.instances[graph_index]
         by_name = {a.name.lower(): a for a in learned.actions}
@@ -189,6 +227,9 @@ class Executor:
         ``on_operator`` hears of every operator run as it ends (for progress)."""
         from nsil.planning import plan as make_plan
 
+        for what, node in (("goal", goal), ("start", start)):
+            if node is not None and node not in self.graph:
+                raise InputError(f"the {what} {node!r} is not a node of the graph")
         t0 = time.monotonic()
         ep = Episode(goal)
         current = start or self.where()

@@ -15,6 +15,8 @@ from collections.abc import Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from nsil import _core
+from nsil.errors import EdgeIndexError, InputError, InputTypeError
+from nsil.outputs import check_file
 
 if TYPE_CHECKING:
     import networkx  # type: ignore[import-untyped]
@@ -36,12 +38,32 @@ def _loads(text: str) -> dict[str, Any]:
 
 
 def _dumps(attrs: Mapping[str, Any]) -> str | None:
+    if not isinstance(attrs, Mapping):
+        raise InputTypeError(f"attributes must be a mapping, not {type(attrs).__name__}")
     if not attrs:
         return None
     try:
         return json.dumps(dict(attrs), allow_nan=False)
-    except (TypeError, ValueError) as e:
-        raise TypeError(f"attributes must be JSON-serialisable: {e}") from None
+    except TypeError as e:
+        raise InputTypeError(f"attributes must be JSON-serialisable: {e}") from None
+    except ValueError as e:  # NaN or infinity, which JSON cannot hold
+        raise InputError(f"attributes must be JSON-serialisable: {e}") from None
+
+
+def _text(value: object, what: str) -> str:
+    """``value`` if it is a string: ids and labels are text (a number is a TypeError)."""
+    if not isinstance(value, str):
+        raise InputTypeError(f"{what} must be a string, not {type(value).__name__}")
+    return value
+
+
+def _path(value: object) -> str:
+    """A file path as text (``str`` or ``os.PathLike``)."""
+    if isinstance(value, (str, os.PathLike)):
+        path = os.fspath(value)
+        if isinstance(path, str):
+            return path
+    raise InputTypeError(f"a path must be a str or os.PathLike, not {type(value).__name__}")
 
 
 class Graph:
@@ -70,11 +92,13 @@ class Graph:
 
     def add_node(self, id: str, **attrs: Any) -> None:
         """Adds a node; raises :class:`nsil.errors.GraphError` if ``id`` is taken or empty."""
-        self._g.add_node(id, _dumps(attrs))
+        self._g.add_node(_text(id, "a node id"), _dumps(attrs))
 
     def add_edge(self, source: str, target: str, label: str, **attrs: Any) -> None:
         """Adds an edge between existing nodes (parallel edges and self-loops are allowed)."""
-        self._g.add_edge(source, target, label, _dumps(attrs))
+        self._g.add_edge(
+            _text(source, "source"), _text(target, "target"), _text(label, "label"), _dumps(attrs)
+        )
 
     @classmethod
     def from_edges(
@@ -130,23 +154,30 @@ class Graph:
 
     def node_attrs(self, id: str) -> dict[str, Any]:
         """A copy of a node's attributes."""
-        return _loads(self._g.node_attrs_json(id))
+        return _loads(self._g.node_attrs_json(_text(id, "a node id")))
 
     def set_node_attrs(self, id: str, **attrs: Any) -> None:
         """Replaces a node's attributes."""
-        self._g.set_node_attrs_json(id, _dumps(attrs) or "{}")
+        self._g.set_node_attrs_json(_text(id, "a node id"), _dumps(attrs) or "{}")
 
     def edge_attrs(self, index: int) -> dict[str, Any]:
         """A copy of the attributes of the edge at ``index`` (insertion order)."""
+        if isinstance(index, bool) or not isinstance(index, int):
+            raise InputTypeError(f"an edge index must be an int, not {type(index).__name__}")
+        if not 0 <= index < self._g.num_edges:
+            raise EdgeIndexError(
+                f"edge index {index} out of range (the graph has {self.num_edges} edges)"
+            )
         return _loads(self._g.edge_attrs_json(index))
 
     def successors(self, id: str, label: str | None = None) -> list[str]:
         """Targets of ``id``'s out-edges (with ``label`` only, if given), in edge order."""
-        return [t for lab, t in self._g.out_edges(id) if label is None or lab == label]
+        out = self._g.out_edges(_text(id, "a node id"))
+        return [t for lab, t in out if label is None or lab == label]
 
     def out_edges(self, id: str) -> list[Edge]:
         """``id``'s out-edges in edge order."""
-        return [Edge(id, t, lab) for lab, t in self._g.out_edges(id)]
+        return [Edge(id, t, lab) for lab, t in self._g.out_edges(_text(id, "a node id"))]
 
     def __len__(self) -> int:
         return self._g.num_nodes
@@ -176,12 +207,12 @@ class Graph:
         Raises :class:`nsil.errors.GraphFormatError` (with path, line, column and reason) when
         the file is malformed, and ``FileNotFoundError``/``OSError`` when it cannot be read.
         """
-        return cls._wrap(_core.Graph.load(os.fspath(path)))
+        return cls._wrap(_core.Graph.load(_path(path)))
 
     @classmethod
     def from_json(cls, text: str) -> Graph:
         """Parses a graph from JSON text (see :meth:`load`)."""
-        return cls._wrap(_core.Graph.from_json(text))
+        return cls._wrap(_core.Graph.from_json(_text(text, "JSON text")))
 
     def to_json(self) -> str:
         """The graph as JSON text (format ``nsil-graph``, version 1)."""
@@ -189,7 +220,8 @@ class Graph:
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the graph as JSON, atomically (the file is complete or untouched)."""
-        self._g.save(os.fspath(path))
+        check_file(path)
+        self._g.save(_path(path))
 
     def to_dot(self) -> str:
         """The graph in Graphviz DOT syntax."""
@@ -197,7 +229,8 @@ class Graph:
 
     def save_dot(self, path: str | os.PathLike[str]) -> None:
         """Writes the graph as DOT, atomically."""
-        self._g.save_dot(os.fspath(path))
+        check_file(path)
+        self._g.save_dot(_path(path))
 
     def to_networkx(self) -> networkx.MultiDiGraph:
         """The graph as a ``networkx.MultiDiGraph`` (needs networkx installed): node

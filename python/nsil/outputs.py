@@ -22,10 +22,10 @@ from typing import BinaryIO
 from nsil._atomic import refuse_special, temporary_beside
 from nsil.errors import OutputError
 
-__all__ = ["Outputs", "check_file", "check_folder"]
+__all__ = ["Outputs", "check_file", "check_folder", "check_parents"]
 
 
-def _creatable(path: Path) -> None:
+def check_parents(path: Path) -> None:
     """Raises unless ``path``'s missing parents can be made: the nearest existing ancestor
     must be a writable folder."""
     parent = path.parent
@@ -50,7 +50,7 @@ def check_file(path: str | os.PathLike[str]) -> Path:
     refuse_special(p)
     if p.exists() and not os.access(p, os.W_OK):
         raise OutputError("the file is not writable", path=str(p))
-    _creatable(p)
+    check_parents(p)
     return p
 
 
@@ -73,7 +73,7 @@ def check_folder(path: str | os.PathLike[str], owned: Callable[[Path], bool], wh
         if not os.access(p, os.W_OK | os.X_OK):
             raise OutputError("the folder is not writable", path=str(p))
     else:
-        _creatable(p / "x")
+        check_parents(p / "x")
     return p
 
 

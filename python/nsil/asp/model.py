@@ -14,7 +14,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from nsil._atomic import write_text
+from nsil import _json_shape as shape
+from nsil._json_shape import Shape
+from nsil.errors import LearnedDomainError
+from nsil.outputs import Outputs
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,8 @@ class LearnedDomain:
     def to_json(self) -> dict[str, Any]:
         """Everything as plain data (the sidecar written next to the PDDL)."""
         return {
+            "format": LEARNED_FORMAT,
+            "version": LEARNED_VERSION,
             "name": self.name,
             "predicates": [p.__dict__ for p in self.predicates],
             "actions": [
@@ -197,61 +202,79 @@ class LearnedDomain:
         }
 
     @staticmethod
-    def from_json(d: dict[str, Any]) -> LearnedDomain:
-        """The inverse of :meth:`to_json`."""
-
-        def atoms(xs: list[Any]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
-            return tuple((str(p), tuple(a)) for p, a in xs)
-
-        actions = [
-            Schema(
-                a["label"],
-                a["name"],
-                int(a["arity"]),
-                atoms(a["pre"]),
-                atoms(a["pre_not"]),
-                atoms(a["add"]),
-                atoms(a["delete"]),
-                tuple((int(i), int(j)) for i, j in a["distinct"]),
-            )
-            for a in d["actions"]
-        ]
-        instances = [
-            Instance(
-                list(i["objects"]),
-                list(i["statics"]),
-                {k: list(v) for k, v in i["valuations"].items()},
-                [tuple(g) for g in i["groundings"]],
-                i["root"],
-            )
-            for i in d["instances"]
-        ]
-        known = set(LearnStats.__dataclass_fields__)
-        stats = LearnStats(**{k: v for k, v in d.get("stats", {}).items() if k in known})
-        preds = [Predicate(p["name"], int(p["arity"]), bool(p["static"])) for p in d["predicates"]]
-        return LearnedDomain(d["name"], preds, actions, instances, stats)
+    def from_json(d: dict[str, Any], *, path: str | None = None) -> LearnedDomain:
+        """The inverse of :meth:`to_json`. Data of the wrong shape (a missing key, a wrong
+        type, an atom naming an unknown predicate or parameter, another format or version)
+        raises :class:`~nsil.errors.LearnedDomainError` saying where (``path``: the file
+        it came from)."""
+        try:
+            return _from_json(d)
+        except Shape as e:
+            raise LearnedDomainError(str(e), path=path) from None
 
     @staticmethod
     def load(directory: str | os.PathLike[str]) -> LearnedDomain:
-        """Reads what :meth:`save` wrote (``learned.json``)."""
-        path = Path(directory) / "learned.json"
-        return LearnedDomain.from_json(json.loads(path.read_text(encoding="utf-8")))
+        """Reads what :meth:`save` wrote (``learned.json`` in ``directory``; the file
+        itself may be given too). A missing or damaged file raises
+        :class:`~nsil.errors.LearnedDomainError` naming it."""
+        given = Path(directory)
+        path = given if given.is_file() else given / "learned.json"
+        if not given.exists():
+            raise LearnedDomainError(
+                "no such folder (give one written by `nsil learn`)", path=str(given)
+            )
+        if not path.is_file():
+            raise LearnedDomainError(
+                "no learned.json here: not a folder written by `nsil learn`", path=str(given)
+            )
+        value, reason, line, column = shape.load(path)
+        if reason is not None:
+            raise LearnedDomainError(reason, path=str(path), line=line, column=column)
+        return LearnedDomain.from_json(value, path=str(path))
 
-    def save(self, directory: str | os.PathLike[str]) -> list[Path]:
+    def save(
+        self, directory: str | os.PathLike[str], *, outputs: Outputs | None = None
+    ) -> list[Path]:
         """Writes ``domain.pddl``, ``problem-<i>.pddl`` (each graph from its initial node)
-        and ``learned.json``, each atomically; returns the paths."""
-        out = Path(directory)
-        out.mkdir(parents=True, exist_ok=True)
-        paths = [out / "domain.pddl"]
-        write_text(paths[0], self.domain_pddl)
-        for i in range(len(self.instances)):
-            p = out / f"problem-{i}.pddl"
-            write_text(p, self.problem_pddl(i))
-            paths.append(p)
-        side = out / "learned.json"
-        write_text(side, json.dumps(self.to_json(), indent=1) + "\n")
-        paths.append(side)
+        and ``learned.json`` into ``directory``, all or none; returns the paths.
+
+        ``directory`` must be new, empty or a folder this method wrote before
+        (:func:`check_folder`); problem files an earlier save left beyond this domain's
+        instances are deleted. With ``outputs`` the files are only staged there, for the
+        caller to commit with its other outputs."""
+        out = check_folder(directory)
+        own = outputs if outputs is not None else Outputs()
+        try:
+            paths = [out / "domain.pddl"]
+            own.put(paths[0], self.domain_pddl)
+            for i in range(len(self.instances)):
+                paths.append(out / f"problem-{i}.pddl")
+                own.put(paths[-1], self.problem_pddl(i))
+            paths.append(out / LEARNED_JSON)
+            own.put(paths[-1], json.dumps(self.to_json(), indent=1) + "\n")
+            for stale in out.glob("problem-*.pddl"):
+                if stale not in paths and re.fullmatch(r"problem-\d+\.pddl", stale.name):
+                    own.remove(stale)
+            if outputs is None:
+                own.commit()
+        finally:
+            if outputs is None:
+                own.abort()
         return paths
+
+
+LEARNED_JSON = "learned.json"
+
+
+def check_folder(directory: str | os.PathLike[str]) -> Path:
+    """``directory`` as a place to save a learned domain: absent, empty, or holding the
+    ``learned.json`` of an earlier save. Raises :class:`nsil.errors.OutputError` before
+    anything is written otherwise."""
+    from nsil import outputs
+
+    return outputs.check_folder(
+        directory, lambda p: (p / LEARNED_JSON).is_file(), "learned-domain folder"
+    )
 
 
 def action_name(label: str, taken: set[str]) -> str:
@@ -264,3 +287,122 @@ def action_name(label: str, taken: set[str]) -> str:
         name, k = f"{base}-{k}", k + 1
     taken.add(name)
     return name
+
+
+LEARNED_FORMAT = "nsil-learned-domain"
+"""The ``format`` a ``learned.json`` may declare (files without one are read as this)."""
+LEARNED_VERSION = 1
+
+
+def _from_json(d: Any) -> LearnedDomain:
+    """A learned domain from :meth:`LearnedDomain.to_json`'s data, every field checked;
+    raises :class:`Shape` where the data does not fit."""
+    top = shape.obj(d, "the file")
+    if top.get("format", LEARNED_FORMAT) != LEARNED_FORMAT:
+        raise Shape(f"format {top['format']!r} is not {LEARNED_FORMAT!r}")
+    if top.get("version", LEARNED_VERSION) != LEARNED_VERSION:
+        raise Shape(f"version {top['version']!r}; this nsil reads {LEARNED_VERSION}")
+    name = shape.text(shape.field(top, "name", "the file"), "name", empty=False)
+    preds = [
+        _predicate(p, f"predicates[{i}]")
+        for i, p in enumerate(shape.array(shape.field(top, "predicates", "the file"), "predicates"))
+    ]
+    arity = {p.name: p.arity for p in preds}
+    if len(arity) != len(preds):
+        raise Shape("predicates names one predicate twice")
+    actions = [
+        _schema(a, f"actions[{i}]", arity)
+        for i, a in enumerate(shape.array(shape.field(top, "actions", "the file"), "actions"))
+    ]
+    instances = [
+        _instance(x, f"instances[{i}]")
+        for i, x in enumerate(shape.array(shape.field(top, "instances", "the file"), "instances"))
+    ]
+    saved = shape.obj(top.get("stats", {}), "stats")
+    stats = LearnStats(**{k: _stat(k, v) for k, v in saved.items() if k in _STATS})
+    return LearnedDomain(name, preds, actions, instances, stats)
+
+
+def _predicate(p: Any, where: str) -> Predicate:
+    return Predicate(
+        shape.text(shape.field(p, "name", where), f"{where}.name", empty=False),
+        shape.integer(shape.field(p, "arity", where), f"{where}.arity", 0),
+        shape.flag(shape.field(p, "static", where), f"{where}.static"),
+    )
+
+
+def _schema(a: Any, where: str, predicates: dict[str, int]) -> Schema:
+    arity = shape.integer(shape.field(a, "arity", where), f"{where}.arity", 0)
+
+    def atoms(key: str, constants: bool) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+        out = []
+        for i, atom in enumerate(shape.array(shape.field(a, key, where), f"{where}.{key}")):
+            at = f"{where}.{key}[{i}]"
+            pair = shape.array(atom, at)
+            if len(pair) != 2:
+                raise Shape(f"{at} must be [predicate, [arguments]]")
+            pred = shape.text(pair[0], f"{at}[0]")
+            if pred not in predicates:
+                raise Shape(f"{at} names the undeclared predicate {pred!r}")
+            args = shape.array(pair[1], f"{at}[1]")
+            if len(args) != predicates[pred]:
+                raise Shape(f"{at}: {pred} takes {predicates[pred]} arguments, not {len(args)}")
+            for x in args:
+                if not (constants and isinstance(x, str)):
+                    shape.integer(x, f"{at}[1] (a parameter number)", 1, max(1, arity))
+                    if arity == 0:
+                        raise Shape(f"{at} names a parameter of an action without parameters")
+            out.append((pred, tuple(args)))
+        return tuple(out)
+
+    distinct = []
+    for i, pair in enumerate(shape.array(shape.field(a, "distinct", where), f"{where}.distinct")):
+        ij = shape.integers(pair, f"{where}.distinct[{i}]", 1)
+        if len(ij) != 2 or max(ij) > arity:
+            raise Shape(f"{where}.distinct[{i}] must be two parameter numbers from 1 to {arity}")
+        distinct.append((ij[0], ij[1]))
+    return Schema(
+        shape.text(shape.field(a, "label", where), f"{where}.label", empty=False),
+        shape.text(shape.field(a, "name", where), f"{where}.name", empty=False),
+        arity,
+        atoms("pre", True),
+        atoms("pre_not", True),
+        atoms("add", False),
+        atoms("delete", False),
+        tuple(distinct),
+    )
+
+
+def _instance(x: Any, where: str) -> Instance:
+    valuations_saved = shape.obj(shape.field(x, "valuations", where), f"{where}.valuations")
+    valuations = {
+        k: shape.texts(v, f"{where}.valuations[{k!r}]") for k, v in valuations_saved.items()
+    }
+    root = shape.text(shape.field(x, "root", where), f"{where}.root")
+    if root not in valuations:
+        raise Shape(f"{where}.root {root!r} is not a node of its valuations")
+    groundings = shape.array(shape.field(x, "groundings", where), f"{where}.groundings")
+    return Instance(
+        shape.texts(shape.field(x, "objects", where), f"{where}.objects"),
+        shape.texts(shape.field(x, "statics", where), f"{where}.statics"),
+        valuations,
+        [tuple(shape.texts(g, f"{where}.groundings[{i}]")) for i, g in enumerate(groundings)],
+        root,
+    )
+
+
+_STATS = set(LearnStats.__dataclass_fields__)
+
+
+def _stat(key: str, value: Any) -> Any:
+    """A saved statistic, of the type :class:`LearnStats` has for it."""
+    where = f"stats.{key}"
+    if key == "seconds":
+        return shape.number(value, where)
+    if key == "proven_optimal":
+        return shape.flag(value, where)
+    if key in ("log", "merged", "missing"):
+        return shape.array(value, where)
+    if key in ("signatures_tried", "signatures_refuted", "models"):
+        return shape.integer(value, where, 0)
+    return value

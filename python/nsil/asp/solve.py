@@ -69,7 +69,7 @@ def solve(
     import clingo
 
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-    ctx = multiprocessing.get_context(method)
+    ctx: Any = multiprocessing.get_context(method)
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_child, args=(program, threads, send), daemon=True)
     deadline = time.monotonic() + max(0.0, seconds)

@@ -18,7 +18,13 @@ ENVIRONMENTS = ("stack", "hanoi", "nut-assembly", "kitchen")
 
 def make(name: str, **cfg: Any) -> Env:
     """Creates environment ``name`` (one of :data:`ENVIRONMENTS`) with its options, e.g.
-    ``make("hanoi", disks=4, pegs=3, seed=0)``."""
+    ``make("hanoi", disks=4, pegs=3, seed=0)``. The options are checked against
+    :data:`nsil.envs.options.OPTIONS` before robosuite loads: an unknown name or a value out
+    of range raises :class:`~nsil.errors.OptionError`, one of the wrong type
+    :class:`~nsil.errors.OptionTypeError`."""
+    from nsil.envs.options import check
+
+    cfg = check(name, cfg)
     if name == "hanoi":
         from nsil.envs.hanoi import HanoiEnv
 
@@ -35,7 +41,7 @@ def make(name: str, **cfg: Any) -> Env:
         from nsil.envs.kitchen import KitchenEnv
 
         return KitchenEnv(**cfg)
-    raise ValueError(f"unknown environment {name!r}; choose from {', '.join(ENVIRONMENTS)}")
+    raise AssertionError(f"{name!r} has options but no class")  # check() knows every name
 
 
 def __getattr__(name: str) -> Any:

@@ -10,15 +10,15 @@ import numpy as np
 
 from nsil.envs.base import Config, Skill
 from nsil.envs.blocks import COLOURS, BlocksEnv
+from nsil.envs.options import check
 from nsil.envs.scene import TABLE_OFFSET, Box, SceneSpec
 
 PEG_HALF = (0.045, 0.045, 0.005)
-MAX_JITTER = 0.10
 
 
 class HanoiEnv(BlocksEnv):
-    """``disks`` cubes on ``pegs`` platforms (up to 7 x 5). ``peg_jitter`` (m, at most 0.1)
-    displaces each peg from its nominal place at every reset."""
+    """``disks`` cubes on ``pegs`` platforms. ``peg_jitter`` (m) displaces each peg from its
+    nominal place at every reset. Ranges: :data:`nsil.envs.options.OPTIONS`."""
 
     name = "hanoi"
 
@@ -30,10 +30,9 @@ class HanoiEnv(BlocksEnv):
         seed: int | None = None,
         **kw: Any,
     ) -> None:
-        if not (1 <= disks <= 7 and 2 <= pegs <= 5):
-            raise ValueError(f"hanoi supports 1-7 disks and 2-5 pegs, not {disks} x {pegs}")
-        if not 0.0 <= peg_jitter <= MAX_JITTER:
-            raise ValueError(f"peg_jitter must be within 0..{MAX_JITTER} m, not {peg_jitter}")
+        given = {"disks": disks, "pegs": pegs, "peg_jitter": peg_jitter, "seed": seed, **kw}
+        v = check(self.name, given)
+        disks, pegs, peg_jitter = v["disks"], v["pegs"], v["peg_jitter"]
         self.disks, self.pegs, self.peg_jitter = disks, pegs, peg_jitter
         self.movable = tuple(f"disk{i}" for i in range(1, disks + 1))
         self.places = tuple(f"peg{i}" for i in range(1, pegs + 1))

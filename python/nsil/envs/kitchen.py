@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from nsil.envs.base import Atom, Config, Skill
 from nsil.envs.blocks import TABLE, TOUCH, BlocksEnv, tilted
+from nsil.envs.options import check
 from nsil.envs.scene import TABLE_OFFSET, Box, Part, SceneSpec
 
 BREAD_HALF = (0.03, 0.02, 0.018)
@@ -60,12 +61,8 @@ class KitchenEnv(BlocksEnv):
     labels = ("MOVE", "TURNON", "TURNOFF", "WAIT")
 
     def __init__(self, cook_seconds: float = 8.0, seed: int | None = None, **kw: Any) -> None:
-        if cook_seconds < 6.0:
-            raise ValueError(
-                f"cook_seconds must be at least 6 (longer than other skills keep the bread "
-                f"on the lit stove), not {cook_seconds}"
-            )
-        self.cook_seconds = cook_seconds
+        given = {"cook_seconds": cook_seconds, "seed": seed, **kw}
+        self.cook_seconds = float(check(self.name, given)["cook_seconds"])
         self.movable = ("bread", "pot")
         self.places = ("table", "stove", "serving-area")
         self.entities = ("bread", "pot", "stove", "serving-area", "table")

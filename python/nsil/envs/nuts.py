@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from nsil.envs.base import Atom, Config, Skill
 from nsil.envs.blocks import TABLE, BlocksEnv, tilted
+from nsil.envs.options import check
 from nsil.envs.scene import TABLE_OFFSET, Box, Part, SceneSpec
 
 INNER = 0.026
@@ -46,8 +47,8 @@ class NutAssemblyEnv(BlocksEnv):
     name = "nut-assembly"
 
     def __init__(self, nuts: int = 2, pegs: int = 2, seed: int | None = None, **kw: Any) -> None:
-        if not (1 <= nuts <= 3 and 2 <= pegs <= 3):
-            raise ValueError(f"nut-assembly supports 1-3 nuts and 2-3 pegs, not {nuts} x {pegs}")
+        v = check(self.name, {"nuts": nuts, "pegs": pegs, "seed": seed, **kw})
+        nuts, pegs = v["nuts"], v["pegs"]
         self.movable = tuple(f"nut{i}" for i in range(1, nuts + 1))
         self.places = tuple(f"peg{i}" for i in range(1, pegs + 1))
         self.entities = self.movable + self.places

@@ -8,6 +8,7 @@ from typing import Any
 
 from nsil.envs.base import Config, Skill
 from nsil.envs.blocks import COLOURS, TABLE, BlocksEnv
+from nsil.envs.options import check
 from nsil.envs.scene import Box, SceneSpec
 
 
@@ -15,8 +16,7 @@ class StackEnv(BlocksEnv):
     name = "stack"
 
     def __init__(self, cubes: int = 3, seed: int | None = None, **kw: Any) -> None:
-        if not 2 <= cubes <= 5:
-            raise ValueError(f"stack supports 2-5 cubes, not {cubes}")
+        cubes = check(self.name, {"cubes": cubes, "seed": seed, **kw})["cubes"]
         self.movable = tuple(f"cube{i}" for i in range(1, cubes + 1))
         self.places = (TABLE,)
         self.entities = (*self.movable, TABLE)

@@ -17,17 +17,20 @@ import copy
 import json
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from numpy.typing import NDArray
 
 from nsil._atomic import write_text, write_with
+from nsil.errors import CheckpointError, OptionError
+from nsil.options import Option, settings
 from nsil.policy import checkpoint
 from nsil.policy.denoiser import TransformerDenoiser
 from nsil.policy.normalizer import MinMax
@@ -36,11 +39,47 @@ from nsil.policy.schedule import Schedule
 Progress = Callable[[dict[str, Any]], None]
 
 
+SEED_MAX = 2**63 - 1
+"""The largest seed torch's generators take."""
+DEVICE = dict(
+    pattern=r"auto|cpu|cuda(:\d+)?|mps",
+    form="auto, cpu, cuda, cuda:N or mps",
+    help="where to train and act (auto: a GPU when one is present, else the CPU)",
+)
+"""How a device setting is declared (:func:`resolve_device` checks it is there)."""
+
+
+@settings(
+    "policy",
+    horizon=dict(low=1, high=1024, help="actions predicted per window"),
+    n_obs=dict(low=1, high=1024, help="observations the policy sees (the latest last)"),
+    n_action=dict(low=1, help="actions executed per prediction (at most horizon)"),
+    diffusion_steps=dict(low=2, high=10_000, help="noise levels in training"),
+    sampling_steps=dict(low=1, high=10_000, help="DDIM steps when acting"),
+    width=dict(low=2, high=4096, help="transformer width (even, a multiple of heads)"),
+    layers=dict(low=1, high=64, help="transformer decoder layers"),
+    heads=dict(low=1, high=64, help="attention heads"),
+    dropout=dict(low=0.0, high=1.0, help="dropout while training"),
+    lr=dict(above=0.0, help="peak learning rate"),
+    weight_decay=dict(low=0.0, help="AdamW weight decay"),
+    warmup=dict(low=0, help="iterations of linear learning-rate warm-up"),
+    iterations=dict(low=1, help="training iterations"),
+    batch=dict(low=1, help="windows per iteration"),
+    ema_decay=dict(low=0.0, high=1.0, help="decay of the acting (EMA) weights"),
+    obs_floor=dict(low=0.0, high=1.0, help="least span of an observation dimension"),
+    obs_noise=dict(low=0.0, help="noise on normalised observations while training"),
+    seed=dict(low=0, high=SEED_MAX, help="seed of the weights and batches"),
+    checkpoint_every=dict(low=1, help="iterations between checkpoints"),
+    device=DEVICE,
+)
 @dataclass
 class PolicyConfig:
     """Sizes and training settings. The defaults train one policy in 6-7 minutes on one
     CPU thread here (71-82 ms per iteration, the latter with a second training beside it;
-    width 128 with 4 layers took 330 ms)."""
+    width 128 with 4 layers took 330 ms). Each setting is declared in ``options`` and
+    checked when a config is made (:func:`nsil.envs.options.settings`)."""
+
+    options: ClassVar[dict[str, Option]]
 
     horizon: int = 16
     n_obs: int = 4
@@ -69,14 +108,45 @@ class PolicyConfig:
     device: str = "auto"
     """``auto``: a GPU when one is present, else the CPU."""
 
+    def __post_init__(self) -> None:
+        if self.n_action > self.horizon:
+            raise OptionError(
+                f"policy option n_action: must be at most horizon ({self.horizon}), "
+                f"not {self.n_action}"
+            )
+        if self.width % 2 or self.width % self.heads:
+            raise OptionError(
+                f"policy option width: must be even and a multiple of heads ({self.heads}), "
+                f"not {self.width}"
+            )
+
 
 _RESUMABLE = {"iterations", "checkpoint_every", "device"}
 """Settings a resumed training may change (it then runs to the new iteration count)."""
 
 
-def _device(name: str) -> torch.device:
+def resolve_device(name: str) -> torch.device:
+    """The torch device for a device setting; one that is not here (``cuda`` without a
+    GPU) is an :class:`~nsil.errors.OptionError` before any work, not torch's error in
+    the middle of it."""
+    if re.fullmatch(str(DEVICE["pattern"]), name) is None:
+        raise OptionError(f"device: must be {DEVICE['form']}, not {name!r}")
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda"):
+        if not torch.cuda.is_available():
+            raise OptionError(
+                f"device {name}: no CUDA GPU is available here (torch.cuda.is_available() "
+                "is False); use cpu or auto"
+            )
+        index = int(name.partition(":")[2] or 0)
+        if index >= torch.cuda.device_count():
+            raise OptionError(
+                f"device {name}: there are {torch.cuda.device_count()} CUDA GPUs (cuda:0 "
+                f"to cuda:{torch.cuda.device_count() - 1})"
+            )
+    if name == "mps" and not torch.backends.mps.is_available():
+        raise OptionError("device mps: Apple's MPS is not available here; use cpu or auto")
     return torch.device(name)
 
 
@@ -107,7 +177,7 @@ class DiffusionPolicy:
     def __init__(self, obs_dim: int, action_dim: int, config: PolicyConfig | None = None) -> None:
         self.cfg = config or PolicyConfig()
         self.obs_dim, self.action_dim = obs_dim, action_dim
-        self.device = _device(self.cfg.device)
+        self.device = resolve_device(self.cfg.device)
         torch.manual_seed(self.cfg.seed)
         self.model = TransformerDenoiser(
             action_dim,
@@ -151,25 +221,27 @@ class DiffusionPolicy:
         gen = torch.Generator().manual_seed(c.seed)
         ckpt = Path(folder) / "policy.pt" if folder is not None else None
         if ckpt is not None and ckpt.exists():
-            state = torch.load(ckpt, map_location=self.device, weights_only=False)
-            mine, theirs = asdict(c), dict(state["config"])
+            state = checkpoint.read(ckpt, _NEEDS)
+            mine, theirs = asdict(c), dict(checkpoint.mapping(state["config"], ckpt))
             differ = [k for k in mine if k not in _RESUMABLE and mine[k] != theirs.get(k)]
             for key, here in (("obs_dim", self.obs_dim), ("action_dim", self.action_dim)):
                 if state[key] != here:
                     differ.append(key)
                     theirs[key], mine[key] = state[key], here
             if differ:
-                raise ValueError(
-                    f"{ckpt} was trained with other settings ("
+                raise CheckpointError(
+                    "was trained with other settings ("
                     + ", ".join(f"{k}: {theirs.get(k)} there, {mine[k]} here" for k in differ)
-                    + "); train into another folder or with the same settings"
+                    + "); train into another folder or with the same settings",
+                    path=str(ckpt),
                 )
             if "model" not in state:
-                raise ValueError(
-                    f"{ckpt} holds acting weights only (saved for_acting); it cannot resume "
-                    "training: train into another folder"
+                raise CheckpointError(
+                    "holds acting weights only (saved for_acting); it cannot resume "
+                    "training: train into another folder",
+                    path=str(ckpt),
                 )
-            self._load_state(state, opt)
+            checkpoint.loading(ckpt, lambda: self._load_state(state, opt))
             if self._gen_state is not None:
                 gen.set_state(self._gen_state)
         else:
@@ -294,11 +366,19 @@ class DiffusionPolicy:
 
     @staticmethod
     def load(folder: str | os.PathLike[str], device: str = "auto") -> DiffusionPolicy:
+        """The policy saved in ``folder`` (``policy.pt``), to act on ``device``; a missing
+        or damaged file is a :class:`~nsil.errors.CheckpointError` naming it."""
+        resolve_device(device)
         path = Path(folder) / "policy.pt"
-        needs = ("config", "obs_dim", "action_dim", "ema", "step", "obs_norm", "act_norm")
-        state = checkpoint.read(path, needs)
+        state = checkpoint.read(path, _NEEDS)
         cfg = checkpoint.config(PolicyConfig, state["config"], path, device=device)
-        policy = DiffusionPolicy(state["obs_dim"], state["action_dim"], cfg)
-        policy._load_state(state)
+        obs_dim = checkpoint.size(state, "obs_dim", path)
+        action_dim = checkpoint.size(state, "action_dim", path)
+        policy = DiffusionPolicy(obs_dim, action_dim, cfg)
+        checkpoint.loading(path, lambda: policy._load_state(state))
         policy.model.eval()
         return policy
+
+
+_NEEDS = ("config", "obs_dim", "action_dim", "ema", "step", "obs_norm", "act_norm")
+"""What every policy checkpoint holds (one saved for acting holds no more)."""

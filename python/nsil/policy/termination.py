@@ -26,18 +26,41 @@ import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from numpy.typing import NDArray
 
 from nsil._atomic import write_with
+from nsil.errors import CheckpointError
+from nsil.options import Option, settings
 from nsil.policy import checkpoint
+from nsil.policy.diffusion import SEED_MAX
 
 
+@settings(
+    "termination",
+    tail=dict(low=1, help='last observations of a step labelled "done"'),
+    hidden=dict(low=1, high=4096, help="width of the classifier's hidden layers"),
+    iterations=dict(low=1, help="training iterations"),
+    batch=dict(low=1, help="samples per iteration"),
+    lr=dict(above=0.0, help="learning rate"),
+    patience=dict(low=1, help='"done" calls in a row that end a step'),
+    slack=dict(above=0.0, help="step limit, as a multiple of the longest demonstrated step"),
+    travel=dict(low=0.0, high=1.0, help="least change of a goal dimension (fraction)"),
+    spread=dict(low=0.0, help="most spread of a goal dimension's ends (fraction)"),
+    negatives=dict(low=0, help='random "not done" points per observation'),
+    radius=dict(above=0.0, help='least radius of the "done" region'),
+    timed_spread=dict(low=0.0, help="most spread of a timed still step's lengths"),
+    seed=dict(low=0, high=SEED_MAX, help="seed of the weights and samples"),
+)
 @dataclass
 class TerminationConfig:
+    """Training and run-time settings of a termination classifier, each declared in
+    ``options`` and checked when a config is made."""
+
+    options: ClassVar[dict[str, Option]]
     tail: int = 2
     hidden: int = 64
     iterations: int = 1500
@@ -229,15 +252,33 @@ class Termination:
         needs = ("config", "obs_dim", "dims", "center", "scale", "net", "limit", "accuracy")
         state = checkpoint.read(path, needs)
         cfg = checkpoint.config(TerminationConfig, state["config"], path)
-        t = Termination(state["obs_dim"], cfg)
-        t.dims = [int(d) for d in state["dims"]]
-        t.center = np.asarray(state["center"], dtype=np.float64)
-        t.scale = np.asarray(state["scale"], dtype=np.float64)
-        t._build(len(t.dims))
-        t.net.load_state_dict(state["net"])
-        t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
-        duration = state.get("duration")  # absent in older checkpoints: not timed
-        t.duration = int(duration) if duration is not None else None
+        t = Termination(checkpoint.size(state, "obs_dim", path), cfg)
+        dims, center, scale = state["dims"], state["center"], state["scale"]
+        if (
+            not isinstance(dims, list)
+            or not dims
+            or not all(type(d) is int and 0 <= d < t.obs_dim for d in dims)
+        ):
+            raise CheckpointError(
+                f"its dims must be a non-empty list of dimensions below {t.obs_dim}",
+                path=str(path),
+            )
+        if not all(isinstance(v, list) and len(v) == len(dims) for v in (center, scale)):
+            raise CheckpointError(
+                f"its center and scale must be lists of {len(dims)} numbers", path=str(path)
+            )
+
+        def fill() -> None:
+            t.dims = list(dims)
+            t.center = np.asarray(center, dtype=np.float64)
+            t.scale = np.asarray(scale, dtype=np.float64)
+            t._build(len(t.dims))
+            t.net.load_state_dict(state["net"])
+            t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
+            duration = state.get("duration")  # absent in older checkpoints: not timed
+            t.duration = int(duration) if duration is not None else None
+
+        checkpoint.loading(path, fill)
         return t
 
 

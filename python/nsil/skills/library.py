@@ -11,20 +11,43 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from nsil import _json_shape as shape
 from nsil._atomic import write_text
+from nsil._json_shape import Shape
 from nsil.asp.model import LearnedDomain, Schema
-from nsil.errors import CheckpointError
+from nsil.errors import CheckpointError, DatasetError, InputTypeError, OptionError
 from nsil.skills.attitude import Attitude
 from nsil.skills.oracle import AXES, View
 from nsil.skills.steps import step_data
 
 Progress = Callable[[dict[str, Any]], None]
+
+
+def check_folder(folder: str | os.PathLike[str]) -> Path:
+    """``folder`` as a place to train skills into: absent, empty, or a skills folder nsil
+    wrote (``skills.json``, or the ``LABEL/stepN`` folders of an interrupted training, which
+    then resumes). Raises :class:`nsil.errors.OutputError` otherwise, before training."""
+    from nsil import outputs
+
+    def owned(p: Path) -> bool:
+        if (p / "skills.json").is_file():
+            return True
+        return all(
+            d.is_dir() and all(re.fullmatch(r"step\d+", s.name) and s.is_dir() for s in d.iterdir())
+            for d in p.iterdir()
+        )
+
+    return outputs.check_folder(folder, owned, "skills folder")
 
 
 @dataclass
@@ -105,41 +128,118 @@ class SkillLibrary:
 
     @staticmethod
     def load(folder: str | os.PathLike[str], device: str = "auto") -> SkillLibrary:
-        """The library saved in ``folder``; a missing or unreadable part raises
-        :class:`~nsil.errors.CheckpointError` naming its file."""
+        """The library saved in ``folder``; a missing, unreadable or inconsistent part
+        raises :class:`~nsil.errors.CheckpointError` naming its file."""
         from nsil.policy import DiffusionPolicy, Termination
+        from nsil.policy.diffusion import resolve_device
 
+        resolve_device(device)  # a device that is not here fails before anything loads
         root = Path(folder)
         index = root / "skills.json"
         if not index.is_file():
             raise CheckpointError("no skills.json here: not a skill library", path=str(root))
+        meta, reason, line, column = shape.load(index)
+        if reason is not None:
+            raise CheckpointError(reason, path=str(index), line=line, column=column)
         try:
-            meta = json.loads(index.read_text())
-        except json.JSONDecodeError as e:
-            raise CheckpointError(e.msg, path=str(index), line=e.lineno, column=e.colno) from e
+            action_dim, saved = _read_index(meta)
+        except shape.Shape as e:
+            raise CheckpointError(str(e), path=str(index)) from None
         skills = {}
-        for label, s in meta["skills"].items():
-            steps = []
-            for st in s["steps"]:
-                d = root / label / f"step{st['index'] + 1}"
-                policy = DiffusionPolicy.load(d, device) if st["policy"] else None
-                steps.append(
-                    TrainedStep(
-                        st["index"],
-                        list(st["free"]),
-                        {int(k): float(v) for k, v in st["held"].items()},
-                        list(st["focus"]),
-                        policy,
-                        Termination.load(d),
-                        st.get("seconds", 0.0),
-                        st.get("anchor"),
-                        bool(st.get("turns", True)),
-                        tuple(st.get("axes", AXES)),
-                        Attitude.from_dict(st["attitude"]) if st.get("attitude") else None,
-                    )
-                )
-            skills[label] = TrainedSkill(label, steps, s.get("demos", 0), s.get("info", {}))
-        return SkillLibrary(skills, int(meta.get("action_dim", 7)))
+        for label, (steps, demos, info) in saved.items():
+            for st, acts in steps:
+                d = root / label / f"step{st.index + 1}"
+                st.stop = Termination.load(d)
+                if acts:
+                    st.policy = DiffusionPolicy.load(d, device)
+                    if st.policy.action_dim != len(st.free):
+                        raise CheckpointError(
+                            f"outputs {st.policy.action_dim} action dimensions, but skills.json "
+                            f"says the step drives {len(st.free)} ({st.free})",
+                            path=str(d / "policy.pt"),
+                        )
+                    if st.policy.obs_dim != st.stop.obs_dim:
+                        raise CheckpointError(
+                            f"observes {st.policy.obs_dim} numbers, its termination "
+                            f"{st.stop.obs_dim}: the two are from different trainings",
+                            path=str(d / "policy.pt"),
+                        )
+            skills[label] = TrainedSkill(label, [st for st, _ in steps], demos, info)
+        return SkillLibrary(skills, action_dim)
+
+
+_Saved = dict[str, tuple[list[tuple[TrainedStep, bool]], int, dict[str, Any]]]
+
+
+def _read_index(meta: Any) -> tuple[int, _Saved]:
+    """``skills.json``'s action size and, per label, its steps (without their policy and
+    termination yet, and whether each has a policy), demonstration count and info; raises
+    :class:`~nsil._json_shape.Shape` where the file does not have that shape."""
+    action_dim = shape.integer(
+        meta.get("action_dim", 7) if isinstance(meta, dict) else 7, "action_dim", 1
+    )
+    out: _Saved = {}
+    for label, s in shape.obj(shape.field(meta, "skills", "the file"), "skills").items():
+        if not label or label in (".", "..") or any(c in label for c in "/\\\0"):
+            raise Shape(f"skill label {label!r} is not a folder name")
+        where = f"skills[{label!r}]"
+        steps: list[tuple[TrainedStep, bool]] = []
+        for i, st in enumerate(shape.array(shape.field(s, "steps", where), f"{where}.steps")):
+            steps.append(_read_step(st, f"{where}.steps[{i}]", action_dim))
+        if len({st.index for st, _ in steps}) != len(steps):
+            raise Shape(f"{where}.steps has two steps with one index")
+        demos = shape.integer(s.get("demos", 0), f"{where}.demos", 0)
+        info = shape.obj(s.get("info", {}), f"{where}.info")
+        out[label] = (steps, demos, info)
+    return action_dim, out
+
+
+def _read_step(st: Any, where: str, action_dim: int) -> tuple[TrainedStep, bool]:
+    index = shape.integer(shape.field(st, "index", where), f"{where}.index", 0)
+    free = shape.integers(shape.field(st, "free", where), f"{where}.free", 0)
+    held_saved = shape.obj(shape.field(st, "held", where), f"{where}.held")
+    held = {}
+    for k, v in held_saved.items():
+        if not k.isdigit():
+            raise Shape(f"{where}.held has the key {k!r}, not an action dimension")
+        held[int(k)] = shape.number(v, f"{where}.held[{k!r}]")
+    if any(d >= action_dim for d in [*free, *held]):
+        raise Shape(f"{where} names an action dimension beyond the {action_dim} there are")
+    focus = shape.integers(shape.field(st, "focus", where), f"{where}.focus", 0)
+    acts = shape.flag(shape.field(st, "policy", where), f"{where}.policy")
+    if acts != bool(free):
+        raise Shape(f"{where}: a step has a policy exactly when it drives dimensions (free)")
+    anchor = st.get("anchor")
+    if anchor is not None:
+        anchor = shape.integer(anchor, f"{where}.anchor", 0)
+    axes = tuple(shape.integers(st.get("axes", list(AXES)), f"{where}.axes", 0))
+    if not axes or list(axes) != sorted(set(axes)) or not set(axes) <= set(AXES):
+        raise Shape(f"{where}.axes must be increasing world axes from 0-2, not {list(axes)}")
+    attitude = None
+    if st.get("attitude") is not None:
+        a = shape.obj(st["attitude"], f"{where}.attitude")
+        target = [
+            shape.number(x, f"{where}.attitude.target")
+            for x in shape.array(shape.field(a, "target", f"{where}.attitude"), "target")
+        ]
+        if len(target) != 4:
+            raise Shape(f"{where}.attitude.target must be a quaternion (4 numbers)")
+        gain = shape.number(shape.field(a, "gain", f"{where}.attitude"), f"{where}.attitude.gain")
+        attitude = Attitude((target[0], target[1], target[2], target[3]), gain)
+    step = TrainedStep(
+        index,
+        free,
+        held,
+        focus,
+        None,
+        None,
+        shape.number(st.get("seconds", 0.0), f"{where}.seconds"),
+        anchor,
+        shape.flag(st.get("turns", True), f"{where}.turns"),
+        axes,
+        attitude,
+    )
+    return step, acts
 
 
 def _relay(progress: Progress | None, label: str, index: int) -> Progress | None:
@@ -152,6 +252,95 @@ def _relay(progress: Progress | None, label: str, index: int) -> Progress | None
         report({**ev, "event": "train", "label": label, "step": index + 1})
 
     return relay
+
+
+def training_sets(
+    episodes: Sequence[dict[str, Any]],
+    learned: LearnedDomain,
+    labels: Sequence[str] | None = None,
+    source: str | os.PathLike[str] | None = None,
+) -> dict[str, list[dict[str, Any]]]:
+    """The successful episodes of each label to train (``labels``, default: every label
+    with a successful episode), checked as :func:`train_skills` says."""
+    where = str(source) if source is not None else None
+
+    def fail(reason: str) -> DatasetError:
+        return DatasetError(reason, path=where)
+
+    if isinstance(labels, str):
+        raise InputTypeError(f"labels must be a list of skill labels, not the string {labels!r}")
+    eps = list(episodes)
+    if not eps:
+        raise fail("holds no demonstrations" if where else "no demonstrations to train from")
+    for i, ep in enumerate(eps):
+        _check_episode(ep, i, fail)
+    shown = Counter(str(ep["label"]) for ep in eps)
+    good = [ep for ep in eps if ep.get("success", True)]
+    if not good:
+        raise fail(f"none of its {len(eps)} demonstrations succeeded: nothing to learn from")
+    wanted = list(labels) if labels is not None else sorted({ep["label"] for ep in good})
+    if not wanted:
+        raise fail("labels= names no skill to train")
+    ops = {a.label: a for a in learned.actions}
+    have = ", ".join(f"{k}: {n}" for k, n in sorted(shown.items()))
+    out: dict[str, list[dict[str, Any]]] = {}
+    for label in wanted:
+        if label not in ops:
+            raise fail(
+                f"the learned domain has no operator for the skill {label!r} (it has "
+                f"{', '.join(sorted(ops)) or 'none'}); learn the domain from graphs with "
+                f"this skill, or leave it out (--labels)"
+            )
+        mine = [ep for ep in good if ep["label"] == label]
+        if not mine:
+            if shown[label]:
+                raise fail(f"none of its {shown[label]} demonstrations of {label!r} succeeded")
+            raise fail(f"holds no demonstrations of {label!r} (it has {have})")
+        arity = ops[label].arity
+        layout = _layout(mine[0])
+        for ep in mine:
+            if len(ep["entities"]) != arity:
+                raise fail(
+                    f"episode {ep.get('name', '?')}: {label} takes {arity} objects in the "
+                    f"learned domain, the demonstration names {len(ep['entities'])}"
+                )
+            if _layout(ep) != layout:
+                raise fail(
+                    f"episode {ep.get('name', '?')} observes other keys or sizes than "
+                    f"episode {mine[0].get('name', '?')}: demonstrations of one environment "
+                    "setting only"
+                )
+        out[label] = mine
+    return out
+
+
+def _layout(ep: dict[str, Any]) -> list[tuple[str, tuple[int, ...]]]:
+    return sorted((k, tuple(np.shape(v)[1:])) for k, v in ep["obs"].items())
+
+
+def _check_episode(ep: Any, i: int, fail: Callable[[str], DatasetError]) -> None:
+    """What training reads of an episode: a label, entities, observations, actions."""
+    name = ep.get("name", i) if isinstance(ep, dict) else i
+    if not isinstance(ep, dict):
+        raise fail(f"episode {name} is not a mapping")
+    missing = [k for k in ("label", "entities", "obs", "actions") if k not in ep]
+    if missing:
+        raise fail(f"episode {name} lacks {', '.join(missing)}")
+    if not isinstance(ep["label"], str) or not isinstance(ep["obs"], dict) or not ep["obs"]:
+        raise fail(f"episode {name}: needs a label (a string) and observations (a mapping)")
+    if isinstance(ep["entities"], str) or not all(isinstance(e, str) for e in ep["entities"]):
+        raise fail(f"episode {name}: entities must be a list of names")
+    actions = np.shape(ep["actions"])
+    steps = {np.shape(v)[0] if np.ndim(v) == 2 else -1 for v in ep["obs"].values()}
+    if len(actions) != 2 or actions[1] != ACTION_DIM or steps != {actions[0] + 1}:
+        raise fail(
+            f"episode {name}: needs actions of shape (T, {ACTION_DIM}) and observations of "
+            f"T + 1 rows, not actions {actions} and observations of {sorted(steps)} rows"
+        )
+
+
+ACTION_DIM = 7
+"""The environments' actions: OSC_POSE deltas (xyz, axis-angle) and the gripper."""
 
 
 def schema_for(learned: LearnedDomain, label: str) -> Schema:
@@ -171,24 +360,34 @@ def train_skills(
     folder: str | os.PathLike[str] | None = None,
     progress: Progress | None = None,
     rotations: int = 16,
+    source: str | os.PathLike[str] | None = None,
 ) -> SkillLibrary:
-    """Trains every action step of every label (default: all labels in ``episodes``) from
-    successful dataset episodes. With ``folder``, each step is saved as soon as it is
-    trained and steps already saved there are loaded instead of retrained. Each policy
-    also learns from ``rotations`` turned copies of every demonstration of its step
-    (:mod:`nsil.skills.augment`; 0: none)."""
+    """Trains every action step of every label (default: all labels with successful
+    episodes) from successful dataset episodes. With ``folder``, each step is saved as soon
+    as it is trained and steps already saved there are loaded instead of retrained. Each
+    policy also learns from ``rotations`` turned copies of every demonstration of its step
+    (:mod:`nsil.skills.augment`; 0: none).
+
+    Everything is checked before any training (``source``, the dataset's path, is named in
+    the errors): no episodes, none of a wanted label, a label the learned domain has no
+    operator for, only failed demonstrations, episodes whose entities or observations do
+    not fit are a :class:`~nsil.errors.DatasetError`; a device that is not here an
+    :class:`~nsil.errors.OptionError`."""
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination, TerminationConfig
+    from nsil.policy.diffusion import resolve_device
     from nsil.skills.augment import rotated
 
-    pcfg = policy_config or PolicyConfig()
-    tcfg = termination_config or TerminationConfig()
-    good = [ep for ep in episodes if ep.get("success", True)]
-    wanted = list(labels) if labels is not None else sorted({ep["label"] for ep in good})
+    pcfg = policy_config if policy_config is not None else PolicyConfig()
+    tcfg = termination_config if termination_config is not None else TerminationConfig()
+    if not isinstance(pcfg, PolicyConfig) or not isinstance(tcfg, TerminationConfig):
+        raise InputTypeError("policy_config and termination_config must be PolicyConfig and "
+                             "TerminationConfig (or None)")
+    if isinstance(rotations, bool) or not isinstance(rotations, int) or rotations < 0:
+        raise OptionError(f"rotations: must be an integer of at least 0, not {rotations!r}")
+    resolve_device(pcfg.device)
+    chosen = training_sets(episodes, learned, labels, source)
     library = SkillLibrary({})
-    for label in wanted:
-        eps = [ep for ep in good if ep["label"] == label]
-        if not eps:
-            raise ValueError(f"no successful demonstrations of {label!r}")
+    for label, eps in chosen.items():
         schema = schema_for(learned, label)
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
         seg, data = step_data(schema, eps, keys)

@@ -1,0 +1,81 @@
+"""The declared options of every environment (:data:`OPTIONS`), and their check.
+
+One table per environment says each option's type, default, allowed values and meaning
+(:class:`nsil.options.Option`). It imports nothing heavy, so :func:`nsil.envs.make` and
+the CLI's ``--set KEY=VALUE`` check options before robosuite and MuJoCo load (seconds),
+and each environment's ``__init__`` checks its arguments against the same table (its
+defaults are checked against it by the tests).
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping
+from typing import Any
+
+from nsil.errors import OptionError
+from nsil.options import Option, check_all
+
+__all__ = ["COMMON", "OPTIONS", "check"]
+
+
+def _options(*options: Option) -> dict[str, Option]:
+    return {o.name: o for o in options}
+
+
+COMMON = _options(
+    Option(
+        "seed",
+        int,
+        None,
+        "seed of the resets' randomness (null: a fresh one)",
+        low=0,
+        nullable=True,
+    ),
+    Option("control_freq", int, 20, "control steps per simulated second (Hz)", low=1, high=500),
+)
+"""Options every environment has (:class:`nsil.envs.base.Env`). 500 Hz is one physics step
+(2 ms) per control step; above it a step would not advance the simulation."""
+
+OPTIONS: dict[str, dict[str, Option]] = {
+    "stack": _options(Option("cubes", int, 3, "cubes on the table", low=2, high=5)) | COMMON,
+    "hanoi": _options(
+        Option("disks", int, 3, "disks (cubes of distinct sizes)", low=1, high=7),
+        Option("pegs", int, 3, "pegs (platforms)", low=2, high=5),
+        Option(
+            "peg_jitter",
+            float,
+            0.05,
+            "how far (m) each peg moves at every reset",
+            low=0.0,
+            high=0.1,
+        ),
+    )
+    | COMMON,
+    "nut-assembly": _options(
+        Option("nuts", int, 2, "nuts with a handle", low=1, high=3),
+        Option("pegs", int, 2, "tall pegs", low=2, high=3),
+    )
+    | COMMON,
+    "kitchen": _options(
+        Option(
+            "cook_seconds",
+            float,
+            8.0,
+            "seconds the bread must stay in the pot on the lit stove (longer than any "
+            "other skill keeps it there)",
+            low=6.0,
+        ),
+    )
+    | COMMON,
+}
+"""Each environment's options, by the names of :data:`nsil.envs.ENVIRONMENTS`."""
+
+
+def check(env: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` checked as options of environment ``env``."""
+    if env not in OPTIONS:
+        close = difflib.get_close_matches(env, OPTIONS, n=1)
+        hint = f"; did you mean {close[0]}?" if close else ""
+        raise OptionError(f"unknown environment {env!r}{hint} (choose from {', '.join(OPTIONS)})")
+    return check_all(env, OPTIONS[env], values)
