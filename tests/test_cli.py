@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
+
+import pytest
 
 from nsil import Graph, isomorphic
 from nsil.examples import hanoi, hanoi_sessions
@@ -66,6 +69,7 @@ def test_malformed_input_gives_a_clear_error(tmp_path: Path) -> None:
     assert r.returncode == 2 and "missing.json" in r.stderr
 
 
+@pytest.mark.slow
 def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     r = run("demo", "-o", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
@@ -76,13 +80,35 @@ def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     assert (tmp_path / "out" / "learned" / "domain.pddl").exists()
     plan_lines = (tmp_path / "out" / "plan.txt").read_text().splitlines()
     assert sum(line.startswith("(move disk") for line in plan_lines) == 7
-    # The robot half: the shipped skills build the tower in the simulator.
-    assert "solved     True" in r.stdout
+    # The robot half: the shipped skills build the tower in the simulator, the optimal
+    # 7 moves of the one plan, each reaching the state it should.
     robot = json.loads((tmp_path / "out" / "robot.json").read_text())
-    assert robot["success"] and robot["moves"] >= 2 and robot["moves_missed"] == 0
+    assert [op["move"] for op in robot["operators"]] == [
+        ["MOVE", "disk1", "disk2", "peg3"],
+        ["MOVE", "disk2", "disk3", "peg2"],
+        ["MOVE", "disk1", "peg3", "disk2"],
+        ["MOVE", "disk3", "peg1", "peg3"],
+        ["MOVE", "disk1", "disk2", "peg1"],
+        ["MOVE", "disk2", "peg2", "disk3"],
+        ["MOVE", "disk1", "peg1", "disk2"],
+    ]
+    assert all(op["reached"] == op["expected"] and op["success"] for op in robot["operators"])
+    assert robot["operators"][-1]["reached"] == robot["goal"] != robot["start"]
+    assert (robot["success"], robot["moves"], robot["moves_missed"], robot["plans"]) == (
+        True, 7, 0, 1,
+    )  # fmt: skip
+    assert robot["control_steps"] == sum(sum(op["steps"]) for op in robot["operators"])
+    printed = [ln for ln in r.stdout.splitlines() if ln.startswith("  move ")]
+    assert [re.findall(r"MOVE\(.*?\)", ln) for ln in printed] == [
+        [f"MOVE({', '.join(op['move'][1:])})"] for op in robot["operators"]
+    ]
+    assert all(ln.endswith(": ok") for ln in printed)
+    assert "solved     True: 7 moves (0 missed), 1 plan(s)" in r.stdout
     assert (tmp_path / "out" / "robot-end.png").read_bytes().startswith(b"\x89PNG")
     r = run("demo", "-o", str(tmp_path / "plan-only"), "--no-robot")
     assert r.returncode == 0 and "the robot" not in r.stdout
+    assert (tmp_path / "plan-only" / "plan.txt").exists()
+    assert not (tmp_path / "plan-only" / "robot.json").exists()
 
 
 def test_plan_and_validate_commands(tmp_path: Path) -> None:
@@ -104,7 +130,7 @@ def test_plan_and_validate_commands(tmp_path: Path) -> None:
     assert r.returncode == 1 and "invalid plan: step 1" in r.stderr
     p.write_text(problem.replace("(:goal (and", "(:goal (and (on d4 d1)"))
     r = run("plan", str(d), str(p))
-    assert r.returncode == 1 and "nsil: no plan: unsolvable" in r.stderr
+    assert r.returncode == 1 and r.stderr.startswith("nsil: error: no plan: unsolvable")
     p.write_text(problem.replace("(:init", "(:init (on d1"))
     r = run("plan", str(d), str(p))
     assert r.returncode == 2 and f"{p}:" in r.stderr

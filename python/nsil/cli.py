@@ -119,8 +119,8 @@ def _cmd_graph_minimise(args: argparse.Namespace) -> int:
 
     with Outputs() as out:
         target = out.file(args.output)
-        dot = out.file(args.dot) if args.dot else None
-        classes = out.file(args.classes) if args.classes else None
+        dot = out.file(args.dot) if args.dot is not None else None
+        classes = out.file(args.classes) if args.classes is not None else None
         g = Graph.load(args.graph)
         t0 = time.perf_counter()
         m = minimise(g, initial=args.initial)
@@ -146,7 +146,7 @@ def _cmd_graph_dot(args: argparse.Namespace) -> int:
     from nsil.outputs import Outputs
 
     with Outputs() as out:
-        target = out.file(args.output) if args.output else None
+        target = out.file(args.output) if args.output is not None else None
         g = Graph.load(args.graph)
         if target is None:
             sys.stdout.write(g.to_dot())
@@ -176,7 +176,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from nsil.planning import plan
 
     with Outputs() as out:
-        target = out.file(args.output) if args.output else None
+        target = out.file(args.output) if args.output is not None else None
         p = plan(args.domain, args.problem, search=args.search, heuristic=args.heuristic,
                  timeout=args.timeout)
         if target is not None:
@@ -185,7 +185,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if not args.quiet:
         sys.stdout.write(p.to_ipc())
     print(f"; {p.summary()}", file=sys.stdout if not args.quiet else sys.stderr)
-    if args.output:
+    if target is not None:
         print(f"; wrote {args.output}", file=sys.stderr)
     return 0
 
@@ -392,7 +392,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``nsil`` console script; returns the exit status: 0 done, 1 no
     result (no plan, no domain, an invalid plan, a time limit, an interrupt, a bug), 2 bad
     input. Every failure is one line on standard error (``NSIL_TRACEBACK=1`` adds the
-    traceback of a bug)."""
+    traceback of a bug). Interrupted as the program (``argv`` None), it exits at once, with
+    the outputs already cleaned up."""
     from nsil import errors
 
     def say(message: str) -> None:
@@ -408,6 +409,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 141
     except KeyboardInterrupt:
         say("interrupted; no output was written beyond what is complete")
+        if argv is None:  # run as the program: skip the seconds of tearing down MuJoCo and torch
+            sys.stdout.flush()
+            sys.stderr.flush()
+            import os
+
+            os._exit(130)
         return 130
     except (errors.PlanningError, errors.TimeLimitExceeded) as e:
         say(f"no plan: {e}" if isinstance(e, errors.PlanningError) else f"time limit: {e}")

@@ -163,7 +163,7 @@ def _cmd_explore(args: argparse.Namespace) -> int:
         if args.matcher == "ask":
             kw["folder"] = args.pairs
         m = matcher(args.matcher, **kw)
-        if args.from_dataset:
+        if args.from_dataset is not None:
             ex = graph_from_dataset(Dataset(args.from_dataset), m)
         else:
             ex = _explore_env(args, m)
@@ -185,7 +185,7 @@ def _explore_env(args: argparse.Namespace, m: Any) -> Any:
 
     options = key_values(args.set, **env_options(args.env))
     data = None
-    if args.dataset:
+    if args.dataset is not None:
         data = Dataset(args.dataset, env=args.env, env_config=options, mode="a")
     env = envs.make(args.env, seed=args.seed, **options)
     with _progress(None, f"exploring {args.env}") as bar:

@@ -25,7 +25,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.datasets import Dataset
     from nsil.policy import PolicyConfig, TerminationConfig
-    from nsil.skills.library import check_folder, train_skills
+    from nsil.policy.diffusion import resolve_device
+    from nsil.skills.library import check_folder, train_skills, training_sets
 
     folder = check_folder(args.output)
     if args.threads:
@@ -44,6 +45,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
             **key_values(args.policy, "--policy", options=PolicyConfig.options, owner="policy"),
         }
     )
+    resolve_device(cfg.device)  # refused before the progress bar, not under it
+    training_sets(episodes, learned, args.labels, source=args.dataset)
     columns = [
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -108,7 +111,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from nsil.outputs import check_file
     from nsil.skills.library import SkillLibrary
 
-    report = check_file(args.json) if args.json else None
+    report = check_file(args.json) if args.json is not None else None
     graph = Graph.load(args.graph)
     if args.task not in graph:
         raise InputError(f"--task must be a node of {args.graph}, not {args.task!r}")

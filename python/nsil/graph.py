@@ -57,6 +57,13 @@ def _text(value: object, what: str) -> str:
     return value
 
 
+def _items(value: object, what: str) -> list[Any]:
+    """An iterable (not a string) as a list."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+        raise InputTypeError(f"{what} must be an iterable of items, not {type(value).__name__}")
+    return list(value)
+
+
 def _path(value: object) -> str:
     """A file path as text (``str`` or ``os.PathLike``)."""
     if isinstance(value, (str, os.PathLike)):
@@ -107,9 +114,14 @@ class Graph:
         """A graph from ``(source, target, label)`` triples; nodes are created as they appear
         (``nodes`` adds isolated ones, or fixes the node order)."""
         g = cls()
-        for n in nodes:
+        for n in _items(nodes, "nodes"):
             g.add_node(n)
-        for s, t, label in edges:
+        for k, edge in enumerate(_items(edges, "edges")):
+            if not isinstance(edge, (tuple, list)) or len(edge) != 3:
+                raise InputTypeError(
+                    f"edge {k} must be a (source, target, label) triple, not {edge!r}"
+                )
+            s, t, label = edge
             for n in (s, t):
                 if n not in g:
                     g.add_node(n)

@@ -63,6 +63,17 @@ def _check_limits(timeout: object, threads: object) -> None:
     _check_int("threads", threads, 1, MAX_THREADS)
 
 
+def _check_callbacks(hints: object, progress: object, name: object) -> None:
+    """The edge attribute holding hints (a name or None), the progress callback, the
+    domain's name."""
+    if hints is not None and not isinstance(hints, str):
+        raise InputTypeError(f"hints must be an edge attribute's name, not {type(hints).__name__}")
+    if progress is not None and not callable(progress):
+        raise InputTypeError(f"progress must be callable, not {type(progress).__name__}")
+    if not isinstance(name, str) or not name:
+        raise InputTypeError(f"name must be a non-empty string, not {name!r}")
+
+
 def _graphs(graphs: object) -> list[Graph]:
     """One graph or a sequence of them, as a non-empty list."""
     if isinstance(graphs, Graph):
@@ -247,6 +258,7 @@ def learn_domain(
     _check_int("max_missing", max_missing, 0, None)
     _check_int("max_objects", max_objects, 1, None)
     _check_limits(timeout, threads)
+    _check_callbacks(hints, progress, name)
     gs = _graphs(graphs)
     if not any(g.num_edges for g in gs):
         raise GraphError("the graphs have no edges: there are no actions to learn")
