@@ -4,6 +4,7 @@ on the training graph (by the learner itself) and on larger held-out instances."
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -40,6 +41,7 @@ def test_learns_an_isomorphic_domain(task: tuple[str, str]) -> None:
         assert list(grounding[: len(hinted)]) == hinted
 
 
+@pytest.mark.slow
 def test_hanoi_3x3_generalises_to_4x3_and_3x4() -> None:
     learned = learn_domain(anonymous(reference.hanoi(3, 3)), timeout=300)
     assert [a.arity for a in learned.actions] == [3]
@@ -69,7 +71,7 @@ def test_learned_pddl_plans_and_round_trips(tmp_path: Path) -> None:
     far, dist = _farthest(g, learned.instances[0].root)
     problem = learned.problem_pddl(0, goal_node=far)
     plan = nsil.plan(learned.domain_pddl, problem)
-    assert nsil.validate(learned.domain_pddl, problem, plan) == len(plan) >= dist
+    assert nsil.validate(learned.domain_pddl, problem, plan) == len(plan) == dist
     assert nsil.isomorphic(induced_graph(learned), _plain(g))
 
 
@@ -125,7 +127,9 @@ def _farthest(g: nsil.Graph, root: str) -> tuple[str, int]:
     return far, dist[far]
 
 
-def test_cli_learn_writes_the_domain_and_checks_held_out_graphs(tmp_path: Path) -> None:
+def test_cli_learn_writes_the_domain_and_checks_held_out_graphs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from nsil.cli import main
 
     train = tmp_path / "nuts-2x2.json"
@@ -134,8 +138,13 @@ def test_cli_learn_writes_the_domain_and_checks_held_out_graphs(tmp_path: Path) 
     anonymous(reference.nut_assembly(2, 3)).save(held_out)
     out = tmp_path / "learned"
     assert main(["learn", str(train), "--verify", str(held_out), "-o", str(out), "-q"]) == 0
-    assert (out / "domain.pddl").exists() and (out / "problem-0.pddl").exists()
-    nsil.plan(out / "domain.pddl", out / "problem-0.pddl")  # parses and plans
+    # The files hold what the API learns from the same graph (the learner is deterministic);
+    # the problem starts where it ends, so its plan is empty.
+    api = learn_domain(anonymous(reference.nut_assembly(2, 2)), timeout=120)
+    assert (out / "domain.pddl").read_text() == api.domain_pddl
+    assert (out / "problem-0.pddl").read_text() == api.problem_pddl(0)
+    assert len(nsil.plan(out / "domain.pddl", out / "problem-0.pddl")) == 0
+    capsys.readouterr()
     # Too tight: exit status 1 and the bounds named.
     assert (
         main(
@@ -152,6 +161,9 @@ def test_cli_learn_writes_the_domain_and_checks_held_out_graphs(tmp_path: Path) 
         )
         == 1
     )
+    err = capsys.readouterr().err
+    assert err.startswith("nsil: error: ") and err.count("\n") == 1
+    assert re.search(r"max_predicates\W+1\b", err) and re.search(r"max_predicate_arity\W+0\b", err)
 
 
 def test_a_state_seen_twice_is_merged_and_reported() -> None:
@@ -178,6 +190,7 @@ def test_a_state_seen_twice_is_merged_and_reported() -> None:
     assert induces(learned, 0, g)  # the domain induces the clean graph
 
 
+@pytest.mark.slow
 def test_one_domain_for_several_graphs_generalises_where_one_graph_did_not() -> None:
     # Learned from gripper with 1 ball alone, the domain has no instance for 2 balls (it
     # overfits); learned from 1 and 2 balls together it fits 3 balls (88 states).

@@ -4,22 +4,36 @@ step for a few iterations, then plan and act one short episode in the simulator.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import pytest
 import torch
 
 import nsil
 from conftest import TINY_POLICY
 from nsil.datasets import Dataset
 from nsil.envs import make
+from nsil.envs.base import Config
 from nsil.executor import Executor
 from nsil.explore import DetectorMatcher, explore, finish
 from nsil.policy import PolicyConfig, TerminationConfig
 from nsil.skills.library import SkillLibrary, train_skills
 
 
-def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> None:
+def node_with(graph: nsil.Graph, reading: Config) -> str | None:
+    """The explored node whose detector reading is ``reading``."""
+    return next(
+        (n for n in graph.nodes if Config.of(graph.node_attrs(n)["detected"]) == reading), None
+    )
+
+
+@pytest.mark.slow
+def test_plan_and_act_runs_learned_steps_and_checks_effects(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     torch.set_num_threads(1)
     env = make("nut-assembly", seed=0)
     try:
@@ -42,15 +56,26 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
             folder=tmp_path / "skills",
         )
         move = lib.skills["MOVE"]
-        assert len(move.steps) >= 4 and move.demos == 4
-        assert any(st.policy is not None for st in move.steps)
-        # Saved step by step and loaded back.
+        # The four recorded moves, segmented: to the nut, grasp (still), up, across, down,
+        # release (still), up; a still step has no policy.
+        assert move.demos == 4
+        assert [st.free for st in move.steps] == [[0, 1, 2], [], [2], [0, 1], [2], [], [2]]
+        assert all((st.policy is None) == (not st.free) for st in move.steps)
+        # Saved step by step and loaded back: the same layout, terminations and actions.
         again = SkillLibrary.load(tmp_path / "skills")
 
         def layout(skill: Any) -> list[Any]:
-            return [(s.free, s.focus, s.anchor, s.turns, s.axes, s.attitude) for s in skill.steps]
+            return [
+                (s.free, s.focus, s.anchor, s.turns, s.axes, s.attitude, s.stop.dims,
+                 s.stop.limit, s.stop.duration)
+                for s in skill.steps
+            ]  # fmt: skip
 
         assert layout(again.skills["MOVE"]) == layout(move)
+        for st, back in zip(move.steps, again.skills["MOVE"].steps, strict=True):
+            if st.policy is not None:
+                x = np.zeros((st.policy.cfg.n_obs, st.policy.obs_dim), dtype=np.float32)
+                assert np.allclose(back.policy.act(x, seed=1), st.policy.act(x, seed=1))
         # One short episode from the initial state to the farthest node.
         env.reset(env.initial_config())
         runner = Executor(env, learned, again, graph, max_plans=1, probe=env.detect)
@@ -58,21 +83,43 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         goal = graph.nodes[-1]
         heard: list[object] = []
         episode = runner.solve(goal, on_operator=heard.append)
-        assert episode.plans == 1 and episode.operators
         assert heard == episode.operators  # each operator reported as it ended
+        # The first operator is the plan's first action, expected to lead where the graph's
+        # edge with its entities goes.
+        problem = learned.problem_pddl(0, init_node="s0", goal_node=goal)
+        first = nsil.plan(learned.domain_pddl, problem)[0]
         op = episode.operators[0]
-        assert op.label == "MOVE" and len(op.steps) == len(move.steps)
-        # Each step stopped by its termination or its step limit.
-        assert all(0 <= n <= st.stop.limit for n, st in zip(op.steps, move.steps, strict=True))
-        assert len(op.limited) == len(op.probes) == len(op.steps)
-        # A step marked as stopped by its limit ran that long.
-        ran = zip(op.limited, op.steps, move.steps, strict=True)
-        assert all(n >= st.stop.limit - 1 for lim, n, st in ran if lim)
-        assert op.probes[-1] == env.detect()  # the detector's reading after the last step
-        assert op.expected in graph.nodes
-        assert episode.success == (op.reached == goal) or not op.success
-        if not episode.success:
-            assert episode.failed_step is not None or episode.reason
+        assert (op.label, op.args) == ("MOVE", first.args)
+        assert op.expected == next(
+            e.target
+            for k, e in enumerate(graph.edges)
+            if e.source == "s0" and tuple(graph.edge_attrs(k)["entities"]) == first.args
+        )
+        # Each step ran until its termination fired or its limit: the limit counts the
+        # step's first observation, so a limited step took limit - 1 control steps, and a
+        # timed still step exactly its duration.
+        assert len(op.steps) == len(op.limited) == len(op.probes) == len(move.steps)
+        for n, lim, st in zip(op.steps, op.limited, move.steps, strict=True):
+            assert 0 <= n <= st.stop.limit - 1 and lim == (n == st.stop.limit - 1)
+            if st.stop.duration is not None and st.stop.duration < st.stop.limit - 1:
+                assert n == st.stop.duration and not lim
+        # The executor's verdict is the detector's: where the scene was after an operator's
+        # last step is the node with that reading (the tiny policies usually miss).
+        for o in episode.operators:
+            assert o.reached == node_with(graph, o.probes[-1])
+            assert o.success == (o.reached == o.expected)
+        last = episode.operators[-1]
+        assert last.probes[-1] == env.detect()
+        # One plan (max_plans=1): its operators ran until the first miss.
+        assert episode.plans == 1
+        assert all(o.success for o in episode.operators[:-1])
+        assert episode.success == (last.success and last.reached == goal)
+        if not last.success:
+            assert episode.reason == "no success within 1 plans"
+            assert episode.failed_step == (
+                f"MOVE({', '.join(last.args)}) reached {last.reached or 'no known state'}, "
+                f"not {last.expected}"
+            )
         # The same through the command line: train (resuming the saved steps) and run.
         from nsil.cli import main
 
@@ -80,8 +127,14 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         graph.save(tmp_path / "graph.json")
         train = ["train", str(data.path), "--domain", str(tmp_path / "learned")]
         train += ["--iterations", "20"]
-        # Resuming with other settings is refused, with the settings named.
+        # Resuming with other settings is refused, with the settings named, before any
+        # training: the saved skills stay as they were.
+        saved = (tmp_path / "skills" / "skills.json").read_bytes()
+        capsys.readouterr()
         assert main([*train, "-o", str(tmp_path / "skills")]) == 2
+        horizon = f"horizon: {TINY_POLICY['horizon']} there, {PolicyConfig().horizon} here"
+        assert horizon in capsys.readouterr().err
+        assert (tmp_path / "skills" / "skills.json").read_bytes() == saved
         tiny_cli = [
             f"--policy={k}={v}"
             for k, v in (
@@ -114,5 +167,13 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(tmp_path: Path) -> N
         )
         ran = json.loads((tmp_path / "run.json").read_text())
         assert len(ran) == 1 and status == (0 if ran[0]["success"] else 1)
+        # A miss names the operator and where the scene went instead.
+        if not ran[0]["success"]:
+            failed = re.fullmatch(r"MOVE\((.+)\) reached (.+), not (s\d+)", ran[0]["failed"])
+            assert failed is not None and failed[3] in graph.nodes
+            assert ran[0]["reason"] in (
+                "no success within 4 plans",
+                "the scene matches no known state",
+            )
     finally:
         env.close()

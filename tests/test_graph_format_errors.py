@@ -80,6 +80,12 @@ def test_errors_pickle() -> None:
 @given(st.text(max_size=300))
 def test_arbitrary_text_never_escapes_as_anything_but_graph_format_error(text: str) -> None:
     try:
-        Graph.from_json(text)
+        g = Graph.from_json(text)
     except GraphFormatError as e:
-        assert e.line is not None and e.line >= 1 and e.reason
+        # The position is inside the text (or just past the end of its line) and said.
+        lines = text.split("\n")
+        assert e.line is not None and e.column is not None and e.reason
+        assert 1 <= e.line <= len(lines) and 1 <= e.column <= len(lines[e.line - 1]) + 1
+        assert str(e).startswith(f"<string>:{e.line}:{e.column}: ")
+    else:
+        assert Graph.from_json(g.to_json()).to_json() == g.to_json()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pytest
@@ -43,14 +44,26 @@ KITCHEN_PROBLEM = """
 @pytest.mark.parametrize("n", [1, 3, 6])
 def test_hanoi_plans_are_optimal_and_valid(n: int) -> None:
     domain, problem = _core.benchmark_task("hanoi", n)
+    t0 = time.perf_counter()
     p = nsil.plan(domain, problem)
+    wall = time.perf_counter() - t0
     assert p.length == len(p) == 2**n - 1
     # Added-goal deletion gets stuck on Hanoi from 3 discs on; plain hill-climbing solves it.
     assert p.search == ("ehc" if n >= 3 else "ehc+agd")
     assert nsil.validate(domain, problem, p) == 2**n - 1
     assert nsil.validate(domain, problem, p.to_ipc()) == 2**n - 1
-    assert p.evaluated >= p.length and p.facts > 0 and p.operators > 0
-    assert p.seconds >= 0
+    # Ground facts: (on d x) for each disc d and each peg or larger disc x, and (clear x)
+    # for each of the n + 3 objects. Operators: (move d from to) for every pair of places
+    # of d (relaxed reachability keeps from = to), (3 + n - i)^2 for the i-th smallest disc.
+    assert p.facts == 3 * n + n * (n - 1) // 2 + n + 3
+    assert p.operators == sum(k * k for k in range(3, n + 3))
+    # Every step of the plan was expanded from and generated; a state is evaluated when
+    # generated (the first time) or as a search's start (one search per stage run).
+    stages = 2 if p.search == "ehc" else 1
+    assert p.length <= p.expanded <= p.evaluated <= p.generated + stages
+    # Both stages were timed, in seconds, within the call that ran them.
+    assert p.ground_seconds > 0 and p.search_seconds > 0 and p.seconds <= wall
+    assert f"{p.expanded} expanded, {p.evaluated} evaluated" in p.summary()
 
 
 @pytest.mark.parametrize(("family", "size"), [("blocksworld", 8), ("gripper", 6)])
@@ -67,8 +80,8 @@ def test_negative_preconditions_equality_constants_nullary(tmp_path: Path) -> No
     d.write_text(KITCHEN)
     pr.write_text(KITCHEN_PROBLEM)
     p = nsil.plan(d, pr)
-    names = [a.name for a in p]
-    assert "wait" in names and names[-1] in ("turn-off", "move")
+    # The shortest plan: move the pot, move the bread, turn on, wait, serve, turn off.
+    assert len(p) == 6
     assert nsil.validate(d, pr, p) == len(p)
     out = tmp_path / "plan.txt"
     p.save(out)

@@ -68,11 +68,14 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     cfg = PolicyConfig(**TINY)  # type: ignore[arg-type]
     policy = DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "a")
     assert np.mean(policy.losses[-50:]) < 0.5 * np.mean(policy.losses[:50])
-    obs, act = eps[0]
+    obs = eps[0][0]
     chunk = policy.act(obs[:2])
     assert chunk.shape == (4, 2)
-    # It points the right way (the training data's first action), unlike noise.
-    assert float(np.dot(chunk[0], act[1])) > 0
+    # It points the right way (the training data's next action) from the start of every
+    # training episode: within 60 degrees each time (noise would be, for all six, 1 in 700).
+    for o, a in eps:
+        first = policy.act(o[:2])[0]
+        assert float(np.dot(first, a[1])) > 0.5 * np.linalg.norm(first) * np.linalg.norm(a[1])
     again = DiffusionPolicy.load(tmp_path / "a")
     assert np.allclose(again.act(obs[:2]), chunk, atol=1e-5)
 

@@ -74,4 +74,6 @@ def test_limits_and_bad_input() -> None:
     d, p = reference.hanoi(2, 3)
     with pytest.raises(PddlError) as info:
         nsil.state_graph(d.replace("(clear ?d)", "(clear ?d ?d)"), p)
-    assert info.value.line is not None
+    # At the second argument of (clear ?d ?d), in the move's precondition.
+    assert (info.value.line, info.value.column) == (7, 34)
+    assert info.value.reason == 'predicate "clear" takes 1 argument(s), given 2'

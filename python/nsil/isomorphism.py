@@ -2,26 +2,43 @@
 
 Used to verify learned domains: the state graph a learned PDDL domain induces must be
 isomorphic to the demonstrated graph. Labels are compared by name and parallel edges count.
+
+Colour refinement settles most graphs in near-linear time (a 100,000-node cycle in well under
+a second), but highly regular graphs that are not isomorphic can take exponential time, as
+with every known algorithm: ``timeout`` (seconds) bounds a call, raising
+:class:`nsil.errors.TimeLimitExceeded`, and Ctrl-C stops one within a fraction of a second.
 """
 
 from __future__ import annotations
 
 from nsil import _core
+from nsil.errors import InputTypeError
 from nsil.graph import Graph
 
 __all__ = ["isomorphic", "isomorphism"]
 
 
-def isomorphism(a: Graph, b: Graph) -> dict[str, str] | None:
+def isomorphism(a: Graph, b: Graph, *, timeout: float | None = None) -> dict[str, str] | None:
     """A label-preserving isomorphism from ``a`` to ``b`` as ``{a node id: b node id}``, or
-    ``None`` when the graphs are not isomorphic."""
-    image = _core.isomorphism(a._g, b._g)
+    ``None`` when the graphs are not isomorphic. Raises
+    :class:`nsil.errors.TimeLimitExceeded` (``stage="isomorphism"``) once ``timeout``
+    seconds pass without an answer."""
+    image = _core.isomorphism(_graph(a, "a"), _graph(b, "b"), timeout)
     if image is None:
         return None
     b_ids = b.nodes
     return {n: b_ids[i] for n, i in zip(a.nodes, image, strict=True)}
 
 
-def isomorphic(a: Graph, b: Graph) -> bool:
-    """Whether ``a`` and ``b`` are isomorphic as labelled multigraphs."""
-    return _core.isomorphism(a._g, b._g) is not None
+def isomorphic(a: Graph, b: Graph, *, timeout: float | None = None) -> bool:
+    """Whether ``a`` and ``b`` are isomorphic as labelled multigraphs (``timeout`` as for
+    :func:`isomorphism`)."""
+    return _core.isomorphism(_graph(a, "a"), _graph(b, "b"), timeout) is not None
+
+
+def _graph(g: Graph, name: str) -> _core.Graph:
+    """The core graph of ``g``; anything but a :class:`Graph` is an :class:`InputTypeError`
+    (not an ``AttributeError`` from deep inside)."""
+    if not isinstance(g, Graph):
+        raise InputTypeError(f"{name} must be an nsil.Graph, not {type(g).__name__}")
+    return g._g

@@ -3,6 +3,12 @@
 :func:`plan` parses a PDDL domain and problem (paths or PDDL text), grounds them and searches
 as FF does: enforced hill-climbing over helpful actions, then complete greedy best-first search
 if hill-climbing gets stuck. :func:`validate` checks any plan independently of the search.
+
+Paths or text: a ``str`` is PDDL (or plan) text when its first non-whitespace character is
+``(`` or ``;`` (a comment) and no file of that name exists; any other ``str``, and every
+:class:`os.PathLike`, is a path. Files must be UTF-8 (a leading byte-order mark is allowed).
+Every call can be stopped with Ctrl-C (:class:`KeyboardInterrupt`) within a fraction of a
+second, and ``timeout`` bounds the whole call, parsing and grounding included.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ from pathlib import Path
 from typing import Literal, overload
 
 from nsil import _core
+from nsil.errors import InputError, InputTypeError, PddlError
 from nsil.graph import Graph
 
 __all__ = ["Action", "Plan", "plan", "state_graph", "validate"]
@@ -100,12 +107,61 @@ class Plan:
         )
 
 
-def _read(source: str | os.PathLike[str]) -> tuple[str, str | None]:
-    """PDDL text and its path: a ``str`` containing ``(`` is PDDL text, anything else a path."""
-    if isinstance(source, str) and "(" in source:
-        return source, None
+def _is_text(source: str | os.PathLike[str]) -> bool:
+    """Whether ``source`` is text rather than a path (the rule in the module docstring): a
+    path containing ``(`` must stay readable, and text never names a file by accident."""
+    if not isinstance(source, str):
+        return False
+    start = source.lstrip()[:1]
+    return start in ("(", ";") and not os.path.exists(source)
+
+
+def _decode(data: bytes, path: str, error: type[InputError]) -> str:
+    """UTF-8 text of a file, or ``error`` naming the file, line and column of the first
+    byte that is not UTF-8 (columns count characters, as the parsers' do)."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        bad = e.start
+        line_start = data.rfind(b"\n", 0, bad) + 1
+        column = len(data[line_start:bad].decode("utf-8-sig", errors="replace")) + 1
+        raise error(
+            f"not UTF-8 text (byte 0x{data[bad]:02x})",
+            path=path,
+            line=data.count(b"\n", 0, bad) + 1,
+            column=column,
+        ) from None
+
+
+def _encodable(text: str, error: type[InputError]) -> str:
+    """``text`` unless it holds characters UTF-8 cannot encode (lone surrogates)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as e:
+        before = text[: e.start]
+        raise error(
+            f"text holds a character UTF-8 cannot encode ({text[e.start]!r})",
+            line=before.count("\n") + 1,
+            column=e.start - (before.rfind("\n") + 1) + 1,
+        ) from None
+    return text
+
+
+def _read(
+    source: str | os.PathLike[str], error: type[InputError] = PddlError
+) -> tuple[str, str | None]:
+    """Text and its path (``None`` for text given directly). A missing file raises
+    :class:`FileNotFoundError` naming it; bad bytes raise ``error`` with file, line and
+    column."""
+    if not isinstance(source, (str, os.PathLike)):
+        raise InputTypeError(
+            f"expected a path or PDDL text, not {type(source).__name__}"
+        )
+    if _is_text(source):
+        assert isinstance(source, str)
+        return _encodable(source, error), None
     path = Path(source)
-    return path.read_text(encoding="utf-8"), str(path)
+    return _decode(path.read_bytes(), str(path), error), str(path)
 
 
 def plan(
@@ -116,17 +172,22 @@ def plan(
     heuristic: Heuristic = "ff",
     timeout: float | None = None,
 ) -> Plan:
-    """Finds a plan for ``problem`` in ``domain`` (each a path or PDDL text).
+    """Finds a plan for ``problem`` in ``domain`` (each a path or PDDL text: text when it
+    starts with ``(`` or ``;`` and names no file).
 
     ``search`` is ``"ff"`` (hill-climbing, then best-first if it gets stuck: complete),
     ``"ehc"`` (hill-climbing only) or ``"gbfs"`` (best-first only); ``heuristic`` is ``"ff"``
-    (relaxed plans, with helpful actions) or ``"add"``; ``timeout`` is in seconds.
+    (relaxed plans, with helpful actions) or ``"add"``; ``timeout`` is in seconds for the
+    whole call (``None`` or infinity: no limit; negative or NaN: :class:`InputError`).
 
     Raises :class:`nsil.errors.PddlError` (file, line, column, reason) for bad PDDL,
     :class:`nsil.errors.Unsolvable` (with the reason) when there is no plan,
     :class:`nsil.errors.PlanningTimeout` when the limit passes, and
     :class:`nsil.errors.SearchFailed` when ``search="ehc"`` gives up.
     """
+    for name, value in (("search", search), ("heuristic", heuristic)):
+        if not isinstance(value, str):
+            raise InputTypeError(f"{name} must be a str, not {type(value).__name__}")
     d_text, d_path = _read(domain)
     p_text, p_path = _read(problem)
     steps, which, expanded, evaluated, generated, facts, ops, t_ground, t_search = _core.plan(
@@ -152,17 +213,38 @@ def validate(
 ) -> int:
     """Checks that ``plan`` solves ``problem``: every step applicable in turn and the goal
     reached. ``plan`` is a :class:`Plan`, a sequence of steps (:class:`Action` or
-    ``"(move a b)"`` strings), IPC plan text, or a plan file. Returns the plan length; raises
-    :class:`nsil.errors.InvalidPlan` naming the failing step and why."""
+    ``"(move a b)"`` strings), IPC plan text (text by the rule for PDDL, or an empty
+    string), or a plan file; ``domain`` and ``problem`` are paths or PDDL text. Every step
+    of the text is read. Returns the plan length; raises :class:`nsil.errors.InvalidPlan`
+    naming the failing step and why, and :class:`nsil.errors.InputError` (file, line,
+    column) for plan text that is not a sequence of ``(action obj ...)`` steps."""
     d_text, d_path = _read(domain)
     p_text, p_path = _read(problem)
-    if isinstance(plan, (str, os.PathLike)):
-        text = plan if isinstance(plan, str) and ("(" in plan or not plan.strip()) else (
-            Path(plan).read_text(encoding="utf-8")
-        )
+    plan_path: str | None = None
+    if isinstance(plan, str) and not plan.strip():
+        text = plan
+    elif isinstance(plan, (str, os.PathLike)):
+        text, plan_path = _read(plan, InputError)
     else:
-        text = "\n".join(str(a) for a in plan)
-    return _core.validate(d_text, p_text, text, d_path, p_path)
+        text = "\n".join(_step_text(a) for a in _steps(plan))
+    return _core.validate(d_text, p_text, text, d_path, p_path, plan_path)
+
+
+def _steps(plan: object) -> Iterable[object]:
+    """The steps of a plan given as a sequence (not bytes: those are neither text nor steps)."""
+    if isinstance(plan, (bytes, bytearray)) or not isinstance(plan, Iterable):
+        raise InputTypeError(
+            "plan must be a Plan, a sequence of steps, plan text or a path, "
+            f"not {type(plan).__name__}"
+        )
+    return plan
+
+
+def _step_text(step: object) -> str:
+    """One step as plan text: an :class:`Action`, or a ``"(move a b)"`` string."""
+    if isinstance(step, (Action, str)):
+        return str(step)
+    raise InputTypeError(f"a plan step must be an Action or a str, not {type(step).__name__}")
 
 
 def state_graph(
@@ -184,10 +266,13 @@ def state_graph(
 
     Raises :class:`nsil.errors.PddlError` for bad PDDL, :class:`nsil.errors.GraphError` when
     more than ``max_states`` states are reachable, :class:`nsil.errors.PlanningTimeout` when
-    ``timeout`` (seconds) passes.
+    ``timeout`` (seconds, for the whole call) passes. ``domain`` and ``problem`` are read as
+    :func:`plan` reads them.
     """
-    if max_states < 1:
-        raise ValueError(f"max_states must be at least 1, not {max_states}")
+    if isinstance(max_states, bool) or not isinstance(max_states, int):
+        raise InputTypeError(f"max_states must be an int, not {type(max_states).__name__}")
+    if not 1 <= max_states <= 2**63 - 1:
+        raise InputError(f"max_states must be between 1 and 2**63 - 1, not {max_states}")
     d_text, d_path = _read(domain)
     p_text, p_path = _read(problem)
     return Graph._wrap(_core.state_graph(d_text, p_text, max_states, d_path, p_path, timeout))

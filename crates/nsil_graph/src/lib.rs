@@ -11,6 +11,7 @@
 //!   returning the node mapping (used to verify learned domains node for node).
 //! - [`io`]: versioned JSON read/write with positioned errors, DOT export.
 //! - [`generate`]: seeded random graphs for benchmarks and tests.
+//! - [`stop`]: how long computations are told to give up (deadlines, Ctrl-C).
 //!
 //! ```
 //! use nsil_graph::{LabelledGraph, bisim};
@@ -38,8 +39,10 @@ pub mod graph;
 pub mod io;
 pub mod iso;
 mod partition;
+pub mod stop;
 
 pub use bisim::{bisimilar, coarsest_bisimulation, is_minimal, minimise, Partition, Quotient};
 pub use error::{FormatError, GraphError, ReadError};
 pub use graph::{Attrs, EdgeIndex, EdgeView, LabelId, LabelledGraph, Node, NodeIndex};
-pub use iso::{isomorphic, isomorphism};
+pub use iso::{isomorphic, isomorphism, isomorphism_within};
+pub use stop::Stopped;

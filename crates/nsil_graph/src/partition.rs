@@ -2,7 +2,9 @@
 //! the marked elements: the data structure partition-refinement algorithms are built on.
 //!
 //! Elements are stored in one permutation array so that every set is a contiguous range;
-//! the marked elements of a set occupy the front of its range.
+//! the marked elements of a set occupy the front of its range. Splits can be undone in the
+//! reverse order they were made ([`RefinablePartition::merge_last`]), which is how a
+//! backtracking search returns to an earlier partition without keeping copies of it.
 
 pub(crate) struct RefinablePartition {
     elems: Vec<u32>,
@@ -59,6 +61,30 @@ impl RefinablePartition {
 
     pub fn elements(&self, s: u32) -> &[u32] {
         &self.elems[self.first[s as usize] as usize..self.end[s as usize] as usize]
+    }
+
+    /// The set holding `e`.
+    pub fn set_of(&self, e: u32) -> u32 {
+        self.set_of[e as usize]
+    }
+
+    /// Undoes the split that created `new` (the last set created) out of `old`, as reported
+    /// by [`RefinablePartition::split`]; splits made after it must have been undone first.
+    /// No element may be marked. The merged set keeps its elements, in some order.
+    pub fn merge_last(&mut self, old: u32, new: u32) {
+        let (o, n) = (old as usize, new as usize);
+        debug_assert_eq!(n + 1, self.first.len(), "only the last split can be undone");
+        debug_assert_eq!(self.end[n], self.first[o], "{new} was split off {old}");
+        debug_assert!(self.touched.is_empty(), "no marks pending");
+        let f = self.first[n];
+        for &e in &self.elems[f as usize..self.end[n] as usize] {
+            self.set_of[e as usize] = old;
+        }
+        self.first[o] = f;
+        self.mid[o] = f;
+        self.first.pop();
+        self.mid.pop();
+        self.end.pop();
     }
 
     /// Marks `e`; marking an element twice is harmless.
@@ -144,5 +170,10 @@ mod tests {
         let (c, k) = p.canonical_classes();
         assert_eq!(k, 3);
         assert_eq!(c, vec![0, 1, 2, 0, 2]);
+        // Undo the split: back to the first partition.
+        p.merge_last(0, 2);
+        assert_eq!(p.set_count(), 2);
+        assert_eq!((p.set_of(1), p.size(0)), (0, 3));
+        assert_eq!(p.canonical_classes(), (vec![0, 0, 1, 0, 1], 2));
     }
 }

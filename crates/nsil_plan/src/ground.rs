@@ -7,12 +7,18 @@
 //! plan could apply are created. Negative fluent preconditions and goals then become complement
 //! facts `(not-p ...)` kept true exactly when `p` is false, and a last relaxed pass over the
 //! ground task drops what the complements make unreachable.
+//!
+//! Every loop asks the [`Limit`] as it goes (the join for every binding it visits, accepted or
+//! not), so a time limit or a cancel holds within milliseconds at any stage. Atoms and ground
+//! actions are kept as flat [`Tuples`], not one allocation each: millions of them are built
+//! (and, after a timeout, freed) in a fraction of the time.
 
-use std::collections::{HashMap, HashSet};
-use std::time::Instant;
+use std::collections::HashMap;
 
+use crate::limit::{Limit, Ticker};
 use crate::pddl::{Atom, Domain, GroundAtom, Literal, Problem, Term};
 use crate::task::{FactId, Op, Task};
+use crate::tuples::Tuples;
 
 /// Why grounding produced no task.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -20,7 +26,7 @@ pub enum GroundError {
     /// The goal cannot be reached even ignoring deletes.
     #[error("unsolvable: {0}")]
     Unsolvable(String),
-    /// The deadline passed.
+    /// The limit expired (deadline passed or cancelled).
     #[error("grounding did not finish before the deadline")]
     Timeout,
 }
@@ -49,13 +55,55 @@ struct Schema {
     allowed: Vec<Vec<bool>>,
 }
 
-/// Grounds `problem` of `domain` into a task. `deadline` bounds the time spent.
-pub fn ground(
-    domain: &Domain,
-    problem: &Problem,
-    deadline: Option<Instant>,
-) -> Result<Task, GroundError> {
-    let nobj = problem.objects.len();
+/// Reached fluent atoms, one [`Tuples`] set per predicate, and (once numbered) their fact ids.
+struct Atoms {
+    sets: Vec<Tuples>,
+    /// Per predicate, the fact id of each tuple (filled by [`Atoms::number`]).
+    fact: Vec<Vec<FactId>>,
+}
+
+impl Atoms {
+    /// The fact id of `pred` applied to `args`, if that atom was reached.
+    fn fact_of(&self, pred: usize, args: &[u32]) -> Option<FactId> {
+        self.sets[pred].find(args).map(|i| self.fact[pred][i])
+    }
+
+    /// Numbers the atoms in sorted order (by predicate, then arguments), so that numbering
+    /// never depends on the order atoms were reached in; returns their names.
+    fn number(
+        &mut self,
+        domain: &Domain,
+        problem: &Problem,
+        ticker: &mut Ticker,
+    ) -> Result<Vec<String>, GroundError> {
+        let mut names = Vec::new();
+        for (p, set) in self.sets.iter().enumerate() {
+            let mut order: Vec<u32> = (0..set.len() as u32).collect();
+            order.sort_unstable_by(|&a, &b| set.get(a as usize).cmp(set.get(b as usize)));
+            let mut fact = vec![0; set.len()];
+            for &i in &order {
+                if ticker.tick() {
+                    return Err(GroundError::Timeout);
+                }
+                fact[i as usize] = names.len() as FactId;
+                names.push(call(
+                    &domain.predicates[p].name,
+                    problem,
+                    set.get(i as usize),
+                ));
+            }
+            self.fact.push(fact);
+        }
+        Ok(names)
+    }
+}
+
+/// Grounds `problem` of `domain` into a task, within `limit`.
+pub fn ground(domain: &Domain, problem: &Problem, limit: &Limit) -> Result<Task, GroundError> {
+    if limit.expired() {
+        return Err(GroundError::Timeout);
+    }
+    let mut ticker = limit.ticker();
     let obj_index: HashMap<&str, u32> = problem
         .objects
         .iter()
@@ -65,10 +113,25 @@ pub fn ground(
     let fluent = fluent_predicates(domain);
     // Everything is built in the (sorted) order of the initial state, never in hash order, so
     // that operators, and with them tie-breaking and plans, are the same on every run.
-    let statics: HashSet<&GroundAtom> = problem.init.iter().filter(|g| !fluent[g.pred]).collect();
-    let mut static_by_pred: Vec<Vec<&[u32]>> = vec![Vec::new(); domain.predicates.len()];
-    for g in problem.init.iter().filter(|g| !fluent[g.pred]) {
-        static_by_pred[g.pred].push(&g.args);
+    let new_sets = || -> Vec<Tuples> {
+        domain
+            .predicates
+            .iter()
+            .map(|p| Tuples::new(p.params.len()))
+            .collect()
+    };
+    let mut statics = new_sets();
+    let mut reached = Atoms {
+        sets: new_sets(),
+        fact: Vec::new(),
+    };
+    for g in &problem.init {
+        let sets = if fluent[g.pred] {
+            &mut reached.sets
+        } else {
+            &mut statics
+        };
+        sets[g.pred].insert(&g.args);
     }
 
     if !problem.goal_satisfiable {
@@ -78,7 +141,7 @@ pub fn ground(
     }
     // Static goals are decided now.
     for g in &problem.goal_pos {
-        if !fluent[g.pred] && !statics.contains(g) {
+        if !fluent[g.pred] && !statics[g.pred].contains(&g.args) {
             return Err(GroundError::Unsolvable(format!(
                 "goal {} is false and no action can change it",
                 atom_name(domain, problem, g)
@@ -86,7 +149,7 @@ pub fn ground(
         }
     }
     for g in &problem.goal_neg {
-        if !fluent[g.pred] && statics.contains(g) {
+        if !fluent[g.pred] && statics[g.pred].contains(&g.args) {
             return Err(GroundError::Unsolvable(format!(
                 "goal (not {}) is false and no action can change it",
                 atom_name(domain, problem, g)
@@ -94,77 +157,59 @@ pub fn ground(
         }
     }
 
+    let mut of_type = ObjectsOfType::default();
     let schemas: Vec<Schema> = domain
         .actions
         .iter()
-        .map(|a| compile_schema(domain, problem, a, &fluent, &obj_index, nobj))
+        .map(|a| compile_schema(domain, problem, a, &fluent, &obj_index, &mut of_type))
         .collect();
-
-    // Relaxed reachability over fluent atoms.
-    let mut reached: HashSet<GroundAtom> = problem
-        .init
-        .iter()
-        .filter(|g| fluent[g.pred])
-        .cloned()
-        .collect();
-    let mut reached_by_pred: Vec<Vec<Vec<u32>>> = vec![Vec::new(); domain.predicates.len()];
-    for g in problem.init.iter().filter(|g| fluent[g.pred]) {
-        reached_by_pred[g.pred].push(g.args.clone());
+    drop(of_type);
+    if limit.expired() {
+        return Err(GroundError::Timeout);
     }
-    let mut ground_actions: Vec<(usize, Vec<u32>)> = Vec::new();
-    let mut seen_actions: HashSet<(usize, Vec<u32>)> = HashSet::new();
+
+    // Relaxed reachability over fluent atoms. Each round joins over the atoms reached before
+    // it (`frozen` of each predicate's set); atoms it reaches count from the next round on.
+    let mut actions: Vec<Tuples> = schemas
+        .iter()
+        .map(|s| Tuples::new(s.domains.len()))
+        .collect();
+    // Ground actions in the order they were found: (schema, number in `actions`).
+    let mut order: Vec<(u32, u32)> = Vec::new();
+    let mut found = Found::default();
+    let mut atom: Vec<u32> = Vec::new();
     loop {
-        let mut new_atoms: Vec<GroundAtom> = Vec::new();
+        let frozen: Vec<usize> = reached.sets.iter().map(Tuples::len).collect();
+        let mut grew = false;
         for (ai, s) in schemas.iter().enumerate() {
-            let mut binding: Vec<Option<u32>> = vec![None; s.domains.len()];
-            let mut found: Vec<Vec<u32>> = Vec::new();
-            join(
-                s,
-                0,
-                &mut binding,
-                &static_by_pred,
-                &reached_by_pred,
-                &statics,
-                &mut found,
-                deadline,
-            )?;
-            for args in found {
-                if seen_actions.insert((ai, args.clone())) {
-                    for (p, at) in &s.add {
-                        let g = GroundAtom {
-                            pred: *p,
-                            args: at.iter().map(|a| resolve(*a, &args)).collect(),
-                        };
-                        if !reached.contains(&g) {
-                            reached.insert(g.clone());
-                            new_atoms.push(g);
-                        }
-                    }
-                    ground_actions.push((ai, args));
+            found.clear();
+            join(s, &statics, &reached.sets, &frozen, &mut found, &mut ticker)?;
+            let w = s.domains.len();
+            for k in 0..found.count {
+                if ticker.tick() {
+                    return Err(GroundError::Timeout);
                 }
+                let args = &found.args[k * w..(k + 1) * w];
+                let (number, new) = actions[ai].insert(args);
+                if !new {
+                    continue;
+                }
+                for (p, at) in &s.add {
+                    resolve_into(at, args, &mut atom);
+                    grew |= reached.sets[*p].insert(&atom).1;
+                }
+                order.push((ai as u32, number as u32));
             }
         }
-        if new_atoms.is_empty() {
+        if !grew {
             break;
         }
-        for g in new_atoms {
-            reached_by_pred[g.pred].push(g.args);
-        }
     }
+    drop(found);
 
     // Number the reachable fluent atoms.
-    let mut atoms: Vec<GroundAtom> = reached.into_iter().collect();
-    atoms.sort();
-    let mut fact_of: HashMap<GroundAtom, FactId> = atoms
-        .iter()
-        .enumerate()
-        .map(|(i, g)| (g.clone(), i as FactId))
-        .collect();
-    let mut facts: Vec<String> = atoms
-        .iter()
-        .map(|g| atom_name(domain, problem, g))
-        .collect();
-    let init_atoms: HashSet<&GroundAtom> = problem.init.iter().collect();
+    let mut facts = reached.number(domain, problem, &mut ticker)?;
+    let n_atoms = facts.len();
 
     // Complement facts for negative fluent conditions on reachable atoms.
     let mut complement: HashMap<FactId, FactId> = HashMap::new();
@@ -176,64 +221,60 @@ pub fn ground(
         })
     };
 
-    let mut ops: Vec<Op> = Vec::with_capacity(ground_actions.len());
-    for (ai, args) in &ground_actions {
-        let s = &schemas[*ai];
+    let mut ops: Vec<Op> = Vec::with_capacity(order.len());
+    for &(ai, number) in &order {
+        if ticker.tick() {
+            return Err(GroundError::Timeout);
+        }
+        let s = &schemas[ai as usize];
+        let args = actions[ai as usize].get(number as usize);
         let mut pre: Vec<FactId> = Vec::new();
         for (p, at, is_static) in &s.pos {
             if !is_static {
-                let g = GroundAtom {
-                    pred: *p,
-                    args: at.iter().map(|a| resolve(*a, args)).collect(),
-                };
-                pre.push(fact_of[&g]);
+                resolve_into(at, args, &mut atom);
+                pre.push(
+                    reached
+                        .fact_of(*p, &atom)
+                        .expect("the join bound this precondition to a reached atom"),
+                );
             }
         }
         for (p, at) in &s.neg_fluent {
-            let g = GroundAtom {
-                pred: *p,
-                args: at.iter().map(|a| resolve(*a, args)).collect(),
-            };
-            if let Some(&f) = fact_of.get(&g) {
+            resolve_into(at, args, &mut atom);
+            if let Some(f) = reached.fact_of(*p, &atom) {
                 pre.push(complement_of(f, &mut facts));
             } // an unreachable atom is never true: the condition always holds
         }
-        let add: Vec<FactId> = s
-            .add
-            .iter()
-            .map(|(p, at)| {
-                fact_of[&GroundAtom {
-                    pred: *p,
-                    args: at.iter().map(|a| resolve(*a, args)).collect(),
-                }]
-            })
-            .collect();
-        let del: Vec<FactId> = s
-            .del
-            .iter()
-            .filter_map(|(p, at)| {
-                fact_of
-                    .get(&GroundAtom {
-                        pred: *p,
-                        args: at.iter().map(|a| resolve(*a, args)).collect(),
-                    })
-                    .copied()
-            })
-            .collect();
+        let mut add: Vec<FactId> = Vec::with_capacity(s.add.len());
+        for (p, at) in &s.add {
+            resolve_into(at, args, &mut atom);
+            add.push(
+                reached
+                    .fact_of(*p, &atom)
+                    .expect("add effects of ground actions are reached"),
+            );
+        }
+        let mut del: Vec<FactId> = Vec::with_capacity(s.del.len());
+        for (p, at) in &s.del {
+            resolve_into(at, args, &mut atom);
+            del.extend(reached.fact_of(*p, &atom));
+        }
         ops.push(Op {
-            action: *ai,
-            args: args.clone(),
+            action: ai as usize,
+            args: args.to_vec(),
             pre,
             add,
             del,
         });
     }
+    drop(actions);
+    drop(order);
     // Goal facts.
     let mut goal: Vec<FactId> = Vec::new();
     for g in &problem.goal_pos {
         if fluent[g.pred] {
-            match fact_of.get(g) {
-                Some(&f) => goal.push(f),
+            match reached.fact_of(g.pred, &g.args) {
+                Some(f) => goal.push(f),
                 None => {
                     return Err(GroundError::Unsolvable(format!(
                         "goal {} is unreachable: no action sequence makes it true, even ignoring deletes",
@@ -245,7 +286,7 @@ pub fn ground(
     }
     for g in &problem.goal_neg {
         if fluent[g.pred] {
-            if let Some(&f) = fact_of.get(g) {
+            if let Some(f) = reached.fact_of(g.pred, &g.args) {
                 goal.push(complement_of(f, &mut facts));
             }
         }
@@ -256,6 +297,9 @@ pub fn ground(
     let comp: Vec<(FactId, FactId)> = complement.iter().map(|(&a, &b)| (a, b)).collect();
     let comp_map: HashMap<FactId, FactId> = comp.iter().copied().collect();
     for op in &mut ops {
+        if ticker.tick() {
+            return Err(GroundError::Timeout);
+        }
         normalise(op);
         let mut extra_add = Vec::new();
         let mut extra_del = Vec::new();
@@ -273,32 +317,43 @@ pub fn ground(
         op.del.extend(extra_del);
         normalise(op);
     }
-    let mut init: Vec<FactId> = atoms
-        .iter()
-        .enumerate()
-        .filter(|(_, g)| init_atoms.contains(g))
-        .map(|(i, _)| i as FactId)
-        .collect();
+    let mut in_init = vec![false; n_atoms];
+    let mut init: Vec<FactId> = Vec::new();
+    for g in problem.init.iter().filter(|g| fluent[g.pred]) {
+        let f = reached
+            .fact_of(g.pred, &g.args)
+            .expect("initial atoms are reached");
+        in_init[f as usize] = true;
+        init.push(f);
+    }
     for &(a, c) in &comp {
-        if !init_atoms.contains(&atoms[a as usize]) {
+        if !in_init[a as usize] {
             init.push(c);
         }
     }
+    drop(reached);
     init.sort_unstable();
     goal.sort_unstable();
     goal.dedup();
-    fact_of.clear();
 
-    let n_atoms = atoms.len();
-    let task = prune(Task {
-        op_names: ops.iter().map(|o| op_name(domain, problem, o)).collect(),
-        complement: (0..facts.len()).map(|f| f >= n_atoms).collect(),
-        facts,
-        ops,
-        init,
-        goal,
-    })?;
-    Ok(task)
+    let mut op_names = Vec::with_capacity(ops.len());
+    for o in &ops {
+        if ticker.tick() {
+            return Err(GroundError::Timeout);
+        }
+        op_names.push(op_name(domain, problem, o));
+    }
+    prune(
+        Task {
+            op_names,
+            complement: (0..facts.len()).map(|f| f >= n_atoms).collect(),
+            facts,
+            ops,
+            init,
+            goal,
+        },
+        &mut ticker,
+    )
 }
 
 /// Which predicates some action adds or deletes (the others are static).
@@ -323,31 +378,68 @@ fn normalise(op: &mut Op) {
 }
 
 /// Drops operators and facts that a relaxed exploration of the ground task cannot reach, and
-/// reports an unreachable goal.
-fn prune(task: Task) -> Result<Task, GroundError> {
+/// reports an unreachable goal. The exploration counts each operator's unreached
+/// preconditions down as facts are reached: linear in the size of the task.
+fn prune(task: Task, ticker: &mut Ticker) -> Result<Task, GroundError> {
     let nf = task.facts.len();
-    let mut reached = vec![false; nf];
-    for &f in &task.init {
-        reached[f as usize] = true;
+    // Operators by precondition, in one arena (preconditions are distinct after normalise).
+    let mut off = vec![0u32; nf + 1];
+    for op in &task.ops {
+        for &p in &op.pre {
+            off[p as usize + 1] += 1;
+        }
     }
+    for f in 0..nf {
+        off[f + 1] += off[f];
+    }
+    let mut fill = off.clone();
+    let mut users = vec![0u32; off[nf] as usize];
+    for (i, op) in task.ops.iter().enumerate() {
+        if ticker.tick() {
+            return Err(GroundError::Timeout);
+        }
+        for &p in &op.pre {
+            users[fill[p as usize] as usize] = i as u32;
+            fill[p as usize] += 1;
+        }
+    }
+    drop(fill);
+    let mut missing: Vec<u32> = task.ops.iter().map(|o| o.pre.len() as u32).collect();
+    let mut reached = vec![false; nf];
     let mut usable = vec![false; task.ops.len()];
-    loop {
-        let mut changed = false;
-        for (i, op) in task.ops.iter().enumerate() {
-            if !usable[i] && op.pre.iter().all(|&p| reached[p as usize]) {
-                usable[i] = true;
-                for &a in &op.add {
-                    if !reached[a as usize] {
-                        reached[a as usize] = true;
-                        changed = true;
-                    }
+    let mut queue: Vec<FactId> = Vec::new();
+    let reach = |f: FactId, reached: &mut [bool], queue: &mut Vec<FactId>| {
+        if !reached[f as usize] {
+            reached[f as usize] = true;
+            queue.push(f);
+        }
+    };
+    for &f in &task.init {
+        reach(f, &mut reached, &mut queue);
+    }
+    for (i, op) in task.ops.iter().enumerate() {
+        if op.pre.is_empty() {
+            usable[i] = true;
+            for &a in &op.add {
+                reach(a, &mut reached, &mut queue);
+            }
+        }
+    }
+    while let Some(f) = queue.pop() {
+        for &o in &users[off[f as usize] as usize..off[f as usize + 1] as usize] {
+            if ticker.tick() {
+                return Err(GroundError::Timeout);
+            }
+            missing[o as usize] -= 1;
+            if missing[o as usize] == 0 {
+                usable[o as usize] = true;
+                for &a in &task.ops[o as usize].add {
+                    reach(a, &mut reached, &mut queue);
                 }
             }
         }
-        if !changed {
-            break;
-        }
     }
+    drop(users);
     if let Some(&g) = task.goal.iter().find(|&&g| !reached[g as usize]) {
         return Err(GroundError::Unsolvable(format!(
             "goal {} is unreachable: no action sequence makes it true, even ignoring deletes",
@@ -373,7 +465,10 @@ fn prune(task: Task) -> Result<Task, GroundError> {
     };
     let mut ops = Vec::new();
     let mut op_names = Vec::new();
-    for (i, op) in task.ops.into_iter().enumerate() {
+    for (i, (op, name)) in task.ops.into_iter().zip(task.op_names).enumerate() {
+        if ticker.tick() {
+            return Err(GroundError::Timeout);
+        }
         if usable[i] {
             ops.push(Op {
                 pre: map(&op.pre),
@@ -381,7 +476,7 @@ fn prune(task: Task) -> Result<Task, GroundError> {
                 del: map(&op.del),
                 ..op
             });
-            op_names.push(task.op_names[i].clone());
+            op_names.push(name);
         }
     }
     Ok(Task {
@@ -394,115 +489,198 @@ fn prune(task: Task) -> Result<Task, GroundError> {
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn join(
-    s: &Schema,
-    i: usize,
-    binding: &mut Vec<Option<u32>>,
-    static_by_pred: &[Vec<&[u32]>],
-    reached_by_pred: &[Vec<Vec<u32>>],
-    statics: &HashSet<&GroundAtom>,
-    found: &mut Vec<Vec<u32>>,
-    deadline: Option<Instant>,
-) -> Result<(), GroundError> {
-    if i == s.pos.len() {
-        return complete(s, 0, binding, statics, found, deadline);
-    }
-    let (p, args, is_static) = &s.pos[i];
-    let candidates: Box<dyn Iterator<Item = &[u32]>> = if *is_static {
-        Box::new(static_by_pred[*p].iter().copied())
-    } else {
-        Box::new(reached_by_pred[*p].iter().map(Vec::as_slice))
-    };
-    for cand in candidates {
-        let mut newly: Vec<usize> = Vec::new();
-        let mut ok = true;
-        for (a, &o) in args.iter().zip(cand) {
-            match *a {
-                Arg::Obj(x) => {
-                    if x != o {
-                        ok = false;
-                        break;
-                    }
-                }
-                Arg::Param(k) => match binding[k] {
-                    Some(b) => {
-                        if b != o {
-                            ok = false;
-                            break;
-                        }
-                    }
-                    None => {
-                        if !s.allowed[k][o as usize] {
-                            ok = false;
-                            break;
-                        }
-                        binding[k] = Some(o);
-                        newly.push(k);
-                    }
-                },
-            }
-        }
-        if ok {
-            join(
-                s,
-                i + 1,
-                binding,
-                static_by_pred,
-                reached_by_pred,
-                statics,
-                found,
-                deadline,
-            )?;
-        }
-        for k in newly {
-            binding[k] = None;
-        }
-    }
-    Ok(())
+/// The bindings one join produced: `count` tuples of the schema's arity, back to back.
+#[derive(Default)]
+struct Found {
+    args: Vec<u32>,
+    count: usize,
 }
 
-/// Binds the parameters no positive precondition mentions, then checks the other conditions.
-fn complete(
+impl Found {
+    fn clear(&mut self) {
+        self.args.clear();
+        self.count = 0;
+    }
+}
+
+/// Every binding of `s`'s parameters that satisfies its positive preconditions over the
+/// static atoms and the first `frozen[p]` reached atoms of each predicate `p`, its
+/// (in)equalities and its negative static preconditions, in depth-first order.
+///
+/// Level `i < s.pos.len()` matches precondition `i` against each candidate atom in turn;
+/// the levels after it bind, in order, each parameter no precondition bound to each object
+/// of its type. The search keeps its own stack (an action may have thousands of
+/// preconditions) and ticks for every candidate it visits, accepted or not.
+fn join(
     s: &Schema,
-    k: usize,
-    binding: &mut Vec<Option<u32>>,
-    statics: &HashSet<&GroundAtom>,
-    found: &mut Vec<Vec<u32>>,
-    deadline: Option<Instant>,
+    statics: &[Tuples],
+    reached: &[Tuples],
+    frozen: &[usize],
+    found: &mut Found,
+    ticker: &mut Ticker,
 ) -> Result<(), GroundError> {
-    if k == binding.len() {
-        let args: Vec<u32> = binding.iter().map(|b| b.unwrap()).collect();
-        let val = |a: Arg| resolve(a, &args);
-        if s.eq.iter().any(|&(a, b)| val(a) != val(b))
-            || s.neq.iter().any(|&(a, b)| val(a) == val(b))
-        {
-            return Ok(());
-        }
-        for (p, at) in &s.neg_static {
-            let g = GroundAtom {
-                pred: *p,
-                args: at.iter().map(|&a| val(a)).collect(),
-            };
-            if statics.contains(&g) {
+    let np = s.pos.len();
+    let levels = np + s.domains.len();
+    let mut binding: Vec<Option<u32>> = vec![None; s.domains.len()];
+    // Parameters bound so far, in binding order; `mark[l]` is its length when level `l` began.
+    let mut bound: Vec<usize> = Vec::new();
+    let mut mark = vec![0usize; levels + 1];
+    let mut cursor = vec![0usize; levels + 1];
+    let mut atom: Vec<u32> = Vec::new();
+    let mut level = 0;
+    loop {
+        if level == levels {
+            if ticker.tick() {
+                return Err(GroundError::Timeout);
+            }
+            if accepts(s, &binding, statics, &mut atom) {
+                found
+                    .args
+                    .extend(binding.iter().map(|b| b.expect("all bound")));
+                found.count += 1;
+            }
+            if level == 0 {
                 return Ok(());
             }
+            level -= 1;
+            continue;
         }
-        if found.len() % 4096 == 0 && deadline.is_some_and(|d| Instant::now() > d) {
-            return Err(GroundError::Timeout);
+        let mut advanced = false;
+        loop {
+            while bound.len() > mark[level] {
+                binding[bound.pop().expect("non-empty")] = None;
+            }
+            if ticker.tick() {
+                return Err(GroundError::Timeout);
+            }
+            let c = cursor[level];
+            if level < np {
+                let (p, args, is_static) = &s.pos[level];
+                let (set, n) = if *is_static {
+                    (&statics[*p], statics[*p].len())
+                } else {
+                    (&reached[*p], frozen[*p])
+                };
+                if c >= n {
+                    break;
+                }
+                if c == 0 && resolve_bound(args, &binding, &mut atom) {
+                    // Every argument is bound: one lookup instead of a scan (same result).
+                    cursor[level] = n;
+                    advanced = set.find(&atom).is_some_and(|i| i < n);
+                    break;
+                }
+                cursor[level] += 1;
+                if bind_atom(s, args, set.get(c), &mut binding, &mut bound) {
+                    advanced = true;
+                    break;
+                }
+            } else {
+                let k = level - np;
+                if binding[k].is_some() {
+                    // Bound by a precondition: one way through this level.
+                    if c >= 1 {
+                        break;
+                    }
+                    cursor[level] += 1;
+                } else {
+                    let Some(&o) = s.domains[k].get(c) else { break };
+                    cursor[level] += 1;
+                    binding[k] = Some(o);
+                    bound.push(k);
+                }
+                advanced = true;
+                break;
+            }
         }
-        found.push(args);
-        return Ok(());
+        if advanced {
+            level += 1;
+            cursor[level] = 0;
+            mark[level] = bound.len();
+        } else {
+            if level == 0 {
+                return Ok(());
+            }
+            level -= 1;
+        }
     }
-    if binding[k].is_some() {
-        return complete(s, k + 1, binding, statics, found, deadline);
+}
+
+/// Binds `args` (a precondition's arguments) to the objects of `cand`, recording newly bound
+/// parameters in `bound`; false when they conflict (the caller unbinds).
+fn bind_atom(
+    s: &Schema,
+    args: &[Arg],
+    cand: &[u32],
+    binding: &mut [Option<u32>],
+    bound: &mut Vec<usize>,
+) -> bool {
+    for (a, &o) in args.iter().zip(cand) {
+        match *a {
+            Arg::Obj(x) => {
+                if x != o {
+                    return false;
+                }
+            }
+            Arg::Param(k) => match binding[k] {
+                Some(b) => {
+                    if b != o {
+                        return false;
+                    }
+                }
+                None => {
+                    if !s.allowed[k][o as usize] {
+                        return false;
+                    }
+                    binding[k] = Some(o);
+                    bound.push(k);
+                }
+            },
+        }
     }
-    for &o in &s.domains[k] {
-        binding[k] = Some(o);
-        complete(s, k + 1, binding, statics, found, deadline)?;
+    true
+}
+
+/// Whether a complete binding satisfies the schema's (in)equalities and negative static
+/// preconditions.
+fn accepts(s: &Schema, binding: &[Option<u32>], statics: &[Tuples], atom: &mut Vec<u32>) -> bool {
+    let val = |a: Arg| match a {
+        Arg::Param(k) => binding[k].expect("all bound"),
+        Arg::Obj(o) => o,
+    };
+    if s.eq.iter().any(|&(a, b)| val(a) != val(b)) || s.neq.iter().any(|&(a, b)| val(a) == val(b)) {
+        return false;
     }
-    binding[k] = None;
-    Ok(())
+    for (p, at) in &s.neg_static {
+        atom.clear();
+        atom.extend(at.iter().map(|&a| val(a)));
+        if statics[*p].contains(atom) {
+            return false;
+        }
+    }
+    true
+}
+
+/// Writes `args` resolved under `binding` into `out`; false (and `out` unspecified) when
+/// some parameter among them is unbound.
+fn resolve_bound(args: &[Arg], binding: &[Option<u32>], out: &mut Vec<u32>) -> bool {
+    out.clear();
+    for a in args {
+        match *a {
+            Arg::Obj(o) => out.push(o),
+            Arg::Param(k) => match binding[k] {
+                Some(o) => out.push(o),
+                None => return false,
+            },
+        }
+    }
+    true
+}
+
+/// `at`'s arguments under the binding `args`, written into `out`.
+fn resolve_into(at: &[Arg], args: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    out.extend(at.iter().map(|&a| resolve(a, args)));
 }
 
 fn resolve(a: Arg, args: &[u32]) -> u32 {
@@ -518,8 +696,9 @@ fn compile_schema(
     a: &crate::pddl::Action,
     fluent: &[bool],
     obj_index: &HashMap<&str, u32>,
-    nobj: usize,
+    of_type: &mut ObjectsOfType,
 ) -> Schema {
+    let nobj = problem.objects.len();
     let arg = |t: &Term| match t {
         Term::Param(k) => Arg::Param(*k),
         Term::Object(o) => Arg::Obj(obj_index[o.as_str()]),
@@ -544,11 +723,7 @@ fn compile_schema(
     let domains: Vec<Vec<u32>> = a
         .params
         .iter()
-        .map(|(_, t)| {
-            (0..nobj as u32)
-                .filter(|&o| domain.is_subtype(problem.objects[o as usize].1, *t))
-                .collect()
-        })
+        .map(|(_, t)| of_type.get(domain, problem, *t).to_vec())
         .collect();
     let allowed = domains
         .iter()
@@ -571,6 +746,51 @@ fn compile_schema(
         domains,
         allowed,
     }
+}
+
+/// The objects of each type used by a parameter, its subtypes' included, each computed once
+/// in time linear in the numbers of types and objects (however deep the type tree).
+#[derive(Default)]
+struct ObjectsOfType {
+    cache: HashMap<usize, Vec<u32>>,
+}
+
+impl ObjectsOfType {
+    fn get(&mut self, domain: &Domain, problem: &Problem, t: usize) -> &[u32] {
+        self.cache.entry(t).or_insert_with(|| {
+            let below = subtypes(domain, t);
+            (0..problem.objects.len() as u32)
+                .filter(|&o| below[problem.objects[o as usize].1])
+                .collect()
+        })
+    }
+}
+
+/// Whether each type is `ancestor` or below it. Each type's parent chain is walked only up
+/// to the first type already decided.
+fn subtypes(domain: &Domain, ancestor: usize) -> Vec<bool> {
+    let n = domain.types.len();
+    let mut known: Vec<Option<bool>> = vec![None; n];
+    known[ancestor] = Some(true);
+    let mut path = Vec::new();
+    for start in 0..n {
+        path.clear();
+        let mut t = start;
+        let answer = loop {
+            if let Some(k) = known[t] {
+                break k;
+            }
+            path.push(t);
+            match domain.types[t].parent {
+                Some(p) if path.len() <= n => t = p,
+                _ => break false, // the root (or a cycle, which the parser rejects)
+            }
+        };
+        for &u in &path {
+            known[u] = Some(answer);
+        }
+    }
+    known.into_iter().map(|k| k.unwrap_or(false)).collect()
 }
 
 /// `(pred obj...)`.

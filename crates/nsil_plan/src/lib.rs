@@ -10,6 +10,7 @@
 //! - [`search`]: enforced hill-climbing and greedy best-first search over packed states.
 //! - [`validate`]: an independent plan checker on the lifted model.
 //! - [`planner`]: all of it behind [`plan`].
+//! - [`limit`]: the deadline and cancel flag every stage asks as it goes.
 //!
 //! ```
 //! let domain = "(define (domain switch) (:predicates (on))
@@ -25,6 +26,7 @@ pub mod benchmarks;
 pub mod error;
 pub mod ground;
 pub mod heuristic;
+pub mod limit;
 pub mod parse;
 pub mod pddl;
 pub mod planner;
@@ -32,10 +34,14 @@ pub mod search;
 pub mod state;
 pub mod state_space;
 pub mod task;
+mod tuples;
 pub mod validate;
 
 pub use error::{PddlError, Pos, Source};
-pub use planner::{plan, plan_parsed, Options, Plan, PlanError, SearchMode};
+pub use limit::Limit;
+pub use planner::{
+    plan, plan_parsed, plan_parsed_within, plan_within, Options, Plan, PlanError, SearchMode,
+};
 pub use search::{HeuristicKind, Stats};
 pub use state_space::{state_space, StateSpace, StateSpaceError, Transition};
-pub use validate::{parse_plan, validate, Invalid, Step};
+pub use validate::{parse_plan, validate, Invalid, PlanSyntaxError, Step};

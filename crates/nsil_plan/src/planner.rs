@@ -14,7 +14,8 @@ use std::time::{Duration, Instant};
 
 use crate::error::PddlError;
 use crate::ground::{ground, GroundError};
-use crate::parse::{parse_domain, parse_problem};
+use crate::limit::Limit;
+use crate::parse::{parse_domain_within, parse_problem_within, ParseError};
 use crate::pddl::{Domain, Problem};
 use crate::search::{ehc, gbfs, Engine, HeuristicKind, Stats};
 use crate::task::Task;
@@ -39,7 +40,8 @@ pub struct Options {
     pub search: SearchMode,
     /// The heuristic.
     pub heuristic: HeuristicKind,
-    /// Wall-clock limit for grounding and search together.
+    /// Wall-clock limit for the whole call: parsing (for [`plan`]), grounding and search.
+    /// One too large to represent is no limit.
     pub timeout: Option<Duration>,
 }
 
@@ -87,7 +89,7 @@ pub enum PlanError {
     Timeout {
         /// The limit.
         seconds: f64,
-        /// What was running: grounding or search.
+        /// What was running: parsing, grounding or search.
         stage: &'static str,
         /// Work done before the limit.
         stats: Stats,
@@ -97,12 +99,39 @@ pub enum PlanError {
     Incomplete(String),
 }
 
-/// Plans from PDDL text.
+/// Plans from PDDL text; `options.timeout` counts from the call, parsing included.
 pub fn plan(domain: &str, problem: &str, options: &Options) -> Result<Plan, PlanError> {
+    plan_within(
+        domain,
+        problem,
+        options,
+        &Limit::after(Instant::now(), options.timeout),
+    )
+}
+
+/// Plans from PDDL text within `limit` (a deadline and/or a cancel flag), which bounds the
+/// whole call, parsing included, in place of `options.timeout`.
+pub fn plan_within(
+    domain: &str,
+    problem: &str,
+    options: &Options,
+    limit: &Limit,
+) -> Result<Plan, PlanError> {
     let start = Instant::now();
-    let d = parse_domain(domain)?;
-    let p = parse_problem(problem, &d)?;
-    plan_parsed(&d, &p, options, start)
+    let parsing = |e: ParseError| match e {
+        ParseError::Pddl(e) => PlanError::Pddl(e),
+        ParseError::Expired => PlanError::Timeout {
+            seconds: limit.seconds(),
+            stage: "parsing",
+            stats: Stats::default(),
+        },
+    };
+    let d = parse_domain_within(domain, limit).map_err(parsing)?;
+    let p = parse_problem_within(problem, &d, limit).map_err(parsing)?;
+    if limit.expired() {
+        return Err(parsing(ParseError::Expired));
+    }
+    plan_parsed_within(&d, &p, options, limit, start)
 }
 
 /// Plans for an already parsed task; `start` is when the caller's clock started.
@@ -112,21 +141,34 @@ pub fn plan_parsed(
     options: &Options,
     start: Instant,
 ) -> Result<Plan, PlanError> {
-    let deadline = options.timeout.map(|t| start + t);
-    let limit = options.timeout.map_or(f64::INFINITY, |t| t.as_secs_f64());
-    let task = ground(domain, problem, deadline).map_err(|e| match e {
+    let limit = Limit::after(start, options.timeout);
+    plan_parsed_within(domain, problem, options, &limit, start)
+}
+
+/// Plans for an already parsed task within `limit` (in place of `options.timeout`);
+/// `start` is when the caller's clock started (it counts towards `ground_seconds`).
+pub fn plan_parsed_within(
+    domain: &Domain,
+    problem: &Problem,
+    options: &Options,
+    limit: &Limit,
+    start: Instant,
+) -> Result<Plan, PlanError> {
+    let grounding_timeout = || PlanError::Timeout {
+        seconds: limit.seconds(),
+        stage: "grounding",
+        stats: Stats::default(),
+    };
+    let task = ground(domain, problem, limit).map_err(|e| match e {
         GroundError::Unsolvable(r) => PlanError::Unsolvable(r),
-        GroundError::Timeout => PlanError::Timeout {
-            seconds: limit,
-            stage: "grounding",
-            stats: Stats::default(),
-        },
+        GroundError::Timeout => grounding_timeout(),
     })?;
     let ground_seconds = start.elapsed().as_secs_f64();
     let t_search = Instant::now();
-    let mut engine = Engine::new(&task, options.heuristic, deadline);
+    let mut engine =
+        Engine::new(&task, options.heuristic, limit).map_err(|_| grounding_timeout())?;
     let timeout = |engine: &Engine| PlanError::Timeout {
-        seconds: limit,
+        seconds: limit.seconds(),
         stage: "search",
         stats: engine.stats,
     };

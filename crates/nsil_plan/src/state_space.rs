@@ -4,9 +4,9 @@
 //! it learned from; tests also use it to make ground-truth graphs.
 
 use std::collections::HashSet;
-use std::time::Instant;
 
 use crate::ground::{atom_name, fluent_predicates, ground, GroundError};
+use crate::limit::Limit;
 use crate::pddl::{Domain, GroundAtom, Problem};
 use crate::planner::step;
 use crate::search::{Engine, HeuristicKind};
@@ -50,7 +50,7 @@ pub enum StateSpaceError {
         /// The limit that was passed.
         limit: usize,
     },
-    /// The deadline passed.
+    /// The limit expired (deadline passed or cancelled).
     #[error("the state space was not enumerated before the deadline")]
     Timeout,
     /// Grounding failed (it cannot with an empty goal; kept so that no path panics).
@@ -60,17 +60,18 @@ pub enum StateSpaceError {
 
 /// Enumerates the states reachable in `problem` breadth first, up to `max_states` states.
 /// The goal only marks [`StateSpace::goal_states`]; it does not restrict the exploration.
+/// `limit` bounds the whole call, grounding included.
 pub fn state_space(
     domain: &Domain,
     problem: &Problem,
     max_states: usize,
-    deadline: Option<Instant>,
+    limit: &Limit,
 ) -> Result<StateSpace, StateSpaceError> {
     let mut open = problem.clone();
     open.goal_pos.clear();
     open.goal_neg.clear();
     open.goal_satisfiable = true;
-    let task = ground(domain, &open, deadline).map_err(|e| match e {
+    let task = ground(domain, &open, limit).map_err(|e| match e {
         GroundError::Timeout => StateSpaceError::Timeout,
         GroundError::Unsolvable(r) => StateSpaceError::Grounding(r),
     })?;
@@ -83,40 +84,57 @@ pub fn state_space(
         .collect();
     let goal = GoalTest::new(domain, problem, &task, &fluent);
 
-    let mut engine = Engine::new(&task, HeuristicKind::Add, deadline);
+    let mut engine =
+        Engine::new(&task, HeuristicKind::Add, limit).map_err(|_| StateSpaceError::Timeout)?;
+    let mut ticker = limit.ticker();
     let mut reg = Registry::new(task.words());
     reg.insert(&engine.initial());
-    let mut transitions = Vec::new();
+    // (from, to, operator) while enumerating; names are made once it is complete, so that
+    // stopping early frees three numbers per transition, not a string per name.
+    let mut found: Vec<(u32, u32, u32)> = Vec::new();
     let mut ops = Vec::new();
     let mut succ = Vec::new();
     let mut cur = Vec::new();
     let mut next = 0usize;
     while next < reg.len() {
-        if next % 1024 == 0 && deadline.is_some_and(|d| Instant::now() > d) {
+        if limit.expired() {
             return Err(StateSpaceError::Timeout);
         }
         cur.clear();
         cur.extend_from_slice(reg.get(next as u32));
         engine.applicable(&cur, &mut ops);
         for &o in &ops {
+            if ticker.tick() {
+                return Err(StateSpaceError::Timeout);
+            }
             engine.apply(&cur, o, &mut succ);
             let (id, new) = reg.insert(&succ);
             if new && reg.len() > max_states {
                 return Err(StateSpaceError::TooManyStates { limit: max_states });
             }
-            let s = step(domain, problem, &task, o);
-            transitions.push(Transition {
-                from: next,
-                to: id as usize,
-                action: s.action,
-                args: s.args,
-            });
+            found.push((next as u32, id, o));
         }
         next += 1;
+    }
+    let mut transitions = Vec::with_capacity(found.len());
+    for (from, to, o) in found {
+        if ticker.tick() {
+            return Err(StateSpaceError::Timeout);
+        }
+        let s = step(domain, problem, &task, o);
+        transitions.push(Transition {
+            from: from as usize,
+            to: to as usize,
+            action: s.action,
+            args: s.args,
+        });
     }
     let mut states = Vec::with_capacity(reg.len());
     let mut goal_states = Vec::new();
     for id in 0..reg.len() {
+        if ticker.tick() {
+            return Err(StateSpaceError::Timeout);
+        }
         let s = reg.get(id as u32);
         if goal.holds(s) {
             goal_states.push(id);

@@ -3,8 +3,9 @@
 //! applied (deletes first, then adds), and the goal checked at the end. Independent of the
 //! grounder and the search, so it can judge their output.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
+use crate::error::Pos;
 use crate::pddl::{Atom, Domain, GroundAtom, Literal, Problem, Term};
 
 /// One plan step: action name and object names (lowercased, as PDDL is case-insensitive).
@@ -28,9 +29,25 @@ pub struct Invalid {
     pub reason: String,
 }
 
-/// Checks `plan` for `problem`; on success returns the number of steps.
+/// Checks `plan` for `problem`; on success returns the number of steps. Time linear in the
+/// plan's size (names are looked up in hash tables).
 pub fn validate(domain: &Domain, problem: &Problem, plan: &[Step]) -> Result<usize, Invalid> {
     let mut state: HashSet<GroundAtom> = problem.init.iter().cloned().collect();
+    let actions: HashMap<&str, usize> = domain
+        .actions
+        .iter()
+        .enumerate()
+        .rev() // the first of two equal names wins, as a scan would find it
+        .map(|(i, a)| (a.name.as_str(), i))
+        .collect();
+    let objects: HashMap<&str, u32> = problem
+        .objects
+        .iter()
+        .enumerate()
+        .rev()
+        .map(|(i, o)| (o.0.as_str(), i as u32))
+        .collect();
+    let object = |name: &str| objects.get(name).copied();
     for (i, step) in plan.iter().enumerate() {
         let shown = format!(
             "({}{})",
@@ -45,10 +62,9 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[Step]) -> Result<usi
             shown: shown.clone(),
             reason,
         };
-        let action = domain
-            .actions
-            .iter()
-            .find(|a| a.name == step.action)
+        let action = actions
+            .get(step.action.as_str())
+            .map(|&a| &domain.actions[a])
             .ok_or_else(|| fail(format!("unknown action {:?}", step.action)))?;
         if action.params.len() != step.args.len() {
             return Err(fail(format!(
@@ -60,9 +76,7 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[Step]) -> Result<usi
         }
         let mut args = Vec::with_capacity(step.args.len());
         for (a, (pname, ptype)) in step.args.iter().zip(&action.params) {
-            let o = problem
-                .object(a)
-                .ok_or_else(|| fail(format!("unknown object {a:?}")))?;
+            let o = object(a).ok_or_else(|| fail(format!("unknown object {a:?}")))?;
             let otype = problem.objects[o as usize].1;
             if !domain.is_subtype(otype, *ptype) {
                 return Err(fail(format!(
@@ -75,7 +89,7 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[Step]) -> Result<usi
         let term = |t: &Term| -> u32 {
             match t {
                 Term::Param(k) => args[*k],
-                Term::Object(n) => problem.object(n).expect("constants are objects"),
+                Term::Object(n) => object(n).expect("constants are objects"),
             }
         };
         let ground = |a: &Atom| GroundAtom {
@@ -145,36 +159,109 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[Step]) -> Result<usi
     Ok(plan.len())
 }
 
-/// Parses a plan in the IPC format: one `(action obj ...)` per line, `;` comments, optional
-/// `N:` step prefixes. Returns the steps or a (1-based line, reason) error.
-pub fn parse_plan(text: &str) -> Result<Vec<Step>, (usize, String)> {
+/// A malformed plan text: where (1-based line and column, in characters) and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}:{}: {reason}", pos.line, pos.column)]
+pub struct PlanSyntaxError {
+    /// Where.
+    pub pos: Pos,
+    /// Why, in plain words.
+    pub reason: String,
+}
+
+/// Parses a plan in the IPC format: a sequence of steps `(action obj ...)`, usually one per
+/// line, each optionally after a `N:` step number; `;` starts a comment that runs to the end
+/// of the line. Every piece of text is read: anything else (text outside parentheses, an
+/// empty `()`, a list inside a step, an unbalanced parenthesis) is an error saying where.
+/// Names are lowercased, as PDDL is case-insensitive.
+pub fn parse_plan(text: &str) -> Result<Vec<Step>, PlanSyntaxError> {
+    let err = |pos: Pos, reason: String| PlanSyntaxError { pos, reason };
     let mut steps = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.split(';').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
+    let mut chars = text.chars().peekable();
+    let mut here = Pos { line: 1, column: 1 };
+    // The step being read: where its '(' is and its words so far.
+    let mut open: Option<(Pos, Vec<String>)> = None;
+    let mut word = String::new();
+    let mut word_at = here;
+    // Ends the word being read, if any: into the step, or (outside one) as a step number.
+    let end_word = |word: &mut String, at: Pos, open: &mut Option<(Pos, Vec<String>)>| {
+        if word.is_empty() {
+            return Ok(());
         }
-        let line = match line.split_once(':') {
-            Some((n, rest)) if n.trim().parse::<f64>().is_ok() => rest.trim(),
-            _ => line,
-        };
-        let inner = line
-            .strip_prefix('(')
-            .and_then(|l| l.split(')').next().filter(|_| l.contains(')')))
-            .ok_or_else(|| {
-                (
-                    i + 1,
-                    format!("expected a step like (move a b), found {line:?}"),
-                )
-            })?;
-        let mut words = inner.split_whitespace().map(str::to_lowercase);
-        let action = words
-            .next()
-            .ok_or_else(|| (i + 1, "empty step ()".to_owned()))?;
-        steps.push(Step {
-            action,
-            args: words.collect(),
-        });
+        let w = std::mem::take(word);
+        match open {
+            Some((_, words)) => {
+                words.push(w.to_lowercase());
+                Ok(())
+            }
+            None if w
+                .strip_suffix(':')
+                .is_some_and(|n| n.parse::<f64>().is_ok()) =>
+            {
+                Ok(())
+            }
+            None => Err(err(
+                at,
+                format!("expected a step like (move a b), found {w:?}"),
+            )),
+        }
+    };
+    while let Some(c) = chars.next() {
+        let at = here;
+        if c == '\n' {
+            here = Pos {
+                line: here.line + 1,
+                column: 1,
+            };
+        } else {
+            here.column += 1;
+        }
+        match c {
+            ';' => {
+                end_word(&mut word, word_at, &mut open)?;
+                while chars.next_if(|&d| d != '\n').is_some() {
+                    here.column += 1;
+                }
+            }
+            '(' => {
+                end_word(&mut word, word_at, &mut open)?;
+                if open.is_some() {
+                    return Err(err(
+                        at,
+                        "a list inside a step: a step is (action obj ...)".into(),
+                    ));
+                }
+                open = Some((at, Vec::new()));
+            }
+            ')' => {
+                end_word(&mut word, word_at, &mut open)?;
+                let Some((start, words)) = open.take() else {
+                    return Err(err(at, "unbalanced parenthesis: unexpected ')'".into()));
+                };
+                let mut words = words.into_iter();
+                let Some(action) = words.next() else {
+                    return Err(err(start, "empty step ()".into()));
+                };
+                steps.push(Step {
+                    action,
+                    args: words.collect(),
+                });
+            }
+            c if c.is_whitespace() => end_word(&mut word, word_at, &mut open)?,
+            c => {
+                if word.is_empty() {
+                    word_at = at;
+                }
+                word.push(c);
+            }
+        }
+    }
+    end_word(&mut word, word_at, &mut open)?;
+    if let Some((start, _)) = open {
+        return Err(err(
+            start,
+            "unbalanced parenthesis: this '(' is never closed".into(),
+        ));
     }
     Ok(steps)
 }

@@ -69,8 +69,65 @@ fn problem_errors() {
         ("(define (problem p) (:domain hanoi) (:objects a - disc) (:init) (:goal (and)))", (1, 51), "undefined type \"disc\""),
         ("(define (problem p) (:domain hanoi) (:objects a) (:init) (:goal (on ?x a)))", (1, 69), "free variable ?x"),
         ("(define (problem p) (:domain hanoi) (:objects a) (:init) (:goal (and)) (:metric minimize (total-cost)))", (1, 72), "metrics are not supported"),
+        // Each place is named for what it is: a variable in :init is not "in the goal".
+        ("(define (problem p) (:domain hanoi) (:objects a)\n (:init (clear a) (on ?x a)) (:goal (and)))", (2, 23), "free variable ?x in :init"),
+        ("(define (problem p) (:domain hanoi) (:objects a) (:init (and (clear a))) (:goal (and)))", (1, 57), "'and' is not allowed in :init"),
+        ("(define (domain hanoi) (:predicates (p)))", (1, 9), "this is a domain, not a problem"),
     ];
     check(cases, problem_err);
+}
+
+#[test]
+fn a_problem_given_as_the_domain_is_named() {
+    let (line, column, reason) = domain_err(&nsil_plan::benchmarks::hanoi_problem(2));
+    assert_eq!((line, column), (1, 9));
+    assert!(
+        reason.contains("this is a problem, not a domain"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn many_names_parse_in_linear_time() {
+    // Declarations were found by scanning the ones before (quadratic: 40,000 predicates took
+    // minutes); a chain of 40,000 types was walked from every type to check for cycles.
+    let n = 40_000;
+    let mut d = String::from("(define (domain big) (:requirements :strips :typing) (:types");
+    for i in 1..n {
+        d.push_str(&format!(" t{i} - t{}", i - 1));
+    }
+    d.push_str(" t0 - object) (:constants");
+    for i in 0..n {
+        d.push_str(&format!(" c{i}"));
+    }
+    d.push_str(") (:predicates");
+    for i in 0..n {
+        d.push_str(&format!(" (p{i} ?x - t0)"));
+    }
+    d.push_str(") (:action a :parameters (?x - t0) :precondition (and");
+    for i in 0..n {
+        d.push_str(&format!(" (p{i} ?x)"));
+    }
+    d.push_str(&format!(") :effect (p0 c{})))", n - 1));
+    let dom = parse_domain(&d).unwrap();
+    assert_eq!((dom.types.len(), dom.predicates.len()), (n + 1, n));
+    assert_eq!(dom.actions[0].pre.len(), n);
+    let deep = format!("t{}", n - 1);
+    let mut p = String::from("(define (problem q) (:domain big) (:objects o - ");
+    p.push_str(&deep);
+    p.push_str(") (:init");
+    for i in 0..n {
+        p.push_str(&format!(" (p{i} o)"));
+    }
+    p.push_str(") (:goal (p0 c0)))");
+    let prob = parse_problem(&p, &dom).unwrap();
+    assert_eq!(prob.init.len(), n);
+    // The deepest type is still an object of type t0 to the grounder.
+    let plan = nsil_plan::plan(&d, &p, &Default::default()).unwrap_err();
+    assert!(
+        matches!(plan, nsil_plan::PlanError::Unsolvable(_)),
+        "{plan}"
+    );
 }
 
 #[test]
@@ -109,6 +166,8 @@ proptest! {
             }
             Err(e) => {
                 prop_assert!(e.pos.line >= 1 && e.pos.column >= 1 && !e.reason.is_empty());
+                let lines = text.split('\n').count();
+                prop_assert!(e.pos.line <= lines, "line {} beyond {} lines", e.pos.line, lines);
             }
         }
     }

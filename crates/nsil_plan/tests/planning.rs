@@ -110,14 +110,12 @@ const KITCHEN_PROBLEM: &str = "
 
 #[test]
 fn negative_preconditions_equality_constants_and_nullary_predicates() {
+    // The shortest plan: move pot, move bread, turn on, wait, move bread, turn off. Every
+    // search finds it (the validator in `solve` has checked that it reaches the goal).
     for o in all_modes() {
         let p = solve(KITCHEN, KITCHEN_PROBLEM, &o);
-        assert!(p.steps.iter().any(|s| s.action == "wait"));
-        assert!(p.steps.iter().any(|s| s.action == "turn-off"));
+        assert_eq!(p.steps.len(), 6, "{:?}", p.steps);
     }
-    let p = solve(KITCHEN, KITCHEN_PROBLEM, &Options::default());
-    // The shortest plan: move pot, move bread, turn on, wait, move bread, turn off.
-    assert!(p.steps.len() >= 6, "{:?}", p.steps);
 }
 
 #[test]

@@ -7,7 +7,7 @@ use nsil_plan::{state_space, StateSpace, StateSpaceError};
 fn space(domain: &str, problem: &str, limit: usize) -> Result<StateSpace, StateSpaceError> {
     let d = parse_domain(domain).unwrap();
     let p = parse_problem(problem, &d).unwrap();
-    state_space(&d, &p, limit, None)
+    state_space(&d, &p, limit, &nsil_plan::Limit::none())
 }
 
 #[test]

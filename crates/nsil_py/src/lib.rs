@@ -2,32 +2,88 @@
 //!
 //! A thin layer: it converts arguments, releases the GIL around long computations, and turns
 //! every Rust error into an exception of `nsil.errors`. No Rust panic crosses into Python:
-//! each entry point runs under [`guard`], which converts a panic into `nsil.errors.InternalError`.
-//! Attributes travel as JSON text; the Python package (`python/nsil`) wraps this module in the
-//! typed, documented API users call.
+//! each entry point runs under [`guard`], which converts a panic into `nsil.errors.InternalError`,
+//! and the module installs a panic hook that prints nothing, so not even a bug writes a
+//! backtrace to the user's terminal (the message and its place go into the exception).
+//!
+//! Long computations (planning, state graphs, isomorphism, minimisation) run through
+//! [`interruptible`]: on a worker thread, while the calling thread checks Python's signals, so
+//! Ctrl-C stops them within a fraction of a second. Every time limit is converted once, by
+//! [`limit_for`], into a [`Limit`] that bounds the whole call. Attributes travel as JSON
+//! text; the Python package (`python/nsil`) wraps this module in the typed, documented API
+//! users call.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::any::Any;
+use std::cell::RefCell;
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use nsil_graph::error::{FormatError, GraphError, ReadError};
-use nsil_graph::{bisim, generate, io, iso, Attrs, LabelledGraph};
+use nsil_graph::{bisim, generate, io, iso, Attrs, LabelledGraph, Stopped};
 use nsil_graph::{EdgeIndex, NodeIndex};
+use nsil_plan::parse::ParseError;
+use nsil_plan::Limit;
 use pyo3::exceptions::{
     PyFileNotFoundError, PyIndexError, PyOSError, PyPermissionError, PyValueError,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+thread_local! {
+    /// The message and place of the latest panic on this thread, kept by the quiet hook.
+    static LAST_PANIC: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// The text of a panic caught on a worker thread, re-raised on the calling thread.
+struct Panicked(String);
+
+fn payload_text(payload: &(dyn Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Replaces the default panic hook (which prints the message and a backtrace to stderr) by
+/// one that prints nothing and records the message and its place for [`guard`]. The hook
+/// is this library's own: other extensions in the process keep theirs.
+fn install_quiet_panic_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            let place = info
+                .location()
+                .map(|l| format!(" at {}:{}", l.file(), l.line()))
+                .unwrap_or_default();
+            let text = format!("{}{place}", payload_text(info.payload()));
+            let _ = LAST_PANIC.try_with(|p| *p.borrow_mut() = Some(text));
+        }));
+    });
+}
+
+/// What a caught panic said: the text a worker re-raised, or the hook's record of the panic
+/// on this thread (message and place), or the bare payload.
+fn panic_text(payload: Box<dyn Any + Send>) -> String {
+    let recorded = LAST_PANIC
+        .try_with(|p| p.borrow_mut().take())
+        .ok()
+        .flatten();
+    match payload.downcast_ref::<Panicked>() {
+        Some(Panicked(text)) => text.clone(),
+        None => recorded.unwrap_or_else(|| payload_text(&*payload)),
+    }
+}
+
 /// Runs `f`, converting a Rust panic into `nsil.errors.InternalError`.
 fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(payload) => {
-            let msg = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
+            let msg = panic_text(payload);
             Err(Python::attach(|py| {
                 nsil_error(
                     py,
@@ -38,6 +94,130 @@ fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
             }))
         }
     }
+}
+
+/// How often a call waiting for its worker checks Python's signals.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Stack size of worker threads (the main thread's is 8 MiB; a worker's default only 2).
+const WORKER_STACK: usize = 64 << 20;
+
+/// Runs `work` on a worker thread with the GIL released, while this thread checks Python's
+/// signals every [`SIGNAL_POLL`]. When a signal handler raises (Ctrl-C raises
+/// `KeyboardInterrupt`), the cancel flag `work` was given is raised, the worker is waited
+/// for (it stops at its next check of the flag, within milliseconds) and the exception is
+/// returned. A panic in the worker is re-raised on this thread, for [`guard`].
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(Arc<AtomicBool>) -> T + Send,
+) -> PyResult<T> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    // Set by the worker as its last act, before it wakes the caller (a thread that has
+    // returned its value may not count as finished yet).
+    let done = AtomicBool::new(false);
+    let caller = std::thread::current();
+    std::thread::scope(|scope| {
+        let done = &done;
+        let worker = std::thread::Builder::new()
+            .name("nsil-worker".into())
+            .stack_size(WORKER_STACK)
+            .spawn_scoped(scope, move || {
+                let r = catch_unwind(AssertUnwindSafe(|| work(flag))).map_err(panic_text);
+                done.store(true, Ordering::Release);
+                caller.unpark();
+                r
+            })
+            .map_err(|e| PyOSError::new_err(format!("cannot start a worker thread: {e}")))?;
+        let mut interrupt = None;
+        while !done.load(Ordering::Acquire) {
+            py.detach(|| std::thread::park_timeout(SIGNAL_POLL));
+            if done.load(Ordering::Acquire) {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                cancel.store(true, Ordering::Relaxed);
+                interrupt = Some(e);
+                break;
+            }
+        }
+        let value = match py.detach(move || worker.join()) {
+            Ok(Ok(v)) => v,
+            Ok(Err(text)) => resume_unwind(Box::new(Panicked(text))),
+            Err(payload) => resume_unwind(payload), // the worker catches its panics
+        };
+        interrupt.map_or(Ok(value), Err)
+    })
+}
+
+/// The limit of a call that started at `start` with `timeout` seconds: the one conversion of
+/// a timeout every entry point uses. `None`, +inf and values whose deadline cannot be
+/// represented (centuries away) are no limit; NaN and negative values are bad input, and
+/// anything but an int or a float is `InputTypeError`.
+fn limit_for(
+    py: Python<'_>,
+    timeout: Option<&Bound<'_, PyAny>>,
+    start: Instant,
+) -> PyResult<Limit> {
+    let seconds = match timeout {
+        None => None,
+        Some(t) => match t.extract::<f64>() {
+            Ok(s) if !t.is_instance_of::<pyo3::types::PyBool>() => Some(s),
+            // An int beyond any float: a limit too far away to matter, or negative.
+            Err(_) if t.is_instance_of::<pyo3::types::PyInt>() => Some(if t.gt(0)? {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            }),
+            _ => {
+                let kind = t
+                    .get_type()
+                    .name()
+                    .map_or_else(|_| "?".into(), |n| n.to_string());
+                return Err(nsil_error(
+                    py,
+                    "InputTypeError",
+                    &format!("timeout must be a number of seconds, not {kind}"),
+                    None,
+                ));
+            }
+        },
+    };
+    match seconds {
+        None => Ok(Limit::none()),
+        Some(t) if t.is_nan() || t < 0.0 => Err(input_error(
+            py,
+            &format!(
+                "timeout must be a non-negative number of seconds, not {}",
+                if t.is_nan() {
+                    "nan".into()
+                } else {
+                    t.to_string()
+                }
+            ),
+        )),
+        Some(t) => Ok(Limit::after(start, Duration::try_from_secs_f64(t).ok())),
+    }
+}
+
+/// `nsil.errors.InputError` with a plain message (no file involved).
+fn input_error(py: Python<'_>, message: &str) -> PyErr {
+    nsil_error(py, "InputError", message, None)
+}
+
+/// `nsil.errors.TimeLimitExceeded` for `stage`, which ran out of its `seconds`.
+fn time_limit_error(py: Python<'_>, seconds: f64, stage: &str) -> PyErr {
+    let kwargs = PyDict::new(py);
+    let set = || -> PyResult<()> {
+        kwargs.set_item("seconds", seconds)?;
+        kwargs.set_item("stage", stage)?;
+        Ok(())
+    };
+    if let Err(err) = set() {
+        return err;
+    }
+    let message = format!("no result within the time limit of {seconds:.3} s ({stage})");
+    nsil_error(py, "TimeLimitExceeded", &message, Some(&kwargs))
 }
 
 /// An instance of `nsil.errors.<class>` as a `PyErr`, built with `message` and keyword args.
@@ -74,6 +254,10 @@ fn graph_error(py: Python<'_>, e: &GraphError) -> PyErr {
 }
 
 fn io_error(e: &std::io::Error, path: &std::path::Path) -> PyErr {
+    if e.kind() == std::io::ErrorKind::InvalidInput {
+        // The writer refused the path (a symlink, FIFO, device or folder); it names it.
+        return Python::attach(|py| nsil_error(py, "OutputError", &e.to_string(), None));
+    }
     let msg = format!("{}: {e}", path.display());
     match e.kind() {
         std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
@@ -335,6 +519,7 @@ impl PyGraph {
 }
 
 /// Coarsest bisimulation quotient: (quotient graph, class of each node by index).
+/// Interruptible (Ctrl-C).
 #[pyfunction]
 #[pyo3(signature = (graph, initial=None))]
 fn minimise(
@@ -344,13 +529,20 @@ fn minimise(
 ) -> PyResult<(PyGraph, Vec<u32>)> {
     guard(|| {
         let g = &graph.inner;
-        let q = py
-            .detach(|| match &initial {
-                None => Ok(bisim::minimise(g)),
-                Some(init) => bisim::minimise_from(g, init),
-            })
-            .map_err(|e| graph_error(py, &e))?;
-        Ok((PyGraph { inner: q.graph }, q.class_of))
+        let outcome = interruptible(py, |cancel| {
+            bisim::minimise_within(g, initial.as_deref(), &|| cancel.load(Ordering::Relaxed))
+        })?;
+        match outcome {
+            Ok(Ok(q)) => Ok((PyGraph { inner: q.graph }, q.class_of)),
+            Ok(Err(e)) => Err(graph_error(py, &e)),
+            // The flag is only raised on an interrupt, which `interruptible` returned.
+            Err(Stopped) => Err(nsil_error(
+                py,
+                "InternalError",
+                "minimisation stopped without being asked to (please report this)",
+                None,
+            )),
+        }
     })
 }
 
@@ -366,13 +558,27 @@ fn bisimilar(py: Python<'_>, a: &PyGraph, b: &PyGraph) -> PyResult<bool> {
     guard(|| Ok(py.detach(|| bisim::bisimilar(&a.inner, &b.inner))))
 }
 
-/// An isomorphism from `a` to `b` as the image index of each node of `a`, or None.
+/// An isomorphism from `a` to `b` as the image index of each node of `a`, or None; raises
+/// `TimeLimitExceeded` after `timeout` seconds. Interruptible (Ctrl-C).
 #[pyfunction]
-fn isomorphism(py: Python<'_>, a: &PyGraph, b: &PyGraph) -> PyResult<Option<Vec<usize>>> {
+#[pyo3(signature = (a, b, timeout=None))]
+fn isomorphism(
+    py: Python<'_>,
+    a: &PyGraph,
+    b: &PyGraph,
+    timeout: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<Vec<usize>>> {
     guard(|| {
-        Ok(py
-            .detach(|| iso::isomorphism(&a.inner, &b.inner))
-            .map(|m| m.into_iter().map(|v| v.index()).collect()))
+        let limit = limit_for(py, timeout, Instant::now())?;
+        let (ga, gb) = (&a.inner, &b.inner);
+        let outcome = interruptible(py, |cancel| {
+            let limit = limit.clone().with_cancel(cancel);
+            iso::isomorphism_within(ga, gb, &|| limit.expired())
+        })?;
+        match outcome {
+            Ok(m) => Ok(m.map(|m| m.into_iter().map(|v| v.index()).collect())),
+            Err(Stopped) => Err(time_limit_error(py, limit.seconds(), "isomorphism")),
+        }
     })
 }
 
@@ -484,7 +690,8 @@ type PlanTuple = (
 );
 
 /// Plans; returns (steps, search, expanded, evaluated, generated, facts, operators,
-/// ground seconds, search seconds).
+/// ground seconds, search seconds). `timeout` bounds the whole call, parsing included.
+/// Interruptible (Ctrl-C).
 #[pyfunction]
 #[pyo3(signature = (domain, problem, domain_path=None, problem_path=None, search="ff", heuristic="ff", timeout=None))]
 #[allow(clippy::too_many_arguments)]
@@ -496,43 +703,40 @@ fn plan(
     problem_path: Option<&str>,
     search: &str,
     heuristic: &str,
-    timeout: Option<f64>,
+    timeout: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PlanTuple> {
     guard(|| {
+        let start = Instant::now();
         let search = match search {
             "ff" => nsil_plan::SearchMode::Ff,
             "ehc" => nsil_plan::SearchMode::Ehc,
             "gbfs" => nsil_plan::SearchMode::Gbfs,
             other => {
-                return Err(PyValueError::new_err(format!(
-                    "search must be \"ff\", \"ehc\" or \"gbfs\", not {other:?}"
-                )))
+                return Err(input_error(
+                    py,
+                    &format!("search must be \"ff\", \"ehc\" or \"gbfs\", not {other:?}"),
+                ))
             }
         };
         let heuristic = match heuristic {
             "ff" => nsil_plan::HeuristicKind::Ff,
             "add" => nsil_plan::HeuristicKind::Add,
             other => {
-                return Err(PyValueError::new_err(format!(
-                    "heuristic must be \"ff\" or \"add\", not {other:?}"
-                )))
+                return Err(input_error(
+                    py,
+                    &format!("heuristic must be \"ff\" or \"add\", not {other:?}"),
+                ))
             }
         };
-        let timeout = match timeout {
-            None => None,
-            Some(t) if t.is_finite() && t >= 0.0 => Some(std::time::Duration::from_secs_f64(t)),
-            Some(t) => {
-                return Err(PyValueError::new_err(format!(
-                    "timeout must be a non-negative number of seconds, not {t}"
-                )))
-            }
-        };
+        let limit = limit_for(py, timeout, start)?;
         let options = nsil_plan::Options {
             search,
             heuristic,
-            timeout,
+            timeout: None, // `limit` is the limit
         };
-        let result = py.detach(|| nsil_plan::plan(domain, problem, &options));
+        let result = interruptible(py, move |cancel| {
+            nsil_plan::plan_within(domain, problem, &options, &limit.with_cancel(cancel))
+        })?;
         let p = result.map_err(|e| plan_error(py, e, (domain_path, problem_path)))?;
         Ok((
             p.steps.into_iter().map(|s| (s.action, s.args)).collect(),
@@ -548,22 +752,55 @@ fn plan(
     })
 }
 
-/// Parses a domain and a problem, raising `PddlError` with the right path.
-fn parse_task(
-    py: Python<'_>,
-    domain: &str,
-    problem: &str,
-    paths: (Option<&str>, Option<&str>),
-) -> PyResult<(nsil_plan::pddl::Domain, nsil_plan::pddl::Problem)> {
-    let d = nsil_plan::parse::parse_domain(domain).map_err(|e| plan_error(py, e.into(), paths))?;
-    let p = nsil_plan::parse::parse_problem(problem, &d)
-        .map_err(|e| plan_error(py, e.into(), paths))?;
+/// A parsed domain and problem.
+type Task = (nsil_plan::pddl::Domain, nsil_plan::pddl::Problem);
+
+/// Parses a domain and a problem within `limit` (on a worker thread: no Python here).
+fn parse_task_within(domain: &str, problem: &str, limit: &Limit) -> Result<Task, ParseError> {
+    let d = nsil_plan::parse::parse_domain_within(domain, limit)?;
+    let p = nsil_plan::parse::parse_problem_within(problem, &d, limit)?;
     Ok((d, p))
 }
 
+/// The exception for a failed parse: `PddlError` naming the right file, or
+/// `PlanningTimeout` (stage "parsing") when `limit` expired first.
+fn parse_failure(
+    py: Python<'_>,
+    e: ParseError,
+    paths: (Option<&str>, Option<&str>),
+    limit: &Limit,
+) -> PyErr {
+    match e {
+        ParseError::Pddl(e) => plan_error(py, e.into(), paths),
+        ParseError::Expired => plan_error(
+            py,
+            nsil_plan::PlanError::Timeout {
+                seconds: limit.seconds(),
+                stage: "parsing",
+                stats: Default::default(),
+            },
+            paths,
+        ),
+    }
+}
+
+/// Why `state_graph` gave no graph.
+enum NoSpace {
+    Parse(ParseError),
+    Space(nsil_plan::StateSpaceError),
+}
+
+/// Why `validate` found no valid plan.
+enum NotValid {
+    Parse(ParseError),
+    Syntax(nsil_plan::PlanSyntaxError),
+    Invalid(nsil_plan::Invalid),
+}
+
 /// Checks a plan (IPC text); returns its length or raises `nsil.errors.InvalidPlan`.
+/// Malformed plan text raises `InputError` naming `plan_path` (or `<plan>`), line and column.
 #[pyfunction]
-#[pyo3(signature = (domain, problem, plan, domain_path=None, problem_path=None))]
+#[pyo3(signature = (domain, problem, plan, domain_path=None, problem_path=None, plan_path=None))]
 fn validate(
     py: Python<'_>,
     domain: &str,
@@ -571,20 +808,30 @@ fn validate(
     plan: &str,
     domain_path: Option<&str>,
     problem_path: Option<&str>,
+    plan_path: Option<&str>,
 ) -> PyResult<usize> {
     guard(|| {
-        let (d, p) = parse_task(py, domain, problem, (domain_path, problem_path))?;
-        let steps = nsil_plan::parse_plan(plan).map_err(|(line, reason)| {
-            let kwargs = PyDict::new(py);
-            let _ = kwargs.set_item("path", "<plan>");
-            let _ = kwargs.set_item("line", line);
-            nsil_error(py, "InputError", &reason, Some(&kwargs))
+        let outcome = interruptible(py, |cancel| {
+            let limit = Limit::none().with_cancel(cancel);
+            let (d, p) = parse_task_within(domain, problem, &limit).map_err(NotValid::Parse)?;
+            let steps = nsil_plan::parse_plan(plan).map_err(NotValid::Syntax)?;
+            nsil_plan::validate(&d, &p, &steps).map_err(NotValid::Invalid)
         })?;
-        nsil_plan::validate(&d, &p, &steps).map_err(|e| {
-            let kwargs = PyDict::new(py);
-            let _ = kwargs.set_item("step", e.step);
-            let _ = kwargs.set_item("reason", &e.reason);
-            nsil_error(py, "InvalidPlan", &e.to_string(), Some(&kwargs))
+        outcome.map_err(|e| match e {
+            NotValid::Parse(e) => parse_failure(py, e, (domain_path, problem_path), &Limit::none()),
+            NotValid::Syntax(e) => {
+                let kwargs = PyDict::new(py);
+                let _ = kwargs.set_item("path", plan_path.unwrap_or("<plan>"));
+                let _ = kwargs.set_item("line", e.pos.line);
+                let _ = kwargs.set_item("column", e.pos.column);
+                nsil_error(py, "InputError", &e.reason, Some(&kwargs))
+            }
+            NotValid::Invalid(e) => {
+                let kwargs = PyDict::new(py);
+                let _ = kwargs.set_item("step", e.step);
+                let _ = kwargs.set_item("reason", &e.reason);
+                nsil_error(py, "InvalidPlan", &e.to_string(), Some(&kwargs))
+            }
         })
     })
 }
@@ -592,7 +839,8 @@ fn validate(
 /// The reachable state graph of a task: nodes `s0` (initial), `s1`, ... in breadth-first
 /// order with attributes `atoms` (true fluent atoms), `init` and `goal`; one edge per
 /// applicable ground action, labelled with the action's name, attribute `args`; graph
-/// attribute `statics`. Raises `PddlError` for bad input, `GraphError` past `max_states`.
+/// attribute `statics`. Raises `PddlError` for bad input, `GraphError` past `max_states`,
+/// `PlanningTimeout` after `timeout` seconds (parsing included). Interruptible (Ctrl-C).
 #[pyfunction]
 #[pyo3(signature = (domain, problem, max_states, domain_path=None, problem_path=None, timeout=None))]
 fn state_graph(
@@ -602,35 +850,29 @@ fn state_graph(
     max_states: usize,
     domain_path: Option<&str>,
     problem_path: Option<&str>,
-    timeout: Option<f64>,
+    timeout: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyGraph> {
     guard(|| {
-        let (d, p) = parse_task(py, domain, problem, (domain_path, problem_path))?;
-        let deadline = match timeout {
-            None => None,
-            Some(t) if t.is_finite() && t >= 0.0 => {
-                Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(t))
+        let limit = limit_for(py, timeout, Instant::now())?;
+        let paths = (domain_path, problem_path);
+        let outcome = interruptible(py, |cancel| {
+            let limit = limit.clone().with_cancel(cancel);
+            let (d, p) = parse_task_within(domain, problem, &limit).map_err(NoSpace::Parse)?;
+            nsil_plan::state_space(&d, &p, max_states, &limit)
+                .map(space_graph)
+                .map_err(NoSpace::Space)
+        })?;
+        let inner = outcome.map_err(|e| match e {
+            NoSpace::Parse(parse) => parse_failure(py, parse, paths, &limit),
+            NoSpace::Space(e @ nsil_plan::StateSpaceError::Timeout) => {
+                let kwargs = PyDict::new(py);
+                let _ = kwargs.set_item("seconds", limit.seconds());
+                let _ = kwargs.set_item("stage", "state graph");
+                nsil_error(py, "PlanningTimeout", &e.to_string(), Some(&kwargs))
             }
-            Some(t) => {
-                return Err(PyValueError::new_err(format!(
-                    "timeout must be a non-negative number of seconds, not {t}"
-                )))
-            }
-        };
-        let space = py
-            .detach(|| nsil_plan::state_space(&d, &p, max_states, deadline))
-            .map_err(|e| match e {
-                nsil_plan::StateSpaceError::Timeout => {
-                    let kwargs = PyDict::new(py);
-                    let _ = kwargs.set_item("seconds", timeout.unwrap_or(0.0));
-                    let _ = kwargs.set_item("stage", "state graph");
-                    nsil_error(py, "PlanningTimeout", &e.to_string(), Some(&kwargs))
-                }
-                other => nsil_error(py, "GraphError", &other.to_string(), None),
-            })?;
-        Ok(PyGraph {
-            inner: space_graph(space),
-        })
+            NoSpace::Space(other) => nsil_error(py, "GraphError", &other.to_string(), None),
+        })?;
+        Ok(PyGraph { inner })
     })
 }
 
@@ -674,22 +916,38 @@ fn benchmark_task(family: &str, size: usize, seed: u64) -> PyResult<(String, Str
             ),
             "gripper" => (GRIPPER_DOMAIN.to_owned(), gripper_problem(size)),
             other => {
-                return Err(PyValueError::new_err(format!(
-                    "unknown benchmark family {other:?} (hanoi, blocksworld, gripper)"
-                )))
+                return Err(Python::attach(|py| {
+                    input_error(
+                        py,
+                        &format!(
+                            "unknown benchmark family {other:?} (hanoi, blocksworld, gripper)"
+                        ),
+                    )
+                }))
             }
         })
     })
 }
 
-/// Panics on purpose, so tests can check that a panic becomes `nsil.errors.InternalError`.
+/// Panics on purpose (on a worker thread with `in_worker`), so tests can check that a panic
+/// becomes `nsil.errors.InternalError` and prints nothing.
 #[pyfunction]
-fn _panic_for_test() -> PyResult<()> {
-    guard(|| panic!("deliberate panic for testing"))
+#[pyo3(signature = (in_worker=false))]
+fn _panic_for_test(py: Python<'_>, in_worker: bool) -> PyResult<()> {
+    guard(|| {
+        if in_worker {
+            interruptible(py, |_| -> () {
+                panic!("deliberate panic in a worker for testing")
+            })
+        } else {
+            panic!("deliberate panic for testing")
+        }
+    })
 }
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    install_quiet_panic_hook();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<PyGraph>()?;
     m.add_function(wrap_pyfunction!(minimise, m)?)?;

@@ -29,6 +29,7 @@ use petgraph::graph::NodeIndex;
 
 use crate::error::GraphError;
 use crate::graph::LabelledGraph;
+use crate::stop::{never, Stopped};
 
 mod out_edges;
 pub mod paige_tarjan;
@@ -74,7 +75,17 @@ pub struct Quotient {
 /// The coarsest bisimulation of `graph`.
 pub fn coarsest_bisimulation(graph: &LabelledGraph) -> Partition {
     let out = OutEdges::from_graph(graph);
-    refine_with(graph.node_count(), graph.labels().len(), &out, None)
+    unstoppable(refine_with(
+        graph.node_count(),
+        graph.labels().len(),
+        &out,
+        None,
+        &never,
+    ))
+}
+
+fn unstoppable<T>(r: Result<T, Stopped>) -> T {
+    r.unwrap_or_else(|Stopped| unreachable!("never stops"))
 }
 
 /// The coarsest bisimulation of `graph` that refines `initial` (one class key per node, any
@@ -85,29 +96,56 @@ pub fn coarsest_bisimulation_from(
 ) -> Result<Partition, GraphError> {
     check_initial(graph, initial)?;
     let out = OutEdges::from_graph(graph);
-    Ok(refine_with(
+    Ok(unstoppable(refine_with(
         graph.node_count(),
         graph.labels().len(),
         &out,
         Some(initial),
-    ))
+        &never,
+    )))
 }
 
 /// Minimises `graph` up to bisimulation: the quotient by the coarsest bisimulation.
 pub fn minimise(graph: &LabelledGraph) -> Quotient {
-    minimise_inner(graph, None)
+    unstoppable(minimise_inner(graph, None, &never))
 }
 
 /// Minimises `graph` by the coarsest bisimulation refining `initial`.
 pub fn minimise_from(graph: &LabelledGraph, initial: &[u32]) -> Result<Quotient, GraphError> {
     check_initial(graph, initial)?;
-    Ok(minimise_inner(graph, Some(initial)))
+    Ok(unstoppable(minimise_inner(graph, Some(initial), &never)))
 }
 
-fn minimise_inner(graph: &LabelledGraph, initial: Option<&[u32]>) -> Quotient {
+/// [`minimise_from`] (or [`minimise`] without `initial`) that calls `stop` every few
+/// thousand steps of the refinement and gives up with `Err(Stopped)` once it returns true;
+/// otherwise `Ok` of what the minimisation gives.
+pub fn minimise_within(
+    graph: &LabelledGraph,
+    initial: Option<&[u32]>,
+    stop: &dyn Fn() -> bool,
+) -> Result<Result<Quotient, GraphError>, Stopped> {
+    if let Some(init) = initial {
+        if let Err(e) = check_initial(graph, init) {
+            return Ok(Err(e));
+        }
+    }
+    minimise_inner(graph, initial, stop).map(Ok)
+}
+
+fn minimise_inner(
+    graph: &LabelledGraph,
+    initial: Option<&[u32]>,
+    stop: &dyn Fn() -> bool,
+) -> Result<Quotient, Stopped> {
     let out = OutEdges::from_graph(graph);
-    let p = refine_with(graph.node_count(), graph.labels().len(), &out, initial);
-    quotient_with(graph, &out, &p)
+    let p = refine_with(
+        graph.node_count(),
+        graph.labels().len(),
+        &out,
+        initial,
+        stop,
+    )?;
+    Ok(quotient_with(graph, &out, &p))
 }
 
 /// Whether no two distinct nodes of `graph` are bisimilar.
@@ -265,11 +303,23 @@ pub fn refine(
             "edge out of range"
         );
     }
-    refine_with(n, num_labels, &OutEdges::new(n, edges), initial)
+    unstoppable(refine_with(
+        n,
+        num_labels,
+        &OutEdges::new(n, edges),
+        initial,
+        &never,
+    ))
 }
 
-/// [`refine`] given the edges grouped by source as well.
-fn refine_with(n: usize, num_labels: usize, out: &OutEdges, initial: Option<&[u32]>) -> Partition {
+/// [`refine`] given the edges grouped by source as well, asking `stop` as it goes.
+fn refine_with(
+    n: usize,
+    num_labels: usize,
+    out: &OutEdges,
+    initial: Option<&[u32]>,
+    stop: &dyn Fn() -> bool,
+) -> Result<Partition, Stopped> {
     let (mut class_of, mut k) = match initial {
         Some(i) => {
             assert_eq!(i.len(), n, "initial partition size");
@@ -277,18 +327,19 @@ fn refine_with(n: usize, num_labels: usize, out: &OutEdges, initial: Option<&[u3
         }
         None => (vec![0u32; n], usize::from(n > 0)),
     };
-    if signature::refine_rounds(n, num_labels, out, &mut class_of, &mut k) {
-        return Partition {
+    if signature::refine_rounds(n, num_labels, out, &mut class_of, &mut k, stop)? {
+        return Ok(Partition {
             class_of,
             num_classes: k,
-        };
+        });
     }
     let edges = out.triples();
-    let (class_of, num_classes) = paige_tarjan::coarsest_stable(n, num_labels, &edges, &class_of);
-    Partition {
+    let (class_of, num_classes) =
+        paige_tarjan::coarsest_stable_within(n, num_labels, &edges, &class_of, stop)?;
+    Ok(Partition {
         class_of,
         num_classes,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -322,6 +373,31 @@ mod tests {
         let p = refine(3, 1, &[(0, 0, 1), (1, 0, 2), (2, 0, 0)], Some(&[5, 5, 9]));
         assert_eq!(p.num_classes, 3);
         assert_eq!(p.class_of, vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn minimise_within_stops_when_asked_and_checks_the_partition_first() {
+        // A long chain: signature rounds stop paying, Paige–Tarjan takes over; both ask.
+        let mut g = LabelledGraph::new();
+        for i in 0..50_000 {
+            g.add_node(format!("v{i}")).unwrap();
+        }
+        for i in 0..49_999 {
+            g.add_edge(NodeIndex::new(i), NodeIndex::new(i + 1), "A");
+        }
+        let calls = std::cell::Cell::new(0usize);
+        let stop = || {
+            calls.set(calls.get() + 1);
+            calls.get() > 30
+        };
+        assert!(matches!(minimise_within(&g, None, &stop), Err(Stopped)));
+        assert_eq!(calls.get(), 31);
+        let q = minimise_within(&g, None, &never).unwrap().unwrap();
+        assert_eq!(q.graph.node_count(), 50_000);
+        assert!(matches!(
+            minimise_within(&g, Some(&[0, 1]), &never),
+            Ok(Err(GraphError::PartitionSize { got: 2, .. }))
+        ));
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! each time its in-edges are scanned once.
 
 use crate::partition::RefinablePartition;
+use crate::stop::{never, Stopped, Throttle};
 
 const NONE: u32 = u32::MAX;
 
@@ -22,9 +23,22 @@ pub fn coarsest_stable(
     edges: &[(u32, u32, u32)],
     initial: &[u32],
 ) -> (Vec<u32>, usize) {
+    coarsest_stable_within(n, num_labels, edges, initial, &never)
+        .unwrap_or_else(|Stopped| unreachable!("never stops"))
+}
+
+/// [`coarsest_stable`] that calls `stop` every few thousand steps and gives up with
+/// [`Stopped`] once it returns true.
+pub fn coarsest_stable_within(
+    n: usize,
+    num_labels: usize,
+    edges: &[(u32, u32, u32)],
+    initial: &[u32],
+    stop: &dyn Fn() -> bool,
+) -> Result<(Vec<u32>, usize), Stopped> {
     let mut r = Refiner::new(n, num_labels, edges, initial);
-    r.run();
-    r.part.canonical_classes()
+    r.run(&mut Throttle::new(stop))?;
+    Ok(r.part.canonical_classes())
 }
 
 struct Refiner {
@@ -160,7 +174,7 @@ impl Refiner {
         }
     }
 
-    fn run(&mut self) {
+    fn run(&mut self, throttle: &mut Throttle) -> Result<(), Stopped> {
         if self.sb_blocks[0].len() >= 2 {
             self.in_queue[0] = true;
             self.queue.push(0);
@@ -183,6 +197,7 @@ impl Refiner {
         let mut splitter: Vec<u32> = Vec::new();
 
         while let Some(&sb) = self.queue.last() {
+            throttle.work(1)?;
             let blocks = &self.sb_blocks[sb as usize];
             if blocks.len() < 2 {
                 self.queue.pop();
@@ -212,6 +227,7 @@ impl Refiner {
             splitter.extend_from_slice(self.part.elements(b));
             for &u in &splitter {
                 let (lo, hi) = (self.in_off[u as usize], self.in_off[u as usize + 1]);
+                throttle.work(1 + (hi - lo) as usize)?;
                 for slot in lo..hi {
                     let l = self.in_lab[slot as usize];
                     let bucket = &mut self.by_label[l as usize];
@@ -265,6 +281,7 @@ impl Refiner {
             }
             labels_hit.clear();
         }
+        Ok(())
     }
 
     /// Removes block `b` from superblock `sb`'s list in O(1).

@@ -10,6 +10,7 @@
 use rustc_hash::FxHashMap;
 
 use super::out_edges::OutEdges;
+use crate::stop::Stopped;
 
 /// Stop after this many rounds without reaching stability.
 pub const MAX_ROUNDS: usize = 24;
@@ -124,16 +125,18 @@ pub fn canonical<K: std::hash::Hash + Eq + Copy>(keys: &[K]) -> (Vec<u32>, usize
 /// Refines `class_of` (with `k` classes, numbered by first node) in place by signature rounds.
 /// Returns `true` when the partition is stable (it is then the coarsest bisimulation refining
 /// the input), `false` when the rounds stopped early. Either way `class_of` never separates
-/// bisimilar nodes and stays numbered by first node.
+/// bisimilar nodes and stays numbered by first node. `stop` is asked before every round
+/// (one costs O(m)); `Err(Stopped)` when it says to stop.
 pub fn refine_rounds(
     n: usize,
     num_labels: usize,
     out: &OutEdges,
     class_of: &mut Vec<u32>,
     k: &mut usize,
-) -> bool {
+    stop: &dyn Fn() -> bool,
+) -> Result<bool, Stopped> {
     if *k == n {
-        return true;
+        return Ok(true);
     }
     if *k == 1 && num_labels <= 64 {
         // From one block, the first round splits by the set of out-labels: a bit mask.
@@ -145,7 +148,7 @@ pub fn refine_rounds(
         let grown = k_new - *k;
         *k = k_new;
         if grown == 0 || k_new == n {
-            return true;
+            return Ok(true);
         }
     }
     let off = out.offsets();
@@ -160,6 +163,9 @@ pub fn refine_rounds(
         1
     };
     for _ in 0..MAX_ROUNDS {
+        if stop() {
+            return Err(Stopped);
+        }
         signatures(off, rows, class_of, &mut sig, &mut end, threads);
         let mut groups: FxHashMap<(u32, &[u64]), u32> = FxHashMap::default();
         groups.reserve(n);
@@ -174,11 +180,11 @@ pub fn refine_rounds(
         let grown = k_new - *k;
         *k = k_new;
         if grown == 0 || k_new == n {
-            return true;
+            return Ok(true);
         }
         if grown * MIN_GROWTH < k_new - grown {
-            return false;
+            return Ok(false);
         }
     }
-    false
+    Ok(false)
 }

@@ -4,6 +4,7 @@
 pub mod add;
 pub mod ff;
 
+use crate::limit::Limit;
 use crate::task::{FactId, Task};
 
 /// Compressed rows: row `i` is `items[off[i]..off[i + 1]]`. One allocation for all rows keeps
@@ -14,13 +15,37 @@ pub struct Rows {
 }
 
 impl Rows {
-    fn from_lists(lists: &[Vec<u32>]) -> Self {
-        let mut off = Vec::with_capacity(lists.len() + 1);
+    /// One row per item of `rows`, in order.
+    fn from_rows<'a>(rows: impl ExactSizeIterator<Item = &'a [u32]>) -> Self {
+        let mut off = Vec::with_capacity(rows.len() + 1);
         off.push(0);
         let mut items = Vec::new();
-        for l in lists {
-            items.extend_from_slice(l);
+        for r in rows {
+            items.extend_from_slice(r);
             off.push(items.len() as u32);
+        }
+        Rows { off, items }
+    }
+
+    /// `n` rows: row `i` lists, in order, the `j` whose list `lists(j)` holds `i` (the
+    /// transpose of `count` lists, built by counting, without a list per row).
+    fn transpose<'a>(n: usize, count: usize, lists: impl Fn(usize) -> &'a [u32]) -> Self {
+        let mut off = vec![0u32; n + 1];
+        for j in 0..count {
+            for &i in lists(j) {
+                off[i as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            off[i + 1] += off[i];
+        }
+        let mut fill = off.clone();
+        let mut items = vec![0u32; off[n] as usize];
+        for j in 0..count {
+            for &i in lists(j) {
+                items[fill[i as usize] as usize] = j as u32;
+                fill[i as usize] += 1;
+            }
         }
         Rows { off, items }
     }
@@ -55,45 +80,45 @@ pub struct Index {
 }
 
 impl Index {
-    /// Builds the index of `task`.
+    /// Builds the index of `task`: a few flat arrays, no allocation per fact or operator
+    /// (tasks with millions of operators are indexed in a fraction of a second).
     pub fn new(task: &Task) -> Self {
+        Self::within(task, &Limit::none()).expect("no limit")
+    }
+
+    /// [`Index::new`], giving up (`None`) once `limit` expires; asked between arrays.
+    pub fn within(task: &Task, limit: &Limit) -> Option<Self> {
         let nf = task.facts.len();
-        let mut pre_of = vec![Vec::new(); nf];
-        let mut achievers = vec![Vec::new(); nf];
-        let mut no_pre = Vec::new();
-        for (i, op) in task.ops.iter().enumerate() {
-            for &p in &op.pre {
-                pre_of[p as usize].push(i as u32);
-            }
-            for &a in &op.add {
-                achievers[a as usize].push(i as u32);
-            }
-            if op.pre.is_empty() {
-                no_pre.push(i as u32);
-            }
-        }
+        let ops = &task.ops;
+        let no_pre = (0..ops.len() as u32)
+            .filter(|&i| ops[i as usize].pre.is_empty())
+            .collect();
         let mut is_goal = vec![false; nf];
         for &g in &task.goal {
             is_goal[g as usize] = true;
         }
-        let pres: Vec<Vec<u32>> = task.ops.iter().map(|o| o.pre.clone()).collect();
-        let adds: Vec<Vec<u32>> = task.ops.iter().map(|o| o.add.clone()).collect();
-        let dels: Vec<Vec<u32>> = task.ops.iter().map(|o| o.del.clone()).collect();
-        let goal_adds: Vec<Vec<u32>> = adds
-            .iter()
-            .map(|a| a.iter().copied().filter(|&f| is_goal[f as usize]).collect())
-            .collect();
-        Index {
-            pre_of: Rows::from_lists(&pre_of),
-            achievers: Rows::from_lists(&achievers),
-            pre: Rows::from_lists(&pres),
-            add: Rows::from_lists(&adds),
-            del: Rows::from_lists(&dels),
-            goal_add: Rows::from_lists(&goal_adds),
+        let mut goal_add = Vec::new();
+        let mut goal_off = Vec::with_capacity(ops.len() + 1);
+        goal_off.push(0);
+        for o in ops {
+            goal_add.extend(o.add.iter().copied().filter(|&f| is_goal[f as usize]));
+            goal_off.push(goal_add.len() as u32);
+        }
+        let check = |rows: Rows| (!limit.expired()).then_some(rows);
+        Some(Index {
+            pre_of: check(Rows::transpose(nf, ops.len(), |j| &ops[j].pre))?,
+            achievers: check(Rows::transpose(nf, ops.len(), |j| &ops[j].add))?,
+            pre: check(Rows::from_rows(ops.iter().map(|o| o.pre.as_slice())))?,
+            add: check(Rows::from_rows(ops.iter().map(|o| o.add.as_slice())))?,
+            del: check(Rows::from_rows(ops.iter().map(|o| o.del.as_slice())))?,
+            goal_add: Rows {
+                off: goal_off,
+                items: goal_add,
+            },
             pre_count: task.ops.iter().map(|o| o.pre.len() as u32).collect(),
             no_pre,
             is_goal,
-        }
+        })
     }
 }
 

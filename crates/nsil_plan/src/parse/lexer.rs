@@ -2,6 +2,7 @@
 //! case-insensitive); `;` starts a comment that runs to the end of the line.
 
 use crate::error::Pos;
+use crate::limit::Limit;
 
 /// A token.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -16,12 +17,22 @@ pub enum Token {
 }
 
 /// Splits `text` into tokens with their 1-based positions.
+#[cfg(test)]
 pub fn tokens(text: &str) -> Vec<(Token, Pos)> {
+    tokens_within(text, &Limit::none()).expect("no limit")
+}
+
+/// [`tokens`], giving up (`None`) once `limit` expires (asked every thousand tokens).
+pub fn tokens_within(text: &str, limit: &Limit) -> Option<Vec<(Token, Pos)>> {
+    let mut ticker = limit.ticker();
     let mut out = Vec::new();
     let mut line = 1usize;
     let mut col = 1usize;
     let mut chars = text.char_indices().peekable();
     while let Some((i, c)) = chars.next() {
+        if ticker.tick() {
+            return None;
+        }
         let pos = Pos { line, column: col };
         match c {
             '\n' => {
@@ -58,7 +69,7 @@ pub fn tokens(text: &str) -> Vec<(Token, Pos)> {
         }
         col += 1;
     }
-    out
+    Some(out)
 }
 
 #[cfg(test)]

@@ -4,15 +4,20 @@
 //! `:equality`, constants, 0-ary predicates, `and`/`not` in preconditions and goals, comments,
 //! any letter case. Other constructs (`or`, quantifiers, conditional effects, numeric fluents,
 //! costs, durative actions, derived predicates) are reported as unsupported where they appear.
+//!
+//! Parsing takes time linear in the input: names are looked up in hash tables, never by
+//! scanning declarations, so a domain with 100,000 predicates or types parses as fast as its
+//! size allows (the planner's time limit starts before parsing and is checked after it).
 
 mod lexer;
 pub mod sexpr;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use sexpr::SExpr;
 
 use crate::error::{PddlError, Pos, Source};
+use crate::limit::Limit;
 use crate::pddl::{
     Action, Atom, Domain, GroundAtom, Literal, Predicate, Problem, Term, Type, TypeId,
 };
@@ -60,8 +65,59 @@ fn unsupported_construct(head: &str) -> Option<&'static str> {
     })
 }
 
+/// Why parsing within a [`Limit`] gave nothing.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ParseError {
+    /// The input is not valid PDDL (or uses unsupported features).
+    #[error(transparent)]
+    Pddl(#[from] PddlError),
+    /// The limit expired first.
+    #[error("the limit expired while parsing")]
+    Expired,
+}
+
+/// The PDDL error of a parse that had no limit.
+fn unlimited<T>(r: Result<T, ParseError>) -> Result<T, PddlError> {
+    r.map_err(|e| match e {
+        ParseError::Pddl(e) => e,
+        ParseError::Expired => unreachable!("no limit"),
+    })
+}
+
 struct Ctx {
     source: Source,
+}
+
+/// Declared names, for lookups in constant time.
+#[derive(Default)]
+struct Names {
+    types: HashMap<String, TypeId>,
+    predicates: HashMap<String, usize>,
+    constants: HashSet<String>,
+}
+
+impl Names {
+    /// The names of a parsed domain.
+    fn of(d: &Domain) -> Self {
+        Names {
+            types: type_index(d),
+            predicates: d
+                .predicates
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (p.name.clone(), i))
+                .collect(),
+            constants: d.constants.iter().map(|c| c.0.clone()).collect(),
+        }
+    }
+}
+
+fn type_index(d: &Domain) -> HashMap<String, TypeId> {
+    d.types
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (t.name.clone(), i))
+        .collect()
 }
 
 impl Ctx {
@@ -104,7 +160,8 @@ impl Ctx {
         }
     }
 
-    /// `(define (KIND name) sections...)`: returns the name and the sections.
+    /// `(define (KIND name) sections...)`: returns the name and the sections. A problem given
+    /// as the domain (or the reverse) is said to be one.
     fn define<'a>(&self, top: &'a SExpr, kind: &str) -> Result<(String, &'a [SExpr]), PddlError> {
         let items = self.list(top, "(define ...)")?;
         match items.first().and_then(SExpr::atom) {
@@ -121,6 +178,10 @@ impl Ctx {
             h.len(),
         ) {
             (Some(k), Some(name), 2) if k == kind => Ok((name.to_owned(), &items[2..])),
+            (Some(k @ ("domain" | "problem")), _, _) if k != kind => Err(self.err(
+                header.pos(),
+                format!("expected ({kind} NAME), found ({k} ...): this is a {k}, not a {kind}"),
+            )),
             _ => Err(self.err(header.pos(), format!("expected ({kind} NAME)"))),
         }
     }
@@ -177,10 +238,16 @@ impl Ctx {
 
 /// Parses a domain.
 pub fn parse_domain(text: &str) -> Result<Domain, PddlError> {
+    unlimited(parse_domain_within(text, &Limit::none()))
+}
+
+/// [`parse_domain`], giving up with [`ParseError::Expired`] once `limit` expires (asked as
+/// the text is read: a huge file cannot outlast a time limit or a Ctrl-C).
+pub fn parse_domain_within(text: &str, limit: &Limit) -> Result<Domain, ParseError> {
     let ctx = Ctx {
         source: Source::Domain,
     };
-    let top = sexpr::parse(text, ctx.source)?;
+    let top = sexpr::parse_within(text, ctx.source, limit)?;
     let (name, sections) = ctx.define(&top, "domain")?;
     let mut d = Domain {
         name,
@@ -194,6 +261,8 @@ pub fn parse_domain(text: &str) -> Result<Domain, PddlError> {
         actions: Vec::new(),
     };
     let mut seen: HashMap<String, Pos> = HashMap::new();
+    let mut names = Names::of(&d);
+    let mut actions: HashMap<String, Pos> = HashMap::new();
     for sec in sections {
         let (head, rest) = ctx.section(sec, "a section like (:predicates ...)")?;
         if head != ":action" {
@@ -201,50 +270,72 @@ pub fn parse_domain(text: &str) -> Result<Domain, PddlError> {
         }
         match head {
             ":requirements" => requirements(&ctx, rest, &mut d.requirements)?,
-            ":types" => types(&ctx, rest, &mut d)?,
+            ":types" => {
+                types(&ctx, rest, &mut d)?;
+                names.types = type_index(&d);
+            }
             ":constants" => {
-                let list = ctx.typed_list(rest, false, |t, p| type_ref(&ctx, &d, t, p))?;
+                let list = ctx.typed_list(rest, false, |t, p| type_ref(&ctx, &names, t, p))?;
                 for (n, t, p) in list {
-                    if d.constants.iter().any(|c| c.0 == n) {
-                        return Err(ctx.err(p, format!("duplicate constant {n:?}")));
+                    if !names.constants.insert(n.clone()) {
+                        return Err(ParseError::Pddl(
+                            ctx.err(p, format!("duplicate constant {n:?}")),
+                        ));
                     }
                     d.constants.push((n, t));
                 }
             }
             ":predicates" => {
                 for pe in rest {
-                    let p = predicate_decl(&ctx, &d, pe)?;
-                    if d.predicate(&p.name).is_some() {
-                        return Err(ctx.err(pe.pos(), format!("duplicate predicate {:?}", p.name)));
+                    let p = predicate_decl(&ctx, &names, pe)?;
+                    if names.predicates.contains_key(&p.name) {
+                        return Err(ParseError::Pddl(
+                            ctx.err(pe.pos(), format!("duplicate predicate {:?}", p.name)),
+                        ));
                     }
+                    names.predicates.insert(p.name.clone(), d.predicates.len());
                     d.predicates.push(p);
                 }
             }
             ":action" => {
-                let a = action(&ctx, &d, sec, rest)?;
-                if let Some(prev) = d.actions.iter().find(|x| x.name == a.name) {
-                    return Err(ctx.err(
+                let a = action(&ctx, &d, &names, sec, rest)?;
+                if let Some(prev) = actions.insert(a.name.clone(), a.pos) {
+                    return Err(ParseError::Pddl(ctx.err(
                         sec.pos(),
                         format!(
                             "duplicate action {:?} (first at line {})",
-                            a.name, prev.pos.line
+                            a.name, prev.line
                         ),
-                    ));
+                    )));
                 }
                 d.actions.push(a);
             }
             ":functions" => {
-                return Err(ctx.err(
+                return Err(ParseError::Pddl(ctx.err(
                     sec.pos(),
                     "numeric functions (:functions) are not supported",
+                )))
+            }
+            ":derived" => {
+                return Err(ParseError::Pddl(
+                    ctx.err(sec.pos(), "derived predicates are not supported"),
                 ))
             }
-            ":derived" => return Err(ctx.err(sec.pos(), "derived predicates are not supported")),
             ":durative-action" => {
-                return Err(ctx.err(sec.pos(), "durative actions are not supported"))
+                return Err(ParseError::Pddl(
+                    ctx.err(sec.pos(), "durative actions are not supported"),
+                ))
             }
-            ":constraints" => return Err(ctx.err(sec.pos(), "constraints are not supported")),
-            other => return Err(ctx.err(sec.pos(), format!("unknown domain section {other:?}"))),
+            ":constraints" => {
+                return Err(ParseError::Pddl(
+                    ctx.err(sec.pos(), "constraints are not supported"),
+                ))
+            }
+            other => {
+                return Err(ParseError::Pddl(
+                    ctx.err(sec.pos(), format!("unknown domain section {other:?}")),
+                ))
+            }
         }
     }
     Ok(d)
@@ -326,28 +417,41 @@ fn types(ctx: &Ctx, items: &[SExpr], d: &mut Domain) -> Result<(), PddlError> {
         let pt = add(parent.as_deref().unwrap_or("object"), d);
         d.types[t].parent = Some(pt);
     }
-    // Reject cycles: every chain must reach object.
+    // Reject cycles: every chain must reach object. Each type is walked over once: a walk
+    // stops at a type already known to reach object, or at one on its own path (a cycle).
+    const UNSEEN: u8 = 0;
+    const ON_PATH: u8 = 1;
+    const REACHES_OBJECT: u8 = 2;
+    let mut state = vec![UNSEEN; d.types.len()];
+    state[0] = REACHES_OBJECT;
+    let mut path: Vec<TypeId> = Vec::new();
     for (n, _, p) in &decls {
         let mut t = index[n.as_str()];
-        for _ in 0..=d.types.len() {
-            match d.types[t].parent {
-                None => break,
-                Some(pt) => t = pt,
-            }
+        path.clear();
+        while state[t] == UNSEEN {
+            state[t] = ON_PATH;
+            path.push(t);
+            t = d.types[t].parent.unwrap_or(0);
         }
-        if d.types[t].parent.is_some() {
+        if state[t] == ON_PATH {
             return Err(ctx.err(*p, format!("type {n:?} is part of a cycle of parent types")));
+        }
+        for &u in &path {
+            state[u] = REACHES_OBJECT;
         }
     }
     Ok(())
 }
 
-fn type_ref(ctx: &Ctx, d: &Domain, name: &str, pos: Pos) -> Result<TypeId, PddlError> {
-    d.type_id(name)
+fn type_ref(ctx: &Ctx, names: &Names, name: &str, pos: Pos) -> Result<TypeId, PddlError> {
+    names
+        .types
+        .get(name)
+        .copied()
         .ok_or_else(|| ctx.err(pos, format!("undefined type {name:?}")))
 }
 
-fn predicate_decl(ctx: &Ctx, d: &Domain, e: &SExpr) -> Result<Predicate, PddlError> {
+fn predicate_decl(ctx: &Ctx, names: &Names, e: &SExpr) -> Result<Predicate, PddlError> {
     let items = ctx.list(e, "a predicate declaration like (on ?x ?y)")?;
     let name = items
         .first()
@@ -361,14 +465,20 @@ fn predicate_decl(ctx: &Ctx, d: &Domain, e: &SExpr) -> Result<Predicate, PddlErr
     {
         return Err(ctx.err(e.pos(), format!("{name:?} cannot be a predicate name")));
     }
-    let params = ctx.typed_list(&items[1..], true, |t, p| type_ref(ctx, d, t, p))?;
+    let params = ctx.typed_list(&items[1..], true, |t, p| type_ref(ctx, names, t, p))?;
     Ok(Predicate {
         name: name.to_owned(),
         params: params.into_iter().map(|p| p.1).collect(),
     })
 }
 
-fn action(ctx: &Ctx, d: &Domain, sec: &SExpr, rest: &[SExpr]) -> Result<Action, PddlError> {
+fn action(
+    ctx: &Ctx,
+    d: &Domain,
+    names: &Names,
+    sec: &SExpr,
+    rest: &[SExpr],
+) -> Result<Action, PddlError> {
     let name = rest
         .first()
         .ok_or_else(|| ctx.err(sec.pos(), "(:action ...) is missing its name"))?;
@@ -400,13 +510,14 @@ fn action(ctx: &Ctx, d: &Domain, sec: &SExpr, rest: &[SExpr]) -> Result<Action, 
         match key {
             ":parameters" => {
                 let items = ctx.list(value, "a parameter list")?;
-                let params = ctx.typed_list(items, true, |t, p| type_ref(ctx, d, t, p))?;
-                for (n, t, p) in params {
-                    if a.params.iter().any(|x| x.0 == n) {
-                        return Err(ctx.err(p, format!("duplicate parameter {n} in action {:?}", a.name)));
+                let params = ctx.typed_list(items, true, |t, p| type_ref(ctx, names, t, p))?;
+                let mut declared: HashSet<&str> = HashSet::new();
+                for (n, _, p) in &params {
+                    if !declared.insert(n) {
+                        return Err(ctx.err(*p, format!("duplicate parameter {n} in action {:?}", a.name)));
                     }
-                    a.params.push((n, t));
                 }
+                a.params.extend(params.into_iter().map(|(n, t, _)| (n, t)));
             }
             ":precondition" => pre_expr = Some(value),
             ":effect" => eff_expr = Some(value),
@@ -419,9 +530,17 @@ fn action(ctx: &Ctx, d: &Domain, sec: &SExpr, rest: &[SExpr]) -> Result<Action, 
         }
         i += 2;
     }
+    let params: HashMap<&str, usize> = a
+        .params
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.0.as_str(), i))
+        .collect();
     let scope = Scope::Action {
         domain: d,
+        names,
         action: &a,
+        params: &params,
     };
     let mut pre = Vec::new();
     if let Some(e) = pre_expr {
@@ -442,12 +561,17 @@ enum Scope<'a> {
     /// Inside an action: `?x` are its parameters, names are domain constants.
     Action {
         domain: &'a Domain,
+        names: &'a Names,
         action: &'a Action,
+        params: &'a HashMap<&'a str, usize>,
     },
-    /// Inside a problem's goal: names are objects (constants included).
+    /// Inside a problem's `:init` or goal (`place` says which, for messages): names are
+    /// objects (constants included).
     Problem {
         domain: &'a Domain,
+        names: &'a Names,
         objects: &'a HashMap<String, u32>,
+        place: &'static str,
     },
 }
 
@@ -458,23 +582,29 @@ impl Scope<'_> {
         }
     }
 
+    fn names(&self) -> &Names {
+        match self {
+            Scope::Action { names, .. } | Scope::Problem { names, .. } => names,
+        }
+    }
+
     fn term(&self, ctx: &Ctx, e: &SExpr) -> Result<Term, PddlError> {
         let s = ctx.atom(e, "a ?variable or an object name")?;
         match self {
-            Scope::Action { domain, action } => {
+            Scope::Action {
+                names,
+                action,
+                params,
+                ..
+            } => {
                 if s.starts_with('?') {
-                    action
-                        .params
-                        .iter()
-                        .position(|p| p.0 == s)
-                        .map(Term::Param)
-                        .ok_or_else(|| {
-                            ctx.err(
-                                e.pos(),
-                                format!("undefined variable {s} in action {:?}", action.name),
-                            )
-                        })
-                } else if domain.constants.iter().any(|c| c.0 == s) {
+                    params.get(s).copied().map(Term::Param).ok_or_else(|| {
+                        ctx.err(
+                            e.pos(),
+                            format!("undefined variable {s} in action {:?}", action.name),
+                        )
+                    })
+                } else if names.constants.contains(s) {
                     Ok(Term::Object(s.to_owned()))
                 } else {
                     Err(ctx.err(
@@ -483,9 +613,9 @@ impl Scope<'_> {
                     ))
                 }
             }
-            Scope::Problem { objects, .. } => {
+            Scope::Problem { objects, place, .. } => {
                 if s.starts_with('?') {
-                    Err(ctx.err(e.pos(), format!("free variable {s} in the goal")))
+                    Err(ctx.err(e.pos(), format!("free variable {s} in {place}")))
                 } else if objects.contains_key(s) {
                     Ok(Term::Object(s.to_owned()))
                 } else {
@@ -498,8 +628,10 @@ impl Scope<'_> {
     fn atom(&self, ctx: &Ctx, e: &SExpr, items: &[SExpr]) -> Result<Atom, PddlError> {
         let name = ctx.atom(&items[0], "a predicate name")?;
         let d = self.domain();
-        let pred = d
-            .predicate(name)
+        let pred = *self
+            .names()
+            .predicates
+            .get(name)
             .ok_or_else(|| ctx.err(items[0].pos(), format!("unknown predicate {name:?}")))?;
         let arity = d.predicates[pred].params.len();
         if items.len() - 1 != arity {
@@ -619,10 +751,20 @@ fn effect(
 
 /// Parses a problem against its domain.
 pub fn parse_problem(text: &str, domain: &Domain) -> Result<Problem, PddlError> {
+    unlimited(parse_problem_within(text, domain, &Limit::none()))
+}
+
+/// [`parse_problem`], giving up with [`ParseError::Expired`] once `limit` expires.
+pub fn parse_problem_within(
+    text: &str,
+    domain: &Domain,
+    limit: &Limit,
+) -> Result<Problem, ParseError> {
     let ctx = Ctx {
         source: Source::Problem,
     };
-    let top = sexpr::parse(text, ctx.source)?;
+    let top = sexpr::parse_within(text, ctx.source, limit)?;
+    let mut ticker = limit.ticker();
     let (name, sections) = ctx.define(&top, "problem")?;
     let mut p = Problem {
         name,
@@ -639,6 +781,7 @@ pub fn parse_problem(text: &str, domain: &Domain) -> Result<Problem, PddlError> 
         .enumerate()
         .map(|(i, o)| (o.0.clone(), i as u32))
         .collect();
+    let names = Names::of(domain);
     let mut seen: HashMap<String, Pos> = HashMap::new();
     let mut goal_expr: Option<&SExpr> = None;
     let mut init_expr: Option<&[SExpr]> = None;
@@ -652,26 +795,22 @@ pub fn parse_problem(text: &str, domain: &Domain) -> Result<Problem, PddlError> 
                     .ok_or_else(|| ctx.err(sec.pos(), "(:domain NAME) is missing the name"))?;
                 let dn = ctx.atom(dn, "a domain name")?;
                 if dn != domain.name {
-                    return Err(ctx.err(
+                    return Err(ParseError::Pddl(ctx.err(
                         rest[0].pos(),
                         format!(
                             "problem is for domain {dn:?} but the domain given is {:?}",
                             domain.name
                         ),
-                    ));
+                    )));
                 }
                 p.domain_name = dn.to_owned();
             }
             ":requirements" => requirements(&ctx, rest, &mut Vec::new())?,
             ":objects" => {
-                let list = ctx.typed_list(rest, false, |t, pos| {
-                    domain
-                        .type_id(t)
-                        .ok_or_else(|| ctx.err(pos, format!("undefined type {t:?}")))
-                })?;
+                let list = ctx.typed_list(rest, false, |t, pos| type_ref(&ctx, &names, t, pos))?;
                 for (n, t, pos) in list {
                     if index.contains_key(&n) {
-                        return Err(ctx.err(pos, format!("duplicate object {n:?} (objects and domain constants share one namespace)")));
+                        return Err(ParseError::Pddl(ctx.err(pos, format!("duplicate object {n:?} (objects and domain constants share one namespace)"))));
                     }
                     index.insert(n.clone(), p.objects.len() as u32);
                     p.objects.push((n, t));
@@ -680,23 +819,34 @@ pub fn parse_problem(text: &str, domain: &Domain) -> Result<Problem, PddlError> 
             ":init" => init_expr = Some(rest),
             ":goal" => {
                 if rest.len() != 1 {
-                    return Err(ctx.err(sec.pos(), "(:goal ...) takes exactly one formula"));
+                    return Err(ParseError::Pddl(
+                        ctx.err(sec.pos(), "(:goal ...) takes exactly one formula"),
+                    ));
                 }
                 goal_expr = Some(&rest[0]);
             }
             ":metric" => {
-                return Err(ctx.err(
+                return Err(ParseError::Pddl(ctx.err(
                     sec.pos(),
                     "metrics are not supported (plans are not costed)",
+                )))
+            }
+            other => {
+                return Err(ParseError::Pddl(
+                    ctx.err(sec.pos(), format!("unknown problem section {other:?}")),
                 ))
             }
-            other => return Err(ctx.err(sec.pos(), format!("unknown problem section {other:?}"))),
         }
     }
     if p.domain_name.is_empty() {
-        return Err(ctx.err(top.pos(), "problem is missing (:domain NAME)"));
+        return Err(ParseError::Pddl(
+            ctx.err(top.pos(), "problem is missing (:domain NAME)"),
+        ));
     }
     for e in init_expr.unwrap_or(&[]) {
+        if ticker.tick() {
+            return Err(ParseError::Expired);
+        }
         let items = ctx.list(e, "an initial atom like (on a b)")?;
         let head = items
             .first()
@@ -704,14 +854,17 @@ pub fn parse_problem(text: &str, domain: &Domain) -> Result<Problem, PddlError> 
             .ok_or_else(|| ctx.err(e.pos(), "expected an initial atom like (on a b)"))?;
         match head {
             "not" => {
-                return Err(ctx.err(e.pos(), "negative literals are not allowed in :init (it is a closed world: leave the atom out)"))
+                return Err(ParseError::Pddl(ctx.err(e.pos(), "negative literals are not allowed in :init (it is a closed world: leave the atom out)")))
             }
-            "=" => return Err(ctx.err(e.pos(), "numeric or equality facts in :init are not supported")),
+            "=" => return Err(ParseError::Pddl(ctx.err(e.pos(), "numeric or equality facts in :init are not supported"))),
+            "and" => return Err(ParseError::Pddl(ctx.err(e.pos(), "'and' is not allowed in :init: list the initial atoms one by one"))),
             _ => {}
         }
         let scope = Scope::Problem {
             domain,
+            names: &names,
             objects: &index,
+            place: ":init",
         };
         let atom = scope.atom(&ctx, e, items)?;
         p.init.push(ground(&atom, &index));
@@ -725,7 +878,9 @@ pub fn parse_problem(text: &str, domain: &Domain) -> Result<Problem, PddlError> 
         &ctx,
         &Scope::Problem {
             domain,
+            names: &names,
             objects: &index,
+            place: "the goal",
         },
         goal_expr,
         &mut lits,

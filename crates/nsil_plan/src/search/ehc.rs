@@ -43,6 +43,9 @@ pub fn search(engine: &mut Engine, goal_deletion: bool) -> Result<Option<Vec<u32
     let mut batch_states: Vec<u64> = Vec::new();
     let mut values = Vec::new();
     let mut batch_helpful: Vec<Vec<u32>> = Vec::new();
+    // States can have millions of helpful successors: generating them asks the limit too.
+    let limit = engine.limit().clone();
+    let mut ticker = limit.ticker();
     while h > 0 {
         reg.clear();
         parents.clear();
@@ -66,6 +69,9 @@ pub fn search(engine: &mut Engine, goal_deletion: bool) -> Result<Option<Vec<u32
                 engine.stats.expanded += 1;
                 let (start, len) = span[s as usize];
                 for k in start..start + len {
+                    if ticker.tick() {
+                        return Err(Timeout);
+                    }
                     let o = arena[k as usize];
                     engine.apply(reg.get(s), o, &mut succ);
                     engine.stats.generated += 1;

@@ -86,7 +86,13 @@ pub fn search(engine: &mut Engine) -> Result<Outcome, Timeout> {
         engine, &mut open, 0, &init, h0, &helpful, &mut seq, &mut ops,
     );
 
+    // Duplicates are skipped without an evaluation (which asks the limit): ask here as well.
+    let limit = engine.limit().clone();
+    let mut ticker = limit.ticker();
     loop {
+        if ticker.tick() {
+            return Err(Timeout);
+        }
         let which = match (open[0].is_empty(), open[1].is_empty()) {
             (true, true) => break,
             (false, true) => 0,

@@ -5,11 +5,10 @@
 pub mod ehc;
 pub mod gbfs;
 
-use std::time::Instant;
-
 use crate::heuristic::add::AddHeuristic;
 use crate::heuristic::ff::FfHeuristic;
 use crate::heuristic::{state_facts, Index, Value};
+use crate::limit::Limit;
 use crate::state;
 use crate::task::{FactId, Task};
 
@@ -45,7 +44,7 @@ pub struct Stats {
     pub generated: u64,
 }
 
-/// The deadline passed.
+/// The limit expired (deadline passed or cancelled).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Timeout;
 
@@ -68,21 +67,28 @@ pub struct Engine<'t> {
     goal_mask: Vec<u64>,
     /// Work done so far.
     pub stats: Stats,
-    deadline: Option<Instant>,
+    limit: Limit,
     facts: Vec<FactId>,
 }
 
 impl<'t> Engine<'t> {
-    /// Prepares search on `task`.
-    pub fn new(task: &'t Task, heuristic: HeuristicKind, deadline: Option<Instant>) -> Self {
-        let index = Index::new(task);
+    /// Prepares search on `task`; every search on it stops once `limit` expires, and so
+    /// does the preparation (linear in the task, but millions of operators take a while).
+    pub fn new(task: &'t Task, heuristic: HeuristicKind, limit: &Limit) -> Result<Self, Timeout> {
+        let index = Index::within(task, limit).ok_or(Timeout)?;
         let make = || match heuristic {
             HeuristicKind::Ff => Evaluator::Ff(Box::new(FfHeuristic::new(task))),
             HeuristicKind::Add => Evaluator::Add(Box::new(AddHeuristic::new(task))),
         };
         let eval = make();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(MAX_THREADS));
-        let workers = (1..threads).map(|_| make()).collect();
+        let mut workers = Vec::with_capacity(threads);
+        for _ in 1..threads {
+            if limit.expired() {
+                return Err(Timeout);
+            }
+            workers.push(make());
+        }
         let mut first_pre = vec![Vec::new(); task.facts.len()];
         let mut always = Vec::new();
         for (i, op) in task.ops.iter().enumerate() {
@@ -91,7 +97,7 @@ impl<'t> Engine<'t> {
                 None => always.push(i as u32),
             }
         }
-        Engine {
+        Ok(Engine {
             task,
             index,
             eval,
@@ -100,9 +106,9 @@ impl<'t> Engine<'t> {
             always,
             goal_mask: state::from_facts(task.words(), &task.goal),
             stats: Stats::default(),
-            deadline,
+            limit: limit.clone(),
             facts: Vec::new(),
-        }
+        })
     }
 
     /// The initial state.
@@ -115,15 +121,21 @@ impl<'t> Engine<'t> {
         s.iter().zip(&self.goal_mask).all(|(w, m)| w & m == *m)
     }
 
+    /// The limit searches on this engine stop at.
+    pub fn limit(&self) -> &Limit {
+        &self.limit
+    }
+
     /// Evaluates `s`; `helpful` receives the helpful actions (all applicable operators when
-    /// the heuristic has no notion of helpfulness). Fails once the deadline has passed.
+    /// the heuristic has no notion of helpfulness). Fails once the limit has expired (asked
+    /// before every evaluation: one costs far more than the clock).
     pub fn evaluate(
         &mut self,
         s: &[u64],
         helpful: Option<&mut Vec<u32>>,
     ) -> Result<Value, Timeout> {
         self.stats.evaluated += 1;
-        if self.stats.evaluated % 128 == 0 && self.deadline.is_some_and(|d| Instant::now() > d) {
+        if self.limit.expired() {
             return Err(Timeout);
         }
         Ok(match &mut self.eval {
@@ -157,10 +169,10 @@ impl<'t> Engine<'t> {
         let w = self.task.words();
         assert!(values.len() >= count && helpful.len() >= count);
         self.stats.evaluated += count as u64;
-        if self.deadline.is_some_and(|d| Instant::now() > d) {
+        if self.limit.expired() {
             return Err(Timeout);
         }
-        let (task, index) = (self.task, &self.index);
+        let (task, index, limit) = (self.task, &self.index, &self.limit);
         let parts = if count >= PARALLEL_BATCH {
             1 + self.workers.len()
         } else {
@@ -177,6 +189,7 @@ impl<'t> Engine<'t> {
             .zip(states.chunks(chunk * w))
             .zip((0..parts).map(|p| reached_by.map(|r| &r[(p * chunk).min(count)..])))
             .zip(evaluators.iter_mut());
+        // Each thread asks the limit before each state and gives up its share once expired.
         let run = |job: Job<'_>, ev: &mut Evaluator| {
             let (((vals, helps), sts), by) = job;
             for (k, ((v, h), s)) in vals
@@ -185,6 +198,9 @@ impl<'t> Engine<'t> {
                 .zip(sts.chunks(w))
                 .enumerate()
             {
+                if limit.expired() {
+                    return;
+                }
                 *v = match ev {
                     Evaluator::Ff(e) => e.eval(task, index, s, Some(h), by.map(|b| b[k])),
                     Evaluator::Add(e) => {
@@ -204,6 +220,9 @@ impl<'t> Engine<'t> {
                     scope.spawn(move || run(job, ev));
                 }
             });
+        }
+        if self.limit.expired() {
+            return Err(Timeout);
         }
         if matches!(self.eval, Evaluator::Add(_)) {
             // h_add has no helpful actions: every applicable operator counts.
