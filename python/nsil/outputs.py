@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import BinaryIO
 
 from nsil._atomic import refuse_special, temporary_beside
 from nsil.errors import OutputError
 
-__all__ = ["Outputs", "check_file", "check_folder", "check_parents"]
+__all__ = ["Outputs", "check_file", "check_folder", "check_parents", "staging"]
 
 
 def check_parents(path: Path) -> None:
@@ -87,6 +88,18 @@ def _keep(target: Path) -> Path:
     except OSError:
         shutil.copy2(target, keep)
     return keep
+
+
+@contextlib.contextmanager
+def staging(outputs: Outputs | None) -> Iterator[Outputs]:
+    """``outputs`` to stage into (the caller commits it with its other files), or, with
+    None, a set of the block's own, committed when the block ends and dropped if it fails."""
+    if outputs is not None:
+        yield outputs
+        return
+    with Outputs() as own:
+        yield own
+        own.commit()
 
 
 class Outputs:
@@ -161,6 +174,15 @@ class Outputs:
     def remove(self, path: str | os.PathLike[str]) -> None:
         """Deletes ``path`` at commit: a stale file an earlier run of nsil wrote."""
         self._removals.add(Path(path))
+
+    def remove_stale(self, folder: Path, pattern: str) -> None:
+        """Deletes at commit the files in ``folder`` named as ``pattern`` (a regular
+        expression for the whole name) that this set does not write: what an earlier,
+        bigger run left in a folder of nsil's own."""
+        if folder.is_dir():
+            for f in folder.iterdir():
+                if f not in self._staged and re.fullmatch(pattern, f.name):
+                    self.remove(f)
 
     # --- committing ------------------------------------------------------------------
     def commit(self) -> list[Path]:

@@ -17,7 +17,7 @@ from typing import Any
 from nsil import _json_shape as shape
 from nsil._json_shape import Shape
 from nsil.errors import LearnedDomainError
-from nsil.outputs import Outputs
+from nsil.outputs import Outputs, staging
 
 
 @dataclass(frozen=True)
@@ -243,23 +243,15 @@ class LearnedDomain:
         instances are deleted. With ``outputs`` the files are only staged there, for the
         caller to commit with its other outputs."""
         out = check_folder(directory)
-        own = outputs if outputs is not None else Outputs()
-        try:
+        with staging(outputs) as files:
             paths = [out / "domain.pddl"]
-            own.put(paths[0], self.domain_pddl)
+            files.put(paths[0], self.domain_pddl)
             for i in range(len(self.instances)):
                 paths.append(out / f"problem-{i}.pddl")
-                own.put(paths[-1], self.problem_pddl(i))
+                files.put(paths[-1], self.problem_pddl(i))
             paths.append(out / LEARNED_JSON)
-            own.put(paths[-1], json.dumps(self.to_json(), indent=1) + "\n")
-            for stale in out.glob("problem-*.pddl"):
-                if stale not in paths and re.fullmatch(r"problem-\d+\.pddl", stale.name):
-                    own.remove(stale)
-            if outputs is None:
-                own.commit()
-        finally:
-            if outputs is None:
-                own.abort()
+            files.put(paths[-1], json.dumps(self.to_json(), indent=1) + "\n")
+            files.remove_stale(out, r"problem-\d+\.pddl")
         return paths
 
 

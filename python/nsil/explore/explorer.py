@@ -32,7 +32,7 @@ from nsil.envs.base import Config, Env
 from nsil.errors import NoResult
 from nsil.explore.matchers import Matcher, Snapshot
 from nsil.graph import Graph
-from nsil.outputs import Outputs, check_folder
+from nsil.outputs import Outputs, check_folder, staging
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -172,25 +172,14 @@ def save_snapshots(
     pictures are staged there for the caller to commit; otherwise they are written at once,
     all or none."""
     out = check_snapshots(folder)
-    own = outputs if outputs is not None else Outputs()
-    try:
-        names = set()
+    with staging(outputs) as files:
         for i, snap in enumerate(ex.snapshots):
             node = f"s{i}"
             path = out / f"{node}.png"
-            names.add(path.name)
-            own.put(path, snap.png)
+            files.put(path, snap.png)
             attrs = ex.graph.node_attrs(node)  # set_node_attrs replaces: keep init, detected
             ex.graph.set_node_attrs(node, **attrs, snapshot=os.path.relpath(path, relative_to))
-        if out.is_dir():
-            for stale in out.iterdir():
-                if stale.name not in names and _SNAPSHOT.fullmatch(stale.name):
-                    own.remove(stale)
-        if outputs is None:
-            own.commit()
-    finally:
-        if outputs is None:
-            own.abort()
+        files.remove_stale(out, _SNAPSHOT.pattern)
 
 
 _SNAPSHOT = re.compile(r"s\d+\.png")
