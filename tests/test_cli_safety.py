@@ -223,3 +223,22 @@ def test_the_cli_is_importable_without_heavy_modules() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_ctrl_c_wrapped_by_compiled_code_is_still_an_interrupt(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """numba (robosuite's controller) hands a Ctrl-C back as the cause of a SystemError."""
+    from nsil import cli
+
+    def interrupted_in_numba(args: object) -> int:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as e:
+            raise SystemError("CPUDispatcher(...) returned a result with an exception set") from e
+
+    monkeypatch.setattr(cli, "_cmd_graph_info", interrupted_in_numba)
+    hanoi(2, 2).save(tmp_path / "g.json")
+    assert cli.main(["graph", "info", str(tmp_path / "g.json")]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["nsil: error: interrupted; no output was written beyond what is complete"]

@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -408,14 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     except KeyboardInterrupt:
-        say("interrupted; no output was written beyond what is complete")
-        if argv is None:  # run as the program: skip the seconds of tearing down MuJoCo and torch
-            sys.stdout.flush()
-            sys.stderr.flush()
-            import os
-
-            os._exit(130)
-        return 130
+        return _exit_interrupted(argv, say)
     except (errors.PlanningError, errors.TimeLimitExceeded) as e:
         say(f"no plan: {e}" if isinstance(e, errors.PlanningError) else f"time limit: {e}")
         return 1
@@ -438,6 +431,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         say(_os_message(e))
         return 2
     except Exception as e:  # a bug: one line, and the traceback on request
+        if _interrupted(e):  # Ctrl-C inside compiled code (numba) comes back wrapped
+            return _exit_interrupted(argv, say)
         import os
 
         if os.environ.get("NSIL_TRACEBACK"):
@@ -449,6 +444,33 @@ def main(argv: Sequence[str] | None = None) -> int:
             "NSIL_TRACEBACK=1 shows where)"
         )
         return 1
+
+
+def _interrupted(e: BaseException) -> bool:
+    """Whether ``e`` is Ctrl-C in disguise: a ``KeyboardInterrupt`` that compiled code (a
+    numba function in robosuite's controller) passed on as the cause of a ``SystemError``."""
+    seen: set[int] = set()
+    cause: BaseException | None = e
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
+
+
+def _exit_interrupted(argv: Sequence[str] | None, say: Callable[[str], None]) -> int:
+    """Reports Ctrl-C (the outputs are already cleaned up: every staged file is dropped as
+    the stack unwinds). Run as the program (``argv`` None), it exits at once, skipping the
+    seconds of tearing down MuJoCo and torch."""
+    say("interrupted; no output was written beyond what is complete")
+    if argv is None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        import os
+
+        os._exit(130)
+    return 130
 
 
 def _os_message(e: OSError) -> str:

@@ -1115,7 +1115,8 @@ def heavy_cases() -> Iterable[Case]:
     for name, damage in _damaged_skills().items():
         yield cli("traceback", f"run-skills-{name}", *RUN[:6], "--skills", "S", *RUN[8:],
                   setup=steps(_copy_skills("S"), edit("S", damage)), check=no_run, **H)
-    yield cli("interrupt", "run-ctrl-c", *RUN[:-1], "{GOAL}", expect="130|1|2", interrupt=25.0,
+    yield cli("interrupt", "run-ctrl-c", *RUN[:-1], "{GOAL}", "--episodes", "5",
+              expect="130|1|2", interrupt=25.0,
               **H)
 
     # Python API equivalents that import robosuite or torch.
