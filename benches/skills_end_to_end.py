@@ -49,12 +49,11 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     import nsil
     from nsil.datasets import Dataset
-    from nsil.demos import Noise, demonstrate, least_shown, next_task
+    from nsil.demos import Noise
     from nsil.envs import make
     from nsil.executor import Executor
     from nsil.explore import DetectorMatcher, explore, finish
-    from nsil.policy import PolicyConfig, TerminationConfig
-    from nsil.skills.library import SkillLibrary, train_skills
+    from nsil.skills.library import SkillLibrary
 
     out = Path(args.out) / args.env
     out.mkdir(parents=True, exist_ok=True)
@@ -76,53 +75,12 @@ def main() -> None:
 
     noise = Noise() if args.miss is None else Noise(miss=args.miss)
     data = Dataset(out / "demos.zarr", env=env.name, mode="a")
-    rng = np.random.default_rng(args.seed)
-    for label in env.labels:
-        have = sum(1 for ep in data if ep["label"] == label and ep["success"])
-        shown = Counter(ep["entities"][0] for ep in data if ep["label"] == label and ep["success"])
-        while have < args.demos:
-            config, skill = next_task(env, label, shown, rng)
-            env.reset(config)
-            moved = None
-            if rng.random() < args.prelude:
-                # Start where another skill leaves the arm, as mid-task operators do; one
-                # that leaves the chosen skill possible.
-                first = [s for s in env.skills(env.detect()) if s.entities[0] != skill.entities[0]]
-                if first:
-                    before = first[int(rng.integers(len(first)))]
-                    demonstrate(env, before, seed=int(rng.integers(2**31)), snapshots=False)
-                    moved = before.entities[0]
-            options = [s for s in env.skills(env.detect()) if s.label == label]
-            # Not the object the prelude just put down (the hand is still right above it,
-            # so there would be no move across to learn), as plans rarely move one twice.
-            options = [s for s in options if s.entities[0] != moved] or options
-            if not options:
-                continue
-            chosen = least_shown(options, shown, rng)
-            demo = demonstrate(env, chosen, seed=int(rng.integers(2**31)), noise=noise)
-            if demo.success:
-                data.append(demo)
-                shown[chosen.entities[0]] += 1
-                have += 1
+    record_demonstrations(env, data, args.demos, np.random.default_rng(args.seed),
+                          prelude=args.prelude, noise=noise)
     episodes = [ep for ep in Dataset(data.path)]
-
-    def progress(ev: dict[str, Any]) -> None:
-        if ev["event"] == "step":
-            print(f"training {ev['label']} step {ev['step']}/{ev['of']} (outputs "
-                  f"{ev['free']})", flush=True)
-        elif ev["event"] == "train" and ev["iteration"] % 500 == 0:
-            print(f"  {ev['label']} step {ev['step']}: iteration {ev['iteration']}/{ev['of']}, "
-                  f"loss {ev['loss']:.4f}, {ev['seconds']:.0f} s", flush=True)
-
     t0 = time.monotonic()
-    from nsil.cli_envs import key_values
-
-    settings = key_values(args.policy, "--policy")
-    pcfg = PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings})
-    tcfg = TerminationConfig(**key_values(args.termination, "--termination"))
-    lib = train_skills(episodes, learned, policy_config=pcfg, termination_config=tcfg,
-                       folder=out / "skills",
-                       progress=progress, rotations=args.rotations)
+    lib = train(episodes, learned, out / "skills", iterations=args.iterations, seed=args.seed,
+                policy=args.policy, termination=args.termination, rotations=args.rotations)
     train_s = time.monotonic() - t0
     lib = SkillLibrary.load(out / "skills")
     per_step = {f"{lab}/step{st.index + 1}": {"seconds": st.seconds, "free": st.free,
@@ -170,6 +128,70 @@ def main() -> None:
     plot(summary, lib, out / "results.png")
     print(f"wrote {out / 'results.json'} and {out / 'results.png'}")
     print(json.dumps({k: v for k, v in summary.items() if k != "episodes"}, indent=1))
+
+
+def record_demonstrations(env: Any, data: Any, demos: int, rng: np.random.Generator, *,
+                          prelude: float, noise: Any) -> None:
+    """Appends successful demonstrations to ``data`` until it holds ``demos`` per label of
+    ``env``, each of the least shown object; a share ``prelude`` of them recorded after an
+    unrecorded scripted skill (the arm where a skill leaves it, not at home)."""
+    from nsil.demos import demonstrate, least_shown, next_task
+
+    for label in env.labels:
+        have = sum(1 for ep in data if ep["label"] == label and ep["success"])
+        shown = Counter(ep["entities"][0] for ep in data if ep["label"] == label and ep["success"])
+        while have < demos:
+            config, skill = next_task(env, label, shown, rng)
+            env.reset(config)
+            moved = None
+            if rng.random() < prelude:
+                # Start where another skill leaves the arm, as mid-task operators do; one
+                # that leaves the chosen skill possible.
+                first = [s for s in env.skills(env.detect()) if s.entities[0] != skill.entities[0]]
+                if first:
+                    before = first[int(rng.integers(len(first)))]
+                    demonstrate(env, before, seed=int(rng.integers(2**31)), snapshots=False)
+                    moved = before.entities[0]
+            options = [s for s in env.skills(env.detect()) if s.label == label]
+            # Not the object the prelude just put down (the hand is still right above it,
+            # so there would be no move across to learn), as plans rarely move one twice.
+            options = [s for s in options if s.entities[0] != moved] or options
+            if not options:
+                continue
+            chosen = least_shown(options, shown, rng)
+            demo = demonstrate(env, chosen, seed=int(rng.integers(2**31)), noise=noise)
+            if demo.success:
+                data.append(demo)
+                shown[chosen.entities[0]] += 1
+                have += 1
+
+
+def train(episodes: list[dict[str, Any]], learned: Any, folder: Path, *, iterations: int,
+          seed: int, policy: list[str], termination: list[str], rotations: int,
+          termination_seed: int | None = None) -> Any:
+    """Trains every action step into ``folder`` (resumed if there), printing progress;
+    ``policy`` and ``termination``: KEY=VALUE settings (``seed`` the policies' seed and
+    ``termination_seed``, when given, the terminations' unless ``termination`` sets it)."""
+    from nsil.cli_envs import key_values
+    from nsil.policy import PolicyConfig, TerminationConfig
+    from nsil.skills.library import train_skills
+
+    def progress(ev: dict[str, Any]) -> None:
+        if ev["event"] == "step":
+            print(f"training {ev['label']} step {ev['step']}/{ev['of']} (outputs "
+                  f"{ev['free']})", flush=True)
+        elif ev["event"] == "train" and ev["iteration"] % 500 == 0:
+            print(f"  {ev['label']} step {ev['step']}: iteration {ev['iteration']}/{ev['of']}, "
+                  f"loss {ev['loss']:.4f}, {ev['seconds']:.0f} s", flush=True)
+
+    settings = key_values(policy, "--policy")
+    pcfg = PolicyConfig(**{"iterations": iterations, "seed": seed, **settings})
+    tsettings = key_values(termination, "--termination")
+    if termination_seed is not None:
+        tsettings.setdefault("seed", termination_seed)
+    tcfg = TerminationConfig(**tsettings)
+    return train_skills(episodes, learned, policy_config=pcfg, termination_config=tcfg,
+                        folder=folder, progress=progress, rotations=rotations)
 
 
 def plot(summary: dict[str, Any], lib: Any, path: Path) -> None:

@@ -1,6 +1,7 @@
 """The skill commands of the ``nsil`` CLI: ``nsil train`` learns every action step's policy
-and termination from a dataset, ``nsil run`` plans and acts in a simulated environment.
-torch and robosuite are imported only when they run."""
+and termination from a dataset, ``nsil run`` plans and acts in a simulated environment,
+``nsil evaluate`` measures skills on held-out tasks (:mod:`nsil.evaluate`). torch and
+robosuite are imported only when they run."""
 
 from __future__ import annotations
 
@@ -149,6 +150,60 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if rate > 0 else 1
 
 
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from nsil.asp.model import LearnedDomain
+    from nsil.cli_envs import _progress, env_options, key_values
+    from nsil.evaluate import TASKS, check_output, evaluate
+    from nsil.explore import matcher
+    from nsil.graph import Graph
+    from nsil.skills.library import SkillLibrary
+
+    folder = check_output(args.output)
+    options = key_values(args.set, **env_options(args.env))
+    graph = Graph.load(args.graph)
+    learned = LearnedDomain.load(args.domain)
+    library = SkillLibrary.load(args.skills)
+    total = args.episodes * len(TASKS[args.tasks])
+    bar = _progress(total, "evaluating")
+    task = bar.add_task(f"{args.env} {args.tasks}", total=total, rate="", info="")
+    started: list[bool] = []
+
+    def progress(ev: dict[str, Any]) -> None:
+        if ev["event"] == "start":  # the checks passed: no bar above a refusal's one line
+            bar.start()
+            started.append(True)
+            return
+        bar.update(
+            task,
+            completed=ev["done"],
+            rate=f"{ev['done'] / max(1e-9, ev['seconds']) * 60:.1f} episodes/min",
+            info=f"{ev['successes']}/{ev['done']} solved",
+        )
+
+    try:
+        result = evaluate(
+            args.env,
+            learned,
+            library,
+            graph,
+            episodes=args.episodes,
+            seed=args.seed,
+            tasks=args.tasks,
+            env_options=options,
+            matcher=matcher(args.matcher),
+            pictures=Path(args.graph).parent,
+            max_plans=args.max_plans,
+            progress=progress,
+        )
+    finally:
+        if started:
+            bar.stop()
+    result.save(folder)
+    print(result.table())
+    print(f"wrote {folder / 'results.json'} and {folder / 'results.png'}")
+    return 0
+
+
 def add_parsers(sub: Any) -> None:
     from nsil.cli_args import count, seed
     from nsil.envs import ENVIRONMENTS
@@ -189,3 +244,25 @@ def add_parsers(sub: Any) -> None:
     ru.add_argument("--seed", type=seed, default=0)
     ru.add_argument("--json", help="also write the per-episode results here")
     ru.set_defaults(func=_cmd_run)
+
+    ev = sub.add_parser(
+        "evaluate",
+        help="the held-out evaluation: tasks, layouts and noise from a seed no training used",
+    )
+    ev.add_argument("env", choices=ENVIRONMENTS)
+    ev.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    ev.add_argument("--graph", required=True, help="the explored graph the domain came from")
+    ev.add_argument("--skills", required=True, help="folder written by `nsil train`")
+    ev.add_argument("--episodes", type=count(1), default=30, help="tasks per kind")
+    ev.add_argument("--seed", type=seed, required=True,
+                    help="evaluation seed (refused if the skills' training used it)")
+    ev.add_argument("--tasks", choices=["random", "tower", "both"], default="random",
+                    help="random start and goal states, the full tower (hanoi, stack), or both")
+    ev.add_argument("--matcher", choices=["detector", "image"], default="detector")
+    ev.add_argument("--max-plans", type=count(1, 100), default=4,
+                    help="plans per task (replanning after a missed operator)")
+    ev.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="environment option, e.g. --set peg_jitter=0.1 (the full range)")
+    ev.add_argument("-o", "--output", required=True,
+                    help="folder for results.json and results.png")
+    ev.set_defaults(func=_cmd_evaluate)

@@ -94,6 +94,10 @@ class TrainedSkill:
 class SkillLibrary:
     skills: dict[str, TrainedSkill]
     action_dim: int = 7
+    training_seeds: dict[str, Any] | None = None
+    """The seeds its training used (``policy``, ``termination``, and ``demonstrations``:
+    the recorded demonstrations' seeds), so an evaluation can refuse to reuse them; None for
+    a library saved before they were recorded."""
 
     def save(self, folder: str | os.PathLike[str], *, for_acting: bool = False) -> Path:
         """Writes the library into ``folder`` (``for_acting``: the policies' acting weights
@@ -101,6 +105,8 @@ class SkillLibrary:
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
         meta: dict[str, Any] = {"action_dim": self.action_dim, "skills": {}}
+        if self.training_seeds is not None:
+            meta["training_seeds"] = self.training_seeds
         for label, skill in self.skills.items():
             steps = []
             for st in skill.steps:
@@ -143,6 +149,7 @@ class SkillLibrary:
             raise CheckpointError(reason, path=str(index), line=line, column=column)
         try:
             action_dim, saved = _read_index(meta)
+            seeds = _read_seeds(meta)
         except shape.Shape as e:
             raise CheckpointError(str(e), path=str(index)) from None
         skills = {}
@@ -165,7 +172,7 @@ class SkillLibrary:
                             path=str(d / "policy.pt"),
                         )
             skills[label] = TrainedSkill(label, [st for st, _ in steps], demos, info)
-        return SkillLibrary(skills, action_dim)
+        return SkillLibrary(skills, action_dim, seeds)
 
 
 _Saved = dict[str, tuple[list[tuple[TrainedStep, bool]], int, dict[str, Any]]]
@@ -192,6 +199,22 @@ def _read_index(meta: Any) -> tuple[int, _Saved]:
         info = shape.obj(s.get("info", {}), f"{where}.info")
         out[label] = (steps, demos, info)
     return action_dim, out
+
+
+def _read_seeds(meta: Any) -> dict[str, Any] | None:
+    """``skills.json``'s ``training_seeds`` (None where an older file has none)."""
+    if not isinstance(meta, dict) or meta.get("training_seeds") is None:
+        return None
+    saved = shape.obj(meta["training_seeds"], "training_seeds")
+    out: dict[str, Any] = {}
+    for key in ("policy", "termination"):
+        if key in saved:
+            out[key] = shape.integer(saved[key], f"training_seeds.{key}", 0)
+    if "demonstrations" in saved:
+        out["demonstrations"] = shape.integers(
+            saved["demonstrations"], "training_seeds.demonstrations"
+        )
+    return out
 
 
 def _read_step(st: Any, where: str, action_dim: int) -> tuple[TrainedStep, bool]:
@@ -386,7 +409,16 @@ def train_skills(
         raise OptionError(f"rotations: must be an integer of at least 0, not {rotations!r}")
     resolve_device(pcfg.device)
     chosen = training_sets(episodes, learned, labels, source)
-    library = SkillLibrary({})
+    shown = sorted(
+        {
+            ep["seed"]
+            for eps in chosen.values()
+            for ep in eps
+            if isinstance(ep.get("seed"), int) and not isinstance(ep["seed"], bool)
+        }
+    )
+    seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown}
+    library = SkillLibrary({}, training_seeds=seeds)
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]

@@ -1,0 +1,170 @@
+"""The held-out evaluation over independent trainings (issue 17's protocol): explore and
+learn the domain once, then for each of ``--trainings`` trainings record ``--demos``
+demonstrations per skill and train every action step (each training its own demonstration
+and training seeds, derived from ``--train-seed``), and evaluate every training on the
+held-out ``--eval-seed`` with ``nsil.evaluate``.
+
+    python benches/evaluate_skills.py hanoi --eval-seed 1000 --episodes 30
+    python benches/evaluate_skills.py stack --eval-seed 1000 --demos 10
+    python benches/evaluate_skills.py hanoi --eval-seed 1000 --iterations 20 --demos 1 \\
+        --episodes 1 --set disks=2        # a smoke run (minutes)
+
+Demonstrations and evaluation share the layout range: Hanoi's pegs move up to the
+option's maximum (``peg_jitter`` 0.1 m) unless ``--set`` says otherwise. Writes under
+``--out``/ENV: ``graph.json`` and ``learned/`` (reused when there), per training
+``training-K/`` (``demos.zarr``, ``skills/``, ``evaluation/results.{json,png}``), and the
+combined table in ``combined/results.json`` and ``results.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skills_end_to_end import record_demonstrations, train
+
+
+def training_seeds(train_seed: int, trainings: int) -> list[tuple[int, int, int]]:
+    """(demonstration, policy, termination seed) per training, from ``train_seed``'s
+    SeedSequence children: trainings independent of each other, and of the evaluation's
+    streams (spawned from another seed)."""
+    out = []
+    for child in np.random.SeedSequence(train_seed).spawn(trainings):
+        demo, policy, stop = (int(x) for x in child.generate_state(3, np.uint32))
+        out.append((demo, policy, stop))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("env", choices=["stack", "hanoi", "nut-assembly", "kitchen"])
+    ap.add_argument("--eval-seed", type=int, required=True,
+                    help="held-out evaluation seed (never a training or tuning seed)")
+    ap.add_argument("--train-seed", type=int, default=0,
+                    help="seed the trainings' demonstration and training seeds come from")
+    ap.add_argument("--explore-seed", type=int, default=0)
+    ap.add_argument("--trainings", type=int, default=3)
+    ap.add_argument("--demos", type=int, default=5, help="demonstrations per label")
+    ap.add_argument("--episodes", type=int, default=30, help="evaluation tasks per kind")
+    ap.add_argument("--tasks", choices=["random", "tower", "both"], default=None,
+                    help="default: both for hanoi and stack, else random")
+    ap.add_argument("--iterations", type=int, default=5000)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="environment option for demonstrations and evaluation")
+    ap.add_argument("--out", default="bench-results/evaluate")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--prelude", type=float, default=0.5,
+                    help="share of demonstrations recorded after an unrecorded scripted skill")
+    ap.add_argument("--rotations", type=int, default=16)
+    ap.add_argument("--miss", type=float, default=None,
+                    help="the demonstrator's lining-up error in metres (default: Noise's)")
+    ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--termination", action="append", default=[], metavar="KEY=VALUE")
+    args = ap.parse_args()
+
+    import torch
+
+    torch.set_num_threads(args.threads)
+    import nsil
+    from nsil.cli_envs import env_options, key_values
+    from nsil.datasets import Dataset
+    from nsil.demos import Noise
+    from nsil.envs import make
+    from nsil.envs.options import OPTIONS
+    from nsil.evaluate import check_output, combine, evaluate
+    from nsil.explore import DetectorMatcher, explore, finish
+    from nsil.skills.library import SkillLibrary
+
+    options = key_values(args.set, **env_options(args.env))
+    if args.env == "hanoi":
+        options.setdefault("peg_jitter", OPTIONS["hanoi"]["peg_jitter"].high)
+    tasks = args.tasks or ("both" if args.env in ("hanoi", "stack") else "random")
+    seeds = training_seeds(args.train_seed, args.trainings)
+    used = {args.train_seed, args.explore_seed, *(s for pair in seeds for s in pair)}
+    if args.eval_seed in used:
+        ap.error(f"--eval-seed {args.eval_seed} is one of the training seeds {sorted(used)}")
+    out = Path(args.out) / args.env
+    folders = [out / f"training-{k + 1}" for k in range(args.trainings)]
+    for f in [*(f / "evaluation" for f in folders), out / "combined"]:
+        check_output(f)  # the outputs checked before hours of work
+
+    graph_path = out / "graph.json"
+    env = make(args.env, seed=args.explore_seed, **options)
+    t0 = time.monotonic()
+    if graph_path.exists():
+        graph = nsil.Graph.load(graph_path)
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        graph = finish(explore(env, DetectorMatcher(), seed=args.explore_seed).graph)
+        graph.save(graph_path)
+    if (out / "learned" / "learned.json").exists():
+        learned = nsil.LearnedDomain.load(out / "learned")
+    else:
+        learned = nsil.learn_domain(graph, timeout=600)
+        learned.save(out / "learned")
+    print(f"graph {graph.num_nodes}/{graph.num_edges}, domain in {time.monotonic() - t0:.0f} s; "
+          f"options {options}, tasks {tasks}, evaluation seed {args.eval_seed}", flush=True)
+
+    noise = Noise() if args.miss is None else Noise(miss=args.miss)
+    evaluations, timing = [], []
+    for k, (folder, (demo_seed, policy_seed, stop_seed)) in enumerate(
+            zip(folders, seeds, strict=True)):
+        print(f"training {k + 1}/{args.trainings}: demonstration seed {demo_seed}, policy "
+              f"seed {policy_seed}, termination seed {stop_seed}", flush=True)
+        t0 = time.monotonic()
+        data = Dataset(folder / "demos.zarr", env=env.name, env_config=options, mode="a")
+        # The demonstrations' tasks and their layouts (the env's resets) from this
+        # training's seed alone, not from what earlier trainings left in the env.
+        task_seq, layout_seq = np.random.SeedSequence(demo_seed).spawn(2)
+        env.rng = np.random.default_rng(layout_seq)
+        record_demonstrations(env, data, args.demos, np.random.default_rng(task_seq),
+                              prelude=args.prelude, noise=noise)
+        demos_s = time.monotonic() - t0
+        t0 = time.monotonic()
+        train(list(Dataset(data.path)), learned, folder / "skills", iterations=args.iterations,
+              seed=policy_seed, policy=args.policy, termination=args.termination,
+              rotations=args.rotations, termination_seed=stop_seed)
+        train_s = time.monotonic() - t0
+        lib = SkillLibrary.load(folder / "skills")
+        t0 = time.monotonic()
+
+        def progress(ev: dict[str, Any]) -> None:
+            e = ev["episode"]
+            rate = ev["seconds"] / ev["done"]
+            print(f"  episode {ev['done']}/{ev['of']} {e.kind} {e.start}->{e.goal}: "
+                  f"{'ok' if e.success else 'FAIL (' + e.cause.key + ')'}; "
+                  f"{ev['successes']} solved, {rate:.0f} s/episode, "
+                  f"ETA {rate * (ev['of'] - ev['done']) / 60:.0f} min", flush=True)
+
+        ev = evaluate(args.env, learned, lib, graph, episodes=args.episodes, seed=args.eval_seed,
+                      tasks=tasks, env_options=options, progress=progress)
+        ev.save(folder / "evaluation")
+        evaluations.append(ev)
+        timing.append({"demonstration_seed": demo_seed, "policy_seed": policy_seed,
+                       "termination_seed": stop_seed,
+                       "demonstrations_s": demos_s, "training_s": train_s,
+                       "evaluation_s": time.monotonic() - t0,
+                       "policy_s": {f"{label} step {st.index + 1}": st.seconds
+                                    for label, sk in lib.skills.items() for st in sk.steps
+                                    if st.policy is not None}})
+        print(ev.table(), flush=True)
+    settings = dict(vars(args)) | {"env_options": options}
+    table = combine(evaluations, [f.name for f in folders],
+                    info={"settings": settings, "trainings": timing})
+    table.save(out / "combined")
+    print(table.table())
+    for f, t in zip(folders, timing, strict=True):
+        per = list(t["policy_s"].values()) or [0.0]
+        print(f"{f.name}: demonstrations {t['demonstrations_s']:.0f} s, training "
+              f"{t['training_s']:.0f} s ({len(t['policy_s'])} policies, {min(per):.0f}-"
+              f"{max(per):.0f} s each), evaluation {t['evaluation_s']:.0f} s")
+    print(f"wrote {out / 'combined' / 'results.json'} and results.png")
+    env.close()
+
+
+if __name__ == "__main__":
+    main()

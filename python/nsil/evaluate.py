@@ -1,0 +1,636 @@
+"""The held-out evaluation of learned skills: tasks, layouts and sampling noise drawn from
+an evaluation seed that no training used, success counted per task kind and per move with
+95 % Wilson intervals, and failures counted by operator and action step.
+
+One seed gives three independent streams (:class:`Seeds`, numpy ``SeedSequence``
+spawning): the *layout* (what :meth:`nsil.envs.base.Env.reset` randomises: peg and cube
+places), the *task* (start and goal states) and the policies' sampling *noise*. Each
+episode gets its own layout and noise seed from its stream, so a run can be repeated with
+one stream changed, and every seed used is in the result. Tasks are random pairs of explored
+states (the goal reachable from the start) or, for Hanoi and Stack, the full tower
+(Hanoi: every disk from the first peg to the last; Stack: every cube stacked).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import time
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from nsil.errors import InputError, InputTypeError
+
+if TYPE_CHECKING:
+    from nsil.asp.model import LearnedDomain
+    from nsil.envs.base import Config
+    from nsil.executor import Episode
+    from nsil.explore.matchers import Matcher
+    from nsil.graph import Graph
+    from nsil.skills.library import SkillLibrary
+
+__all__ = [
+    "Cause",
+    "Combined",
+    "EpisodeResult",
+    "Evaluation",
+    "Seeds",
+    "check_output",
+    "combine",
+    "evaluate",
+    "recorded_seeds",
+    "wilson",
+]
+
+FORMAT = "nsil-evaluation"
+VERSION = 1
+STREAMS = ("layout", "task", "noise")
+"""The evaluation seed's streams, in spawning order."""
+TASKS = {"random": ("random",), "tower": ("tower",), "both": ("tower", "random")}
+"""``tasks=`` choices and the task kinds each runs (``both``: each kind ``episodes`` times)."""
+OUTPUTS = ("results.json", "results.png")
+
+Progress = Callable[[dict[str, Any]], None]
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of ``k`` successes in ``n`` trials (``z`` 1.96: 95 %): unlike
+    the normal approximation it stays inside [0, 1] and is not empty at 0 or n successes."""
+    for name, v in (("k", k), ("n", n)):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise InputTypeError(f"wilson: {name} must be an integer, not {v!r}")
+    if n < 1 or not 0 <= k <= n:
+        raise InputError(f"wilson: needs 0 <= k <= n and n >= 1, not k={k}, n={n}")
+    if not (isinstance(z, int | float) and math.isfinite(z) and z > 0):
+        raise InputError(f"wilson: z must be a positive number, not {z!r}")
+    p = k / n
+    d = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z / d * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    low = 0.0 if k == 0 else max(0.0, centre - half)
+    high = 1.0 if k == n else min(1.0, centre + half)
+    return low, high
+
+
+def _derive(entropy: int, *key: int) -> int:
+    """A 32-bit seed derived from ``entropy`` along spawn key ``key``: the one derivation
+    every seed of an evaluation comes from."""
+    seq = np.random.SeedSequence(entropy, spawn_key=key)
+    return int(seq.generate_state(1, np.uint32)[0])
+
+
+@dataclass(frozen=True)
+class Seeds:
+    """The evaluation seed and its three streams' seeds (:data:`STREAMS`)."""
+
+    evaluation: int
+    layout: int
+    task: int
+    noise: int
+
+    @staticmethod
+    def derive(seed: int) -> Seeds:
+        """The streams of ``seed``: its ``SeedSequence``'s first three spawned children."""
+        return Seeds(seed, *(_derive(seed, k) for k in range(len(STREAMS))))
+
+    def episode(self, stream: str, index: int) -> int:
+        """Episode ``index``'s seed in ``stream`` (``layout`` or ``noise``)."""
+        if stream not in STREAMS:
+            raise InputError(f"no stream {stream!r}; the streams are {', '.join(STREAMS)}")
+        return _derive(getattr(self, stream), index)
+
+
+def recorded_seeds(library: SkillLibrary) -> dict[str, list[int]]:
+    """The seeds the library's training is known to have used: what ``skills.json`` records
+    (``training_seeds``) and, for older libraries, the seeds in the loaded checkpoints'
+    settings (policy and termination)."""
+    out: dict[str, set[int]] = {"policy": set(), "termination": set(), "demonstrations": set()}
+    saved = library.training_seeds or {}
+    for key in ("policy", "termination"):
+        if isinstance(saved.get(key), int):
+            out[key].add(saved[key])
+    out["demonstrations"].update(saved.get("demonstrations") or [])
+    for skill in library.skills.values():
+        for st in skill.steps:
+            if st.policy is not None:
+                out["policy"].add(int(st.policy.cfg.seed))
+            if getattr(st.stop, "cfg", None) is not None:
+                out["termination"].add(int(st.stop.cfg.seed))
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def _check_seed(seed: int, library: SkillLibrary) -> dict[str, list[int]]:
+    """Refuses an evaluation seed the training used; returns the recorded seeds."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer, not {seed!r}")
+    seeds = recorded_seeds(library)
+    for what, used in seeds.items():
+        if seed in used:
+            name = "demonstration" if what == "demonstrations" else f"{what} training"
+            raise InputError(
+                f"evaluation seed {seed} is a {name} seed of these skills: evaluate on a "
+                "seed no training used"
+            )
+    return seeds
+
+
+@dataclass(frozen=True)
+class Cause:
+    """Why an episode failed: the first operator that missed its effect and its first action
+    step (1-based) that ran to its step limit (None: each step's termination fired), or,
+    with no missed operator, only ``reason``."""
+
+    operator: str | None
+    step: int | None
+    reason: str
+
+    @property
+    def key(self) -> str:
+        """The cause as failures are counted."""
+        if self.operator is None:
+            return self.reason
+        if self.step is None:
+            return f"{self.operator}, no step at its limit"
+        return f"{self.operator} step {self.step}"
+
+
+@dataclass
+class EpisodeResult:
+    """One evaluated task: what it was, the seeds of its layout and noise, where the
+    entities stood after the reset, and how it went (``operators``: label, args, success,
+    control steps and step-limit flags per action step, the detector after each step)."""
+
+    kind: str
+    start: str
+    goal: str
+    layout_seed: int
+    noise_seed: int
+    positions: dict[str, list[float]]
+    success: bool
+    plans: int
+    reason: str
+    operators: list[dict[str, Any]]
+    cause: Cause | None
+    seconds: float
+
+
+@dataclass
+class Evaluation:
+    """The result of :func:`evaluate`."""
+
+    env: str
+    env_options: dict[str, Any]
+    seeds: Seeds
+    training_seeds: dict[str, list[int]]
+    episodes: list[EpisodeResult] = field(default_factory=list)
+
+    def kinds(self) -> list[str]:
+        return sorted({e.kind for e in self.episodes}, key=["tower", "random"].index)
+
+    def solved(self, kind: str | None = None) -> tuple[int, int]:
+        """Tasks solved and run (of ``kind``, default all)."""
+        eps = [e for e in self.episodes if kind is None or e.kind == kind]
+        return sum(e.success for e in eps), len(eps)
+
+    def moves(self) -> tuple[int, int]:
+        """Operators that reached their expected state, and operators run."""
+        ops = [op for e in self.episodes for op in e.operators]
+        return sum(op["success"] for op in ops), len(ops)
+
+    def causes(self) -> Counter[str]:
+        """Failed episodes by cause (:attr:`Cause.key`)."""
+        return Counter(e.cause.key for e in self.episodes if e.cause is not None)
+
+    def rows(self, name: str = "") -> list[dict[str, Any]]:
+        """One row per task kind, one for all tasks (``tasks``, with two kinds) and one for
+        moves; ``name`` names the training."""
+        counts = [(k, *self.solved(k)) for k in self.kinds()]
+        if len(counts) > 1:
+            counts.append(("tasks", *self.solved()))
+        counts.append(("moves", *self.moves()))
+        return [_row(name, what, k, n) for what, k, n in counts]
+
+    def table(self) -> str:
+        s = self.seeds
+        head = (
+            f"{self.env}: evaluation seed {s.evaluation} (layout {s.layout}, task {s.task}, "
+            f"noise {s.noise})"
+        )
+        return "\n".join([head, _table(self.rows()), _causes_text(self.causes())])
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "env": self.env,
+            "env_options": self.env_options,
+            "seeds": asdict(self.seeds),
+            "training_seeds": self.training_seeds,
+            "summary": self.rows(),
+            "failure_causes": dict(self.causes().most_common()),
+            "episodes": [asdict(e) for e in self.episodes],
+        }
+
+    def save(self, folder: str | os.PathLike[str]) -> list[Path]:
+        """Writes ``results.json`` and ``results.png`` into ``folder`` (see
+        :func:`check_output`), both or neither."""
+        return _save(folder, self.to_json(), self.rows(), self.causes(), self.env)
+
+
+def _row(name: str, what: str, k: int, n: int) -> dict[str, Any]:
+    low, high = wilson(k, n) if n else (math.nan, math.nan)
+    return {
+        "training": name,
+        "what": what,
+        "solved": k,
+        "of": n,
+        "rate": k / n if n else None,
+        "interval": [low, high] if n else None,
+    }
+
+
+def _table(rows: Sequence[dict[str, Any]]) -> str:
+    named = any(r["training"] for r in rows)
+    wide = max([len("training"), *(len(r["training"]) for r in rows)]) + 2
+    lines = [(f"{'training':<{wide}}" if named else "") + "what     solved    rate   95 % interval"]
+    for r in rows:
+        cell = f"{r['solved']}/{r['of']}"
+        if r["of"]:
+            low, high = r["interval"]
+            stat = f"{100 * r['rate']:5.1f} %  [{100 * low:.1f} %, {100 * high:.1f} %]"
+        else:
+            stat = "    -"
+        if "mean" in r:
+            stat += f"  (mean of trainings {100 * r['mean']:.1f} %)"
+        lead = f"{r['training']:<{wide}}" if named else ""
+        lines.append(f"{lead}{r['what']:<8} {cell:>8}  {stat}")
+    return "\n".join(lines)
+
+
+def _causes_text(causes: Counter[str]) -> str:
+    if not causes:
+        return "failure causes: none"
+    return "failure causes: " + "; ".join(f"{k}: {n}" for k, n in causes.most_common())
+
+
+def check_output(folder: str | os.PathLike[str]) -> Path:
+    """``folder`` as an evaluation's output: absent, empty, or holding only what an earlier
+    evaluation wrote (:data:`OUTPUTS`). Raises :class:`~nsil.errors.OutputError` otherwise."""
+    from nsil import outputs
+
+    def owned(p: Path) -> bool:
+        names = {f.name for f in p.iterdir()}
+        return OUTPUTS[0] in names and names <= set(OUTPUTS)
+
+    return outputs.check_folder(
+        folder, owned, "results folder of `nsil evaluate` (results.json, results.png)"
+    )
+
+
+def _save(
+    folder: str | os.PathLike[str],
+    doc: dict[str, Any],
+    rows: Sequence[dict[str, Any]],
+    causes: Counter[str],
+    title: str,
+) -> list[Path]:
+    import json
+
+    from nsil.outputs import Outputs
+
+    out_dir = check_output(folder)
+    with Outputs() as out:
+        report = out.file(out_dir / OUTPUTS[0])
+        picture = out.file(out_dir / OUTPUTS[1])
+        out.put(report, json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        out.put(picture, _plot(rows, causes, title))
+        return out.commit()
+
+
+def _plot(rows: Sequence[dict[str, Any]], causes: Counter[str], title: str) -> bytes:
+    """Two panels as PNG: success with its 95 % interval per row (task kind and training),
+    and the failure causes as bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shown = [r for r in rows if r["of"]]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8))
+    try:
+        names = [f"{r['training']} {r['what']}".strip() for r in shown]
+        rates = [100 * r["rate"] for r in shown]
+        below = [max(0.0, 100 * (r["rate"] - r["interval"][0])) for r in shown]
+        above = [max(0.0, 100 * (r["interval"][1] - r["rate"])) for r in shown]
+        colours = ["#8172b2" if r["what"] == "moves" else "#55a868" for r in shown]
+        left.bar(names, rates, yerr=[below, above], capsize=4, color=colours)
+        left.set_ylim(0, 105)
+        left.set_ylabel("success (%), 95 % Wilson interval")
+        left.set_title(title)
+        left.tick_params(axis="x", labelrotation=30, labelsize=7)
+        plt.setp(left.get_xticklabels(), ha="right", rotation_mode="anchor")
+        if causes:
+            labels, counts = zip(*causes.most_common(), strict=True)
+            right.barh(list(labels)[::-1], list(counts)[::-1], color="#c44e52")
+            right.tick_params(axis="y", labelsize=7)
+        else:
+            right.text(0.5, 0.5, "no failures", ha="center", va="center")
+        right.set_xlabel("failed tasks")
+        right.set_title("failure causes (operator, action step)")
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+    finally:
+        plt.close(fig)
+    return buf.getvalue()
+
+
+@dataclass
+class Combined:
+    """Several evaluations (one per training) as one table: rows per training and over all
+    of them (the overall interval over all episodes, with the mean of the trainings' rates)."""
+
+    names: list[str]
+    evaluations: list[Evaluation]
+    info: dict[str, Any] = field(default_factory=dict)
+    """What else the results file should say (settings, timings); JSON data."""
+
+    def rows(self) -> list[dict[str, Any]]:
+        out = []
+        for name, ev in zip(self.names, self.evaluations, strict=True):
+            out += ev.rows(name)
+        per: dict[str, list[dict[str, Any]]] = {}
+        for r in out:
+            per.setdefault(r["what"], []).append(r)
+        for what, rs in per.items():
+            row = _row("all", what, sum(r["solved"] for r in rs), sum(r["of"] for r in rs))
+            rates = [r["rate"] for r in rs if r["rate"] is not None]
+            row["mean"] = float(np.mean(rates)) if rates else None
+            out.append(row)
+        return out
+
+    def causes(self) -> Counter[str]:
+        total: Counter[str] = Counter()
+        for ev in self.evaluations:
+            total += ev.causes()
+        return total
+
+    def table(self) -> str:
+        return "\n".join([_table(self.rows()), _causes_text(self.causes())])
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT + "-table",
+            "version": VERSION,
+            "summary": self.rows(),
+            "failure_causes": dict(self.causes().most_common()),
+            "info": self.info,
+            "trainings": {
+                n: ev.to_json() for n, ev in zip(self.names, self.evaluations, strict=True)
+            },
+        }
+
+    def save(self, folder: str | os.PathLike[str]) -> list[Path]:
+        env = self.evaluations[0].env if self.evaluations else ""
+        title = f"{env}: {len(self.evaluations)} trainings"
+        return _save(folder, self.to_json(), self.rows(), self.causes(), title)
+
+
+def combine(
+    evaluations: Sequence[Evaluation],
+    names: Sequence[str] | None = None,
+    info: Mapping[str, Any] | None = None,
+) -> Combined:
+    """The evaluations of several trainings (named ``names``, default ``training-1``, ...)
+    as one :class:`Combined` table; ``info`` goes into its results file as it is."""
+    evs = list(evaluations)
+    if not evs or not all(isinstance(e, Evaluation) for e in evs):
+        raise InputTypeError("combine needs one or more Evaluation objects")
+    given = list(names) if names is not None else [f"training-{i + 1}" for i in range(len(evs))]
+    if len(given) != len(evs) or len(set(given)) != len(given) or "all" in given:
+        raise InputError("combine: one distinct name per evaluation (and none named 'all')")
+    return Combined(given, evs, dict(info or {}))
+
+
+def _tower(env: str, options: Mapping[str, Any]) -> tuple[Config, Config]:
+    """The tower task's start and goal configurations (Hanoi: every disk from the first peg
+    to the last; Stack: every cube from the table into one stack, cube1 on top)."""
+    from nsil.envs.base import Config
+
+    def stack(items: Sequence[str], base: str) -> Config:
+        below = [*items[1:], base]
+        return Config.of(("on", a, b) for a, b in zip(items, below, strict=True))
+
+    if env == "hanoi":
+        disks = [f"disk{i}" for i in range(1, options["disks"] + 1)]
+        return stack(disks, "peg1"), stack(disks, f"peg{options['pegs']}")
+    if env == "stack":
+        cubes = [f"cube{i}" for i in range(1, options["cubes"] + 1)]
+        return Config.of(("on", c, "table") for c in cubes), stack(cubes, "table")
+    raise InputError(f"tower tasks exist for hanoi and stack, not {env}; use tasks='random'")
+
+
+def _states(graph: Graph) -> dict[str, Config]:
+    """Each node's detected configuration (what a reset arranges)."""
+    from nsil.envs.base import Config
+
+    out = {}
+    for n in graph.nodes:
+        detected = graph.node_attrs(n).get("detected")
+        if not isinstance(detected, list) or not all(
+            isinstance(a, list) and all(isinstance(x, str) for x in a) for a in detected
+        ):
+            raise InputError(
+                f"node {n} has no 'detected' configuration (a list of atoms) to reset the "
+                "scene into; evaluate on a graph from `nsil explore`"
+            )
+        out[n] = Config.of(detected)
+    return out
+
+
+def _reachable(graph: Graph) -> dict[str, list[str]]:
+    """Per node, the other nodes its edges lead to, in the graph's node order."""
+    succ: dict[str, set[str]] = {n: set() for n in graph.nodes}
+    for e in graph.edges:
+        succ[e.source].add(e.target)
+    order = {n: i for i, n in enumerate(graph.nodes)}
+    out = {}
+    for n in graph.nodes:
+        seen, todo = {n}, [n]
+        while todo:
+            for m in succ[todo.pop()]:
+                if m not in seen:
+                    seen.add(m)
+                    todo.append(m)
+        out[n] = sorted(seen - {n}, key=order.__getitem__)
+    return out
+
+
+def _tasks(
+    kinds: Sequence[str],
+    episodes: int,
+    graph: Graph,
+    states: Mapping[str, Config],
+    tower: tuple[Config, Config] | None,
+    rng: np.random.Generator,
+) -> list[tuple[str, str, str]]:
+    """(kind, start, goal) per episode, the kinds interleaved; random pairs from ``rng``."""
+    fixed = None
+    if tower is not None:
+        node = {c: n for n, c in states.items()}
+        ends = [node.get(c) for c in tower]
+        for what, config, end in zip(("start", "goal"), tower, ends, strict=True):
+            if end is None:
+                raise InputError(f"the graph has no node for the tower task's {what} {config}")
+        fixed = (str(ends[0]), str(ends[1]))
+    reach = _reachable(graph)
+    starts = [n for n in graph.nodes if reach[n]]
+    if "random" in kinds and not starts:
+        raise InputError("the graph has no two states one leads to the other: no random tasks")
+    out = []
+    for _ in range(episodes):
+        for kind in kinds:
+            if kind == "tower":
+                assert fixed is not None
+                out.append((kind, *fixed))
+            else:
+                start = starts[int(rng.integers(len(starts)))]
+                out.append((kind, start, reach[start][int(rng.integers(len(reach[start])))]))
+    return out
+
+
+def _operator(op: Any) -> dict[str, Any]:
+    return {
+        "label": op.label,
+        "args": list(op.args),
+        "success": op.success,
+        "steps": list(op.steps),
+        "limited": list(op.limited),
+        "expected": op.expected,
+        "reached": op.reached,
+        "detected": [str(p) for p in op.probes],
+    }
+
+
+def _cause(ep: Episode) -> Cause | None:
+    if ep.success:
+        return None
+    missed = next((op for op in ep.operators if not op.success), None)
+    if missed is None:
+        return Cause(None, None, ep.reason or "failed")
+    step = next((k + 1 for k, lim in enumerate(missed.limited) if lim), None)
+    return Cause(missed.label, step, ep.failed_step or ep.reason)
+
+
+def evaluate(
+    env_name: str,
+    learned: LearnedDomain,
+    library: SkillLibrary,
+    graph: Graph,
+    *,
+    episodes: int,
+    seed: int,
+    tasks: str = "random",
+    env_options: Mapping[str, Any] | None = None,
+    matcher: Matcher | None = None,
+    pictures: str | os.PathLike[str] | None = None,
+    max_plans: int = 4,
+    progress: Progress | None = None,
+) -> Evaluation:
+    """Runs ``episodes`` tasks of each kind ``tasks`` names (:data:`TASKS`) with the
+    executor in a fresh ``env_name`` scene (``env_options``: its options; for the full
+    layout range give e.g. ``{"peg_jitter": 0.1}``) and counts how they went.
+
+    Everything is checked before the scene loads: a ``seed`` the skills' training used
+    (:func:`recorded_seeds`), parts that do not belong together, a graph without detected
+    configurations, tasks the graph has no states for raise :class:`~nsil.errors.InputError`.
+    ``progress`` hears ``{"event": "start", "of"}`` once the checks have passed, then
+    ``{"event": "episode", "done", "of", "successes", "seconds", "episode"}`` after each
+    episode."""
+    from nsil.envs import make
+    from nsil.envs.options import OPTIONS, check
+    from nsil.executor import Executor, _check_parts
+
+    if tasks not in TASKS:
+        raise InputError(f"tasks must be one of {', '.join(TASKS)}, not {tasks!r}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
+    options = dict(env_options or {})
+    if "seed" in options:
+        raise InputError("env_options: the evaluation seed sets the layouts' seeds, not 'seed'")
+    options = check(env_name, options)
+    full = {k: o.default for k, o in OPTIONS[env_name].items() if k != "seed"} | options
+    _check_parts(learned, library, graph, 0, max_plans)
+    used = _check_seed(seed, library)
+    seeds = Seeds.derive(seed)
+    states = _states(graph)
+    kinds = TASKS[tasks]
+    tower = _tower(env_name, full) if "tower" in kinds else None
+    plan = _tasks(kinds, episodes, graph, states, tower, np.random.default_rng(seeds.task))
+    result = Evaluation(env_name, full, seeds, used)
+    if progress is not None:
+        progress({"event": "start", "of": len(plan)})
+    env = make(env_name, seed=seeds.layout, **options)
+    try:
+        runner = Executor(
+            env,
+            learned,
+            library,
+            graph,
+            matcher=matcher,
+            pictures=Path(pictures) if pictures is not None else None,
+            max_plans=max_plans,
+            probe=env.detect,
+        )
+        t0 = time.monotonic()
+        for i, (kind, start, goal) in enumerate(plan):
+            layout, noise = seeds.episode("layout", i), seeds.episode("noise", i)
+            env.rng = np.random.default_rng(layout)
+            try:
+                env.reset(states[start])
+            except ValueError as e:  # arrange() cannot build this configuration
+                raise InputError(
+                    f"node {start}'s configuration cannot be set up in this scene ({e}); do "
+                    "the environment's options match the graph's?"
+                ) from None
+            positions = {
+                e: [round(float(x), 5) for x in env.scene.pose(e)[0]] for e in env.entities
+            }
+            runner.seed = noise
+            ep = runner.solve(goal, start=start)
+            result.episodes.append(
+                EpisodeResult(
+                    kind,
+                    start,
+                    goal,
+                    layout,
+                    noise,
+                    positions,
+                    ep.success,
+                    ep.plans,
+                    ep.reason,
+                    [_operator(op) for op in ep.operators],
+                    _cause(ep),
+                    ep.seconds,
+                )
+            )
+            if progress is not None:
+                progress(
+                    {
+                        "event": "episode",
+                        "done": i + 1,
+                        "of": len(plan),
+                        "successes": result.solved()[0],
+                        "seconds": time.monotonic() - t0,
+                        "episode": result.episodes[-1],
+                    }
+                )
+    finally:
+        env.close()
+    return result
