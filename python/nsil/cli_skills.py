@@ -233,10 +233,7 @@ def add_parsers(sub: Any) -> None:
         "run",
         help="plan and act with learned skills in an environment (exit 1 if no episode succeeded)",
     )
-    ru.add_argument("env", choices=ENVIRONMENTS)
-    ru.add_argument("--domain", required=True, help="folder written by `nsil learn`")
-    ru.add_argument("--graph", required=True, help="the explored graph the domain came from")
-    ru.add_argument("--skills", required=True, help="folder written by `nsil train`")
+    _acting_inputs(ru, ENVIRONMENTS)
     ru.add_argument("--task", required=True, metavar="NODE", help="the goal state (a node)")
     ru.add_argument("--episodes", type=count(1), default=1)
     ru.add_argument("--matcher", choices=["detector", "image"], default="detector")
@@ -249,10 +246,7 @@ def add_parsers(sub: Any) -> None:
         "evaluate",
         help="the held-out evaluation: tasks, layouts and noise from a seed no training used",
     )
-    ev.add_argument("env", choices=ENVIRONMENTS)
-    ev.add_argument("--domain", required=True, help="folder written by `nsil learn`")
-    ev.add_argument("--graph", required=True, help="the explored graph the domain came from")
-    ev.add_argument("--skills", required=True, help="folder written by `nsil train`")
+    _acting_inputs(ev, ENVIRONMENTS)
     ev.add_argument("--episodes", type=count(1), default=30, help="tasks per kind")
     ev.add_argument("--seed", type=seed, required=True,
                     help="evaluation seed (refused if the skills' training used it)")
@@ -266,3 +260,12 @@ def add_parsers(sub: Any) -> None:
     ev.add_argument("-o", "--output", required=True,
                     help="folder for results.json and results.png")
     ev.set_defaults(func=_cmd_evaluate)
+
+
+def _acting_inputs(p: argparse.ArgumentParser, environments: tuple[str, ...]) -> None:
+    """What `nsil run` and `nsil evaluate` act with: the environment, the learned domain,
+    the explored graph it came from and the trained skills."""
+    p.add_argument("env", choices=environments)
+    p.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    p.add_argument("--graph", required=True, help="the explored graph the domain came from")
+    p.add_argument("--skills", required=True, help="folder written by `nsil train`")
