@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping
 
 from nsil import _core
-from nsil.graph import Graph
+from nsil.graph import Graph, expect
 
 __all__ = ["Minimised", "bisimilar", "is_minimal", "minimise"]
 
@@ -76,7 +76,7 @@ def minimise(
     """
     from nsil.errors import GraphError, InputTypeError
 
-    expect_graph(graph)
+    expect(graph)
     keys: list[int] | None = None
     if initial is not None:
         ids: dict[object, int] = {}
@@ -112,22 +112,12 @@ def _hashable(v: object) -> Hashable:
     return v
 
 
-def expect_graph(value: object, name: str = "graph") -> Graph:
-    """``value`` if it is a :class:`~nsil.Graph`; :class:`nsil.errors.InputTypeError`
-    otherwise (rather than an ``AttributeError`` from deep inside)."""
-    if not isinstance(value, Graph):
-        from nsil.errors import InputTypeError
-
-        raise InputTypeError(f"{name} must be an nsil.Graph, not {type(value).__name__}")
-    return value
-
-
 def is_minimal(graph: Graph) -> bool:
     """Whether no two distinct nodes of ``graph`` are bisimilar."""
-    return _core.is_minimal(expect_graph(graph)._g)
+    return _core.is_minimal(expect(graph)._g)
 
 
 def bisimilar(a: Graph, b: Graph) -> bool:
     """Whether every node of ``a`` is bisimilar to some node of ``b`` and vice versa
     (labels compared by name)."""
-    return _core.bisimilar(expect_graph(a, "a")._g, expect_graph(b, "b")._g)
+    return _core.bisimilar(expect(a, "a")._g, expect(b, "b")._g)

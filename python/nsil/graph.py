@@ -255,3 +255,12 @@ class Graph:
         for i, e in enumerate(self.edges):
             g.add_edge(e.source, e.target, label=e.label, **self.edge_attrs(i))
         return g
+
+
+def expect(value: object, name: str = "graph") -> Graph:
+    """``value`` if it is a :class:`Graph`; :class:`nsil.errors.InputTypeError` otherwise
+    (rather than an ``AttributeError`` from deep inside): the check of every function that
+    takes a graph."""
+    if not isinstance(value, Graph):
+        raise InputTypeError(f"{name} must be an nsil.Graph, not {type(value).__name__}")
+    return value

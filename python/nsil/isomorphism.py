@@ -12,8 +12,7 @@ with every known algorithm: ``timeout`` (seconds) bounds a call, raising
 from __future__ import annotations
 
 from nsil import _core
-from nsil.errors import InputTypeError
-from nsil.graph import Graph
+from nsil.graph import Graph, expect
 
 __all__ = ["isomorphic", "isomorphism"]
 
@@ -23,7 +22,7 @@ def isomorphism(a: Graph, b: Graph, *, timeout: float | None = None) -> dict[str
     ``None`` when the graphs are not isomorphic. Raises
     :class:`nsil.errors.TimeLimitExceeded` (``stage="isomorphism"``) once ``timeout``
     seconds pass without an answer."""
-    image = _core.isomorphism(_graph(a, "a"), _graph(b, "b"), timeout)
+    image = _core.isomorphism(expect(a, "a")._g, expect(b, "b")._g, timeout)
     if image is None:
         return None
     b_ids = b.nodes
@@ -33,12 +32,5 @@ def isomorphism(a: Graph, b: Graph, *, timeout: float | None = None) -> dict[str
 def isomorphic(a: Graph, b: Graph, *, timeout: float | None = None) -> bool:
     """Whether ``a`` and ``b`` are isomorphic as labelled multigraphs (``timeout`` as for
     :func:`isomorphism`)."""
-    return _core.isomorphism(_graph(a, "a"), _graph(b, "b"), timeout) is not None
+    return _core.isomorphism(expect(a, "a")._g, expect(b, "b")._g, timeout) is not None
 
-
-def _graph(g: Graph, name: str) -> _core.Graph:
-    """The core graph of ``g``; anything but a :class:`Graph` is an :class:`InputTypeError`
-    (not an ``AttributeError`` from deep inside)."""
-    if not isinstance(g, Graph):
-        raise InputTypeError(f"{name} must be an nsil.Graph, not {type(g).__name__}")
-    return g._g

@@ -27,7 +27,7 @@ from nsil.asp.signature import (
 )
 from nsil.asp.solve import Outcome, solve
 from nsil.errors import DomainNotFound, GraphError, InputError, InputTypeError, InternalError
-from nsil.graph import Graph
+from nsil.graph import Graph, expect
 
 Progress = Callable[[dict[str, Any]], None]
 """Receives events: ``{"event": "signature", "signature": str, "index": int}``,
@@ -82,12 +82,9 @@ def _graphs(graphs: object) -> list[Graph]:
         raise InputTypeError(
             f"graphs must be an nsil.Graph or a list of them, not {type(graphs).__name__}"
         )
-    bad = [type(g).__name__ for g in graphs if not isinstance(g, Graph)]
-    if bad:
-        raise InputTypeError(f"graphs must be nsil.Graph objects, not {bad[0]}")
     if not graphs:
         raise GraphError("no graphs given")
-    return list(graphs)
+    return [expect(g, f"graphs[{i}]") for i, g in enumerate(graphs)]
 
 
 def _entity_lists(entities: object, graphs: int) -> list[list[str]] | None:
