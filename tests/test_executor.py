@@ -55,6 +55,12 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
             termination_config=TerminationConfig(iterations=20),
             folder=tmp_path / "skills",
         )
+        # The seeds the training used, recorded so a held-out evaluation can refuse them.
+        shown = sorted({int(ep["seed"]) for ep in Dataset(data.path) if ep["success"]})
+        seeds = {"policy": tiny.seed, "termination": 0, "demonstrations": shown}
+        assert lib.training_seeds == seeds
+        assert json.loads((tmp_path / "skills" / "skills.json").read_text())[
+            "training_seeds"] == seeds
         move = lib.skills["MOVE"]
         # The four recorded moves, segmented: to the nut, grasp (still), up, across, down,
         # release (still), up; a still step has no policy.
