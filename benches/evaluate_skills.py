@@ -9,16 +9,25 @@ held-out ``--eval-seed`` with ``nsil.evaluate``.
     python benches/evaluate_skills.py hanoi --eval-seed 1000 --iterations 20 --demos 1 \\
         --episodes 1 --set disks=2        # a smoke run (minutes)
 
+On two cores, run the trainings side by side, then put them in one table:
+
+    python benches/evaluate_skills.py hanoi --eval-seed 1000 --only 1 &
+    python benches/evaluate_skills.py hanoi --eval-seed 1000 --only 2; wait
+    python benches/evaluate_skills.py hanoi --eval-seed 1000 --only 3
+    python benches/evaluate_skills.py hanoi --eval-seed 1000 --combine
+
 Demonstrations and evaluation share the layout range: Hanoi's pegs move up to the
 option's maximum (``peg_jitter`` 0.1 m) unless ``--set`` says otherwise. Writes under
 ``--out``/ENV: ``graph.json`` and ``learned/`` (reused when there), per training
-``training-K/`` (``demos.zarr``, ``skills/``, ``evaluation/results.{json,png}``), and the
-combined table in ``combined/results.json`` and ``results.png``.
+``training-K/`` (``demos.zarr``, ``skills/``, ``evaluation/results.{json,png}``,
+``training.json``: its seeds and timings), and the combined table in
+``combined/results.json`` and ``results.png``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -64,18 +73,26 @@ def main() -> None:
                     help="the demonstrator's lining-up error in metres (default: Noise's)")
     ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--termination", action="append", default=[], metavar="KEY=VALUE")
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--only", type=int, default=None, metavar="K",
+                       help="run training K (1-based) alone, without the combined table")
+    which.add_argument("--combine", action="store_true",
+                       help="only put the trainings' saved evaluations in one table")
     args = ap.parse_args()
+    if args.only is not None and not 1 <= args.only <= args.trainings:
+        ap.error(f"--only {args.only}: the trainings are 1-{args.trainings}")
 
     import torch
 
     torch.set_num_threads(args.threads)
     import nsil
+    from nsil._atomic import write_text
     from nsil.cli_envs import env_options, key_values
     from nsil.datasets import Dataset
     from nsil.demos import Noise
     from nsil.envs import make
     from nsil.envs.options import OPTIONS
-    from nsil.evaluate import check_output, combine, evaluate
+    from nsil.evaluate import Evaluation, check_output, combine, evaluate
     from nsil.explore import DetectorMatcher, explore, finish
     from nsil.skills.library import SkillLibrary
 
@@ -89,8 +106,14 @@ def main() -> None:
         ap.error(f"--eval-seed {args.eval_seed} is one of the training seeds {sorted(used)}")
     out = Path(args.out) / args.env
     folders = [out / f"training-{k + 1}" for k in range(args.trainings)]
-    for f in [*(f / "evaluation" for f in folders), out / "combined"]:
-        check_output(f)  # the outputs checked before hours of work
+    runs = [k for k in range(args.trainings) if args.only in (None, k + 1)]
+    if args.combine:
+        runs = []
+    else:
+        for k in runs:
+            check_output(folders[k] / "evaluation")  # checked before hours of work
+    if args.only is None:
+        check_output(out / "combined")
 
     graph_path = out / "graph.json"
     env = make(args.env, seed=args.explore_seed, **options)
@@ -110,9 +133,8 @@ def main() -> None:
           f"options {options}, tasks {tasks}, evaluation seed {args.eval_seed}", flush=True)
 
     noise = Noise() if args.miss is None else Noise(miss=args.miss)
-    evaluations, timing = [], []
-    for k, (folder, (demo_seed, policy_seed, stop_seed)) in enumerate(
-            zip(folders, seeds, strict=True)):
+    for k in runs:
+        folder, (demo_seed, policy_seed, stop_seed) = folders[k], seeds[k]
         print(f"training {k + 1}/{args.trainings}: demonstration seed {demo_seed}, policy "
               f"seed {policy_seed}, termination seed {stop_seed}", flush=True)
         t0 = time.monotonic()
@@ -143,15 +165,20 @@ def main() -> None:
         ev = evaluate(args.env, learned, lib, graph, episodes=args.episodes, seed=args.eval_seed,
                       tasks=tasks, env_options=options, progress=progress)
         ev.save(folder / "evaluation")
-        evaluations.append(ev)
-        timing.append({"demonstration_seed": demo_seed, "policy_seed": policy_seed,
-                       "termination_seed": stop_seed,
-                       "demonstrations_s": demos_s, "training_s": train_s,
-                       "evaluation_s": time.monotonic() - t0,
-                       "policy_s": {f"{label} step {st.index + 1}": st.seconds
-                                    for label, sk in lib.skills.items() for st in sk.steps
-                                    if st.policy is not None}})
+        timing = {"demonstration_seed": demo_seed, "policy_seed": policy_seed,
+                  "termination_seed": stop_seed,
+                  "demonstrations_s": demos_s, "training_s": train_s,
+                  "evaluation_s": time.monotonic() - t0,
+                  "policy_s": {f"{label} step {st.index + 1}": st.seconds
+                               for label, sk in lib.skills.items() for st in sk.steps
+                               if st.policy is not None}}
+        write_text(folder / "training.json", json.dumps(timing, indent=1) + "\n")
         print(ev.table(), flush=True)
+    if args.only is not None:
+        env.close()
+        return
+    evaluations = [Evaluation.load(f / "evaluation") for f in folders]
+    timing = [json.loads((f / "training.json").read_text()) for f in folders]
     settings = dict(vars(args)) | {"env_options": options}
     table = combine(evaluations, [f.name for f in folders],
                     info={"settings": settings, "trainings": timing})

@@ -92,7 +92,7 @@ def main() -> None:
                 PolicyConfig(**{"iterations": args.iterations, "seed": args.seed, **settings}),
             )
             policy.fit(rotated(sd.episodes, len(sd.focus), sd.free, args.rotations, pose=sd.pose))
-            stop = Termination(width).fit(sd.stretches(), sd.goal_candidates)
+            stop = Termination(width).fit(sd.stretches(), sd.goal_groups)
             trained.append(TrainedStep(sd.index, sd.free, sd.held, sd.focus, policy, stop,
                                        anchor=sd.anchor, turns=sd.turns))
         seconds = time.monotonic() - t0

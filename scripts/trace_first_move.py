@@ -5,6 +5,9 @@ step's length, and the hand's offset from the moved disk after each step.
     python scripts/trace_first_move.py --jitter 0 --seeds 8
 
 The layout is fixed (``--layout``): only the policies' sampling noise changes between rows.
+``--skills`` traces other skills than the shipped ones (a folder of
+``benches/evaluate_skills.py``: ``--skills bench-results/evaluate/hanoi/training-1/skills``,
+with ``graph.json`` two folders up).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -21,6 +25,7 @@ def main() -> None:
     ap.add_argument("--jitter", type=float, default=0.0, help="peg_jitter (m)")
     ap.add_argument("--seeds", type=int, default=8, help="policy-noise seeds 0..N-1")
     ap.add_argument("--layout", type=int, default=1, help="seed of the layout")
+    ap.add_argument("--skills", default=None, help="skills folder (default: the shipped ones)")
     args = ap.parse_args()
 
     import torch
@@ -36,9 +41,10 @@ def main() -> None:
 
     root = robot_data_path()
     task = json.loads((root / "task.json").read_text())
-    graph = Graph.load(root / "graph.json")
+    skills = Path(args.skills) if args.skills else root / "skills"
+    graph = Graph.load(skills.parent.parent / "graph.json" if args.skills else root / "graph.json")
     learned = learn_domain(graph, timeout=300)
-    library = SkillLibrary.load(root / "skills", device="cpu")
+    library = SkillLibrary.load(skills, device="cpu")
     start = next(n for n in graph.nodes if graph.node_attrs(n).get("init"))
     goal = goal_node(graph, task["goal"])
     assert goal is not None

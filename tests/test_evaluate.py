@@ -342,3 +342,29 @@ def test_cli_writes_results_and_repeats_the_api_run(
     # A second run into the folder it wrote replaces it.
     assert cli(files, out, "--seed", "12", "--episodes", "1") == 0
     assert json.loads((out / "results.json").read_text())["seeds"]["evaluation"] == 12
+
+
+def test_saved_results_load_back_whole_and_damaged_ones_are_refused(
+    run: Evaluation, tmp_path: Path
+) -> None:
+    """What the bench's ``--combine`` reads: trainings evaluated in separate processes."""
+    run.save(tmp_path / "a")
+    back = Evaluation.load(tmp_path / "a")
+    assert back.to_json() == json.loads(json.dumps(run.to_json()))
+    assert back.causes() == run.causes() and back.rows() == run.rows()
+    assert combine([back, run], ["one", "two"]).rows()[-1]["of"] == 2 * run.moves()[1]
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    with pytest.raises(InputError, match="no results.json"):
+        Evaluation.load(bad)
+    for text, why in [
+        ("{", "bad"),
+        ('{"format": "other"}', "format"),
+        ('{"format": "nsil-evaluation", "version": 9}', "version 9"),
+        (json.dumps(run.to_json() | {"seeds": {"evaluation": 1}}), "layout"),
+        (json.dumps(run.to_json() | {"episodes": [{"kind": "tower"}]}), "episode|missing"),
+    ]:
+        (bad / "results.json").write_text(text)
+        with pytest.raises(InputError, match=why) as err:
+            Evaluation.load(bad)
+        assert "results.json" in str(err.value)

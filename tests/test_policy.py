@@ -145,7 +145,7 @@ def test_unreadable_checkpoints_are_clear_errors(tmp_path: Path) -> None:
 def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
     from nsil.policy import Stopper, Termination, TerminationConfig
     from nsil.policy.termination import goal_dims
-    from nsil.skills.steps import goal_candidates
+    from nsil.skills.steps import goal_groups
 
     # A move across (x, y) toward an offset of zero, 20-30 cm long, as a P-controller
     # closes it; the height (z) and a tilt stay put but end alike in every demonstration.
@@ -160,15 +160,18 @@ def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
         run[:, 5] = np.linspace(0.05, 0.0, 20) + rng.normal(0, 1e-3, 20)  # the tilt
         runs.append(run)
     assert 5 in goal_dims(runs)  # the tilt too ends at one value ...
-    candidates = goal_candidates((0, 1), objects=1, width=11)
-    assert candidates == [0, 1, 9, 10]  # ... but a move across goes somewhere in x, y only
-    assert goal_candidates((0, 1, 3), objects=1, width=11) == [0, 1, *range(3, 9), 9, 10]
-    assert goal_candidates((0, 1), objects=2, width=8, pose=3) == [0, 1, 3, 4, 6, 7]
+    # ... but a move across goes somewhere along the axes it sees only, its offset one group
+    groups = goal_groups((0, 1), objects=1, width=11, pose=9, axes=(0, 1, 2))
+    assert groups == [[0, 1, 2], [9], [10]]
+    assert goal_groups((0, 1, 3), objects=1, width=11) == [[0, 1, 2], list(range(3, 9)), [9], [10]]
+    assert goal_groups((0, 1), objects=2, width=8, pose=3) == [[0, 1, 2], [3, 4, 5], [6], [7]]
     # Offsets along z only (a lift's view): the one number per object is its height.
-    assert goal_candidates((2,), objects=2, width=4, pose=1, axes=(2,)) == [0, 1, 2, 3]
-    assert goal_candidates((0, 1), objects=1, width=4, pose=2, axes=(0, 1)) == [0, 1, 2, 3]
-    term = Termination(11, TerminationConfig(iterations=600)).fit(runs, candidates)
-    assert term.dims == [0, 1]
+    assert goal_groups((2,), objects=2, width=4, pose=1, axes=(2,)) == [[0], [1], [2], [3]]
+    assert goal_groups((0, 1), objects=1, width=4, pose=2, axes=(0, 1)) == [[0, 1], [2], [3]]
+    assert goal_groups((), objects=1, width=3) == [[0], [1], [2]]  # a still step: anything
+    term = Termination(11, TerminationConfig(iterations=600)).fit(runs, groups)
+    assert term.dims == [0, 1, 2]  # z ends alike and is part of the offset
+    assert term.scale[0] == term.scale[1] == term.scale[2]
     assert term.done_probability(runs[0][-1]) > 0.5
     for away in (0.03, 0.1):  # 3 and 10 cm short of the end: not done
         probe = runs[0][-1].copy()
@@ -182,6 +185,51 @@ def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
     assert again.dims == term.dims
     assert again.done_probability(runs[0][-1]) == pytest.approx(term.done_probability(runs[0][-1]))
     assert term.duration is None  # a moving step is never timed
+
+
+def test_the_done_region_is_round_in_metres_whichever_way_the_demonstrations_went() -> None:
+    """Issue 17's cause, on small data: Hanoi's five moves across ran 15-21 cm along y and a
+    few cm along x, ending within 1.5 cm of the disk (the demonstrator's lining-up error).
+    Scaled axis by axis, "done" reached 6 cm along y and the learned across stopped there;
+    the descent after it, judged on its height alone, fired with the disk still 2 cm to the
+    side."""
+    from nsil.policy import Termination, TerminationConfig
+    from nsil.skills.steps import goal_groups
+
+    rng = np.random.default_rng(3)
+    runs = []
+    for _ in range(5):
+        start = np.array([rng.uniform(-0.05, 0.05), rng.uniform(0.15, 0.21)])
+        end = rng.uniform(-0.015, 0.015, 2)
+        run = np.zeros((20, 4))  # x, y offset to the disk; two fingers, open
+        run[:, :2] = end + (start - end) * 0.8 ** np.arange(20)[:, None]
+        run[:, 2:] = 0.04
+        runs.append(run)
+    cfg = TerminationConfig(iterations=1500)
+    term = Termination(4, cfg).fit(runs, goal_groups((0, 1), 1, 4, pose=2, axes=(0, 1)))
+    assert term.dims == [0, 1]
+    ends = np.stack([r[-1] for r in runs])
+    for axis in (0, 1):  # 5 cm short along either axis: not done
+        probe = ends.mean(axis=0).copy()
+        probe[axis] += 0.05
+        assert term.done_probability(probe) < 0.5, axis
+    assert all(term.done_probability(r[-1]) > 0.5 for r in runs)
+    # A descent drives z and closes the sideways gap: its offset is watched whole.
+    down = []
+    for _ in range(5):
+        run = np.zeros((15, 5))
+        gap = rng.uniform(-0.015, 0.015, 2)
+        closing = 0.75 ** np.arange(15)[:, None]  # a closed-loop descent slows at the end
+        run[:, :2] = gap[None] * closing
+        run[:, 2:3] = 0.01 + 0.14 * closing
+        run[:, 3:] = 0.04
+        down.append(run)
+    term = Termination(5, cfg).fit(down, goal_groups((2,), 1, 5, pose=3, axes=(0, 1, 2)))
+    assert term.dims == [0, 1, 2]
+    at_height = down[0][-1].copy()
+    at_height[1] += 0.02  # at the grasp height, 2 cm to the side
+    assert term.done_probability(at_height) < 0.5
+    assert term.done_probability(down[0][-1]) > 0.5
 
 
 def test_a_still_step_of_even_length_is_a_timed_hold(tmp_path: Path) -> None:

@@ -91,9 +91,10 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert [sd.axes for sd in steps[:3]] == [(0, 1), (0, 1, 2), (0, 1, 2)]
     assert steps[0].episodes[0][0].shape[1] == 2 + 2
     assert steps[2].episodes[0][0].shape[1] == 3 * 3 + 2
-    assert steps[0].goal_candidates == [0, 1, 2, 3]
-    assert steps[1].goal_candidates == [2, 3, 4]  # the descent: its height and the fingers
-    assert steps[2].goal_candidates == list(range(11))  # a still step may end on anything
+    assert steps[0].goal_groups == [[0, 1], [2], [3]]
+    # the descent: its whole offset (it closes x and y on the way down), and the fingers
+    assert steps[1].goal_groups == [[0, 1, 2], [3], [4]]
+    assert steps[2].goal_groups == [[d] for d in range(11)]  # a still step: anything
     assert steps[7].axes == (2,)  # the retreat moves up only
     # A step acts along the axes it sees: the across holds its height, the lift and the
     # retreat their x and y (at the demonstrations' median command), the descents correct

@@ -242,6 +242,55 @@ class Evaluation:
         :func:`check_output`), both or neither."""
         return _save(folder, self.to_json(), self.rows(), self.causes(), self.env)
 
+    @staticmethod
+    def load(folder: str | os.PathLike[str]) -> Evaluation:
+        """Reads what :meth:`save` wrote (``results.json`` in ``folder``, or the file), to
+        combine evaluations run in separate processes. A missing, damaged or foreign file
+        raises :class:`~nsil.errors.InputError` naming it."""
+        from nsil import _json_shape as shape
+
+        given = Path(folder)
+        path = given if given.is_file() else given / OUTPUTS[0]
+        if not path.is_file():
+            raise InputError("no results.json of `nsil evaluate` here", path=str(given))
+        value, reason, line, column = shape.load(path)
+        if reason is not None:
+            raise InputError(reason, path=str(path), line=line, column=column)
+        try:
+            return _evaluation(value)
+        except (shape.Shape, TypeError) as e:
+            raise InputError(str(e), path=str(path)) from None
+
+
+def _evaluation(value: Any) -> Evaluation:
+    """An :class:`Evaluation` from its ``to_json`` form (raises ``Shape`` or, for fields
+    the dataclasses do not know, ``TypeError``)."""
+    from nsil import _json_shape as shape
+
+    doc = shape.obj(value, "the results")
+    if doc.get("format") != FORMAT:
+        raise shape.Shape(f"its format must be {FORMAT!r} (a file of `nsil evaluate`)")
+    version = shape.integer(shape.field(doc, "version", "the results"), "version")
+    if version != VERSION:
+        raise shape.Shape(f"version {version}: this nsil reads version {VERSION}")
+    seeds = shape.obj(shape.field(doc, "seeds", "the results"), "seeds")
+    used = shape.obj(shape.field(doc, "training_seeds", "the results"), "training_seeds")
+    result = Evaluation(
+        shape.text(shape.field(doc, "env", "the results"), "env"),
+        shape.obj(shape.field(doc, "env_options", "the results"), "env_options"),
+        Seeds(**{k: shape.integer(shape.field(seeds, k, "seeds"), k) for k in _SEED_FIELDS}),
+        {k: shape.integers(v, f"training_seeds.{k}") for k, v in used.items()},
+    )
+    for k, e in enumerate(shape.array(shape.field(doc, "episodes", "the results"), "episodes")):
+        e = dict(shape.obj(e, f"episode {k}"))
+        cause = e.get("cause")
+        e["cause"] = Cause(**shape.obj(cause, f"episode {k}'s cause")) if cause else None
+        result.episodes.append(EpisodeResult(**e))
+    return result
+
+
+_SEED_FIELDS = ("evaluation", *STREAMS)
+
 
 def _row(name: str, what: str, k: int, n: int) -> dict[str, Any]:
     low, high = wilson(k, n) if n else (math.nan, math.nan)

@@ -2,18 +2,22 @@
 step boundaries in the demonstrations (the last ``tail`` observations of each step are
 "done"), on the part of the step's filtered observation that says where the step is going.
 
-That part is the step's goal dimensions: those the step changes (by more than ``travel`` of
-the largest change) and ends at one value in every demonstration (their spread at the end
-under ``spread`` of their change): the offset to the cube a reach goes to, the fingers a
-grasp closes. A classifier on everything, from five demonstrations, learnt cues that do not
-generalise (an MLP extrapolates its "done" region linearly, and fired five steps into a
-reach 20 cm from its cube); so besides the demonstrated observations it sees random points
-around them, farther than the demonstrated ends' spread from every end, labelled "not done".
-Inputs are centred on the mean end and scaled by each dimension's change, so "done" is a
-small ball around the origin. A moving step's candidates are only the offsets along the axes
-it drives (:func:`nsil.skills.steps.goal_candidates`): the hand's few degrees of tilt also
-end alike in five demonstrations, and a classifier that wanted them too never fired on
-Hanoi's move across.
+That part is the step's goal dimensions, judged in groups (one object's offset along every
+axis the step's view keeps is one group: a distance in metres): the groups the step changes
+(by more than ``travel`` of the largest change) and ends at one place in every
+demonstration (their spread at the end under ``spread`` of their change): the offset to
+the cube a reach goes to, the fingers a grasp closes. A classifier on everything, from five
+demonstrations, learnt cues that do not generalise (an MLP extrapolates its "done" region
+linearly, and fired five steps into a reach 20 cm from its cube); so besides the
+demonstrated observations it sees random points around them, farther than the demonstrated
+ends' spread from every end, labelled "not done". Inputs are centred on the mean end and
+scaled by their group's change, so "done" is a small ball around the origin, round in
+metres: scaled axis by axis, it was an ellipse as much longer along the way the
+demonstrations went (issue 17: Hanoi's move across ended 4-7 cm short of its disk). A
+moving step's groups are only its objects' offsets along the axes it drives or closes
+(:func:`nsil.skills.steps.goal_groups`): the hand's few degrees of tilt also end alike in
+five demonstrations, and a classifier that wanted them too never fired on Hanoi's move
+across.
 
 At run time a step ends when the classifier says done ``patience`` times in a row, or at
 ``limit`` steps (the longest demonstrated step times ``slack``), whichever comes first. A
@@ -22,6 +26,7 @@ length instead (:meth:`Termination.fit`)."""
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -52,6 +57,7 @@ from nsil.policy.diffusion import SEED_MAX
     spread=dict(low=0.0, help="most spread of a goal dimension's ends (fraction)"),
     negatives=dict(low=0, help='random "not done" points per observation'),
     radius=dict(above=0.0, help='least radius of the "done" region'),
+    within=dict(above=0.0, help="a step ends only within this many radii of the mean end"),
     timed_spread=dict(low=0.0, help="most spread of a timed still step's lengths"),
     seed=dict(low=0, high=SEED_MAX, help="seed of the weights and samples"),
 )
@@ -75,48 +81,63 @@ class TerminationConfig:
     negatives: int = 4
     """Random "not done" points per demonstrated observation."""
     radius: float = 0.03
-    """Least radius of the "done" region, in units of each dimension's change; negatives
-    lie beyond twice the ends' radius."""
+    """Least radius of the "done" region, in units of each group's change."""
+    within: float = 1.25
+    """A step ends only within this many times the ends' radius (the farthest demonstrated
+    end from their mean, at least ``radius``) of their mean, whatever the classifier says:
+    an MLP extrapolates where its negatives are sparse, and on held-out layouts Hanoi's
+    across fired 4-7 cm short of its disk, three to four radii out."""
     timed_spread: float = 0.2
     """A still step whose demonstrated lengths spread (std) under this fraction of their
     mean ends after their median length instead (see :meth:`Termination.fit`)."""
     seed: int = 0
 
 
-def _ends(steps: Sequence[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
-    """Each demonstration's first and last observation, and the mean change between them."""
+def _ends(steps: Sequence[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[Any]]:
+    """Each demonstration's first and last observation."""
     first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
     last = np.stack([np.asarray(s[-1], dtype=float) for s in steps])
-    return first, last, np.abs(last - first).mean(axis=0)
+    return first, last
 
 
 def _select(
+    first: NDArray[Any],
     last: NDArray[Any],
-    change: NDArray[Any],
     travel: float,
     spread: float,
-    candidates: Sequence[int] | None,
-) -> list[int]:
-    pool = list(candidates) if candidates is not None else list(range(last.shape[1]))
-    ends = last.std(axis=0)
-    top = float(change[pool].max()) if pool else 0.0
-    dims = [
-        d for d in pool if top > 0 and change[d] >= travel * top and ends[d] <= spread * change[d]
-    ]
-    return dims or pool or list(range(last.shape[1]))
+    groups: Sequence[Sequence[int]] | None,
+) -> tuple[list[int], NDArray[Any]]:
+    """The goal dimensions and the scale of each: the groups that change by at least
+    ``travel`` of the largest group's change and end spread under ``spread`` of their own,
+    a group's change and spread being lengths (the mean distance between a step's first and
+    last observation along the group's dimensions, the root of the ends' summed
+    variances), and its scale its change, shared by its dimensions."""
+    pool = [list(g) for g in groups] if groups is not None else []
+    pool = [g for g in pool if g] or [[d] for d in range(last.shape[1])]
+    change = np.array([np.linalg.norm(last[:, g] - first[:, g], axis=1).mean() for g in pool])
+    ends = np.array([np.sqrt(last[:, g].var(axis=0).sum()) for g in pool])
+    top = float(change.max())
+    keep = [
+        k
+        for k in range(len(pool))
+        if top > 0 and change[k] >= travel * top and ends[k] <= spread * change[k]
+    ] or list(range(len(pool)))
+    dims = [d for k in keep for d in pool[k]]
+    scale = np.array([change[k] if change[k] > 1e-9 else 1.0 for k in keep for _ in pool[k]])
+    return dims, scale
 
 
 def goal_dims(
     steps: Sequence[NDArray[Any]],
     travel: float = TerminationConfig.travel,
     spread: float = TerminationConfig.spread,
-    candidates: Sequence[int] | None = None,
+    groups: Sequence[Sequence[int]] | None = None,
 ) -> list[int]:
-    """The dimensions a step drives to one value (among ``candidates``, default all): see
-    the module's doc. All candidates when none qualifies (a step that changes nothing
-    consistently)."""
-    _, last, change = _ends(steps)
-    return _select(last, change, travel, spread, candidates)
+    """The dimensions a step drives to one value, from ``groups`` of dimensions judged as
+    one (default: every dimension alone): see the module's doc. All of them when no group
+    qualifies (a step that changes nothing consistently)."""
+    first, last = _ends(steps)
+    return _select(first, last, travel, spread, groups)[0]
 
 
 class Termination:
@@ -130,6 +151,9 @@ class Termination:
         self.duration: int | None = None
         """Control steps after which a timed still step ends (None: the classifier)."""
         self.accuracy = 0.0
+        self.reach: float | None = None
+        """How far from the mean end (in the scaled inputs) the step may end, or None (an
+        older checkpoint: the classifier alone)."""
         self.net: torch.nn.Module = torch.nn.Identity()
 
     def _build(self, width: int) -> None:
@@ -152,13 +176,13 @@ class Termination:
     def fit(
         self,
         steps: Sequence[NDArray[Any]],
-        candidates: Sequence[int] | None = None,
+        groups: Sequence[Sequence[int]] | None = None,
         still: bool = False,
     ) -> Termination:
         """``steps``: the observations ``(T_i, Do)`` of each demonstrated execution of this
-        action step, from its first observation to its last; ``candidates``: the
-        dimensions that may be goal dimensions (default: all; see
-        :func:`nsil.skills.steps.goal_candidates`).
+        action step, from its first observation to its last; ``groups``: the dimensions
+        that may be goal dimensions, in groups judged as one distance (default: each
+        dimension alone; see :func:`nsil.skills.steps.goal_groups`).
 
         ``still``: the step moves nothing (a grasp, a release, a wait). When its
         demonstrations all last about as long (``timed_spread``), it is a hold of that
@@ -175,10 +199,9 @@ class Termination:
         lengths = np.array([len(r) for r in runs], dtype=float)
         even = lengths.std() <= c.timed_spread * lengths.mean()
         self.duration = int(np.median(lengths)) if still and even else None
-        _, last, change = _ends(runs)
-        self.dims = _select(last, change, c.travel, c.spread, candidates)
+        first, last = _ends(runs)
+        self.dims, self.scale = _select(first, last, c.travel, c.spread, groups)
         self.center = last[:, self.dims].mean(axis=0)
-        self.scale = np.where(change[self.dims] > 1e-9, change[self.dims], 1.0)
         self.limit = int(np.ceil(max(len(r) for r in runs) * c.slack))
         x = self._inputs(np.concatenate(runs))
         y = np.concatenate([(np.arange(len(r)) >= len(r) - c.tail) for r in runs]).astype(
@@ -190,6 +213,7 @@ class Termination:
         rng = np.random.default_rng(c.seed)
         ends = x[y > 0]
         radius = max(c.radius, float(np.linalg.norm(ends, axis=1).max()))
+        self.reach = c.within * radius
         box = np.abs(x).max(axis=0) * 1.5 + radius
         n = c.negatives * len(x)
         anywhere = rng.uniform(-box, box, size=(n - n // 2, x.shape[1]))
@@ -217,7 +241,8 @@ class Termination:
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
         with torch.no_grad():  # on the demonstrated observations only
-            guess = (self.net(torch.from_numpy(x))[:, 0] > 0).float()
+            inside = torch.from_numpy(np.linalg.norm(x, axis=1) <= self.reach)
+            guess = ((self.net(torch.from_numpy(x))[:, 0] > 0) & inside).float()
             self.accuracy = float((guess == torch.from_numpy(y)).float().mean())
         return self
 
@@ -225,7 +250,10 @@ class Termination:
     def done_probability(self, obs: NDArray[Any]) -> float:
         if not self.dims:
             raise RuntimeError("the termination classifier has not been trained or loaded")
-        x = torch.from_numpy(self._inputs(np.asarray(obs, dtype=np.float64))[None])
+        inputs = self._inputs(np.asarray(obs, dtype=np.float64))
+        if self.reach is not None and float(np.linalg.norm(inputs)) > self.reach:
+            return 0.0
+        x = torch.from_numpy(inputs[None])
         return float(torch.sigmoid(self.net(x))[0, 0])
 
     def save(self, folder: str | os.PathLike[str]) -> Path:
@@ -242,6 +270,7 @@ class Termination:
             "limit": self.limit,
             "duration": self.duration,
             "accuracy": self.accuracy,
+            "reach": self.reach,
         }
         write_with(path, lambda f: torch.save(state, f))
         return path
@@ -268,6 +297,15 @@ class Termination:
                 f"its center and scale must be lists of {len(dims)} numbers", path=str(path)
             )
 
+        reach = state.get("reach")  # absent in older checkpoints: the classifier alone
+        if reach is not None and (
+            isinstance(reach, bool)
+            or not isinstance(reach, int | float)
+            or not math.isfinite(reach)
+            or reach <= 0
+        ):
+            raise CheckpointError("its reach must be a positive number or null", path=str(path))
+
         def fill() -> None:
             t.dims = list(dims)
             t.center = np.asarray(center, dtype=np.float64)
@@ -277,6 +315,7 @@ class Termination:
             t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
             duration = state.get("duration")  # absent in older checkpoints: not timed
             t.duration = int(duration) if duration is not None else None
+            t.reach = float(reach) if reach is not None else None
 
         checkpoint.loading(path, fill)
         return t

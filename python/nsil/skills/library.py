@@ -449,7 +449,7 @@ def train_skills(
                 stop = Termination.load(d)
             else:
                 stop = Termination(sd.episodes[0][0].shape[1], tcfg).fit(
-                    sd.stretches(), sd.goal_candidates, still=not sd.free
+                    sd.stretches(), sd.goal_groups, still=not sd.free
                 )
                 if d is not None:
                     stop.save(d)

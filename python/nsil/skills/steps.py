@@ -36,8 +36,9 @@ class StepData:
     """Positions in gamma's order of the objects the step's view keeps."""
     episodes: list[tuple[NDArray[Any], NDArray[Any]]]
     """(filtered observations (T, Do), free actions (T, Df)) per demonstration."""
-    goal_candidates: list[int]
-    """Observation dimensions the step's termination may watch (see goal_candidates)."""
+    goal_groups: list[list[int]]
+    """Observation dimensions the step's termination may watch, in the groups it judges as
+    one (see :func:`goal_groups`)."""
     leads: list[int]
     """Per episode, how many leading time steps belong to the step before (``overlap`` in
     :func:`step_data`): the policy learns from them, the termination does not."""
@@ -113,28 +114,33 @@ def offset_axes(
     return tuple(sorted(keep)) or AXES
 
 
-def goal_candidates(
+def goal_groups(
     driving: Sequence[int],
     objects: int,
     width: int,
     pose: int = POSE,
     axes: Sequence[int] = AXES,
-) -> list[int]:
-    """Dimensions of a step's view (``pose`` numbers per object, first its offset along
-    the world ``axes``, then any orientation) that can say where the step is going. A step
-    that drives translation (action dimensions 0-2) goes somewhere along those axes only;
-    its objects' orientations count when it drives rotation (3-5) and the view has them. A
-    still step (a grasp, a wait) may end on anything."""
+) -> list[list[int]]:
+    """The dimensions of a step's view (``pose`` numbers per object, first its offset along
+    the world ``axes``, then any orientation) that can say where the step is going, in
+    groups that the termination judges as one: each object's offset along every axis the
+    view keeps (those the step drives and those it closes, see :func:`offset_axes`), its
+    orientation when the step drives rotation (3-5) and the view has it, then every other
+    number (extras, fingers) alone. One group is one distance in metres: judged axis by
+    axis, each scaled by its own travel, Hanoi's move across (19 cm along y, 5 along x)
+    had a "done" region 3.5 times longer along y and ended 4-7 cm short of its disk
+    (traced, issue 17); its descent, which drives z only, watched the height and fired
+    with the disk still 2 cm to the side, so the fingers closed on its edge. A still step
+    (a grasp, a wait) may end on anything, each number alone."""
     if not driving:
-        return list(range(width))
-    moved = [list(axes).index(d) for d in driving if d < 3 and d in axes]
+        return [[d] for d in range(width)]
     spin = any(3 <= d < 6 for d in driving) and pose > len(axes)
-    out: list[int] = []
+    out: list[list[int]] = []
     for j in range(objects):
-        out += [pose * j + a for a in moved]
+        out.append(list(range(pose * j, pose * j + len(axes))))
         if spin:
-            out += list(range(pose * j + len(axes), pose * (j + 1)))
-    return out + list(range(pose * objects, width))
+            out.append(list(range(pose * j + len(axes), pose * (j + 1))))
+    return out + [[d] for d in range(pose * objects, width)]
 
 
 def full_action(
@@ -244,9 +250,7 @@ def step_data(
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
-            view = View.of(
-                schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen
-            )
+            view = View.of(schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen)
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
             )
@@ -254,13 +258,11 @@ def step_data(
             leads.append(lo - start)
         width = eps[0][0].shape[1]
         pose = pose_numbers(spin, len(seen))
-        candidates = goal_candidates(step.pattern.driving, len(chosen), width, pose, seen)
+        groups = goal_groups(step.pattern.driving, len(chosen), width, pose, seen)
         steady = None
         if all(d in held for d in ROTATION) and all("eef_quat" in e["obs"] for e in episodes):
             spans = [(i, slice(*cuts[i])) for i in used]
             quats = [np.asarray(episodes[i]["obs"]["eef_quat"])[t] for i, t in spans]
             steady = hold.fit(quats, [actions[i][t][:, list(ROTATION)] for i, t in spans])
-        out.append(
-            StepData(k, free, held, chosen, eps, candidates, leads, anchor, spin, seen, steady)
-        )
+        out.append(StepData(k, free, held, chosen, eps, groups, leads, anchor, spin, seen, steady))
     return seg, out
