@@ -355,10 +355,10 @@ def test_saved_results_load_back_whole_and_damaged_ones_are_refused(
     assert combine([back, run], ["one", "two"]).rows()[-1]["of"] == 2 * run.moves()[1]
     bad = tmp_path / "bad"
     bad.mkdir()
-    with pytest.raises(InputError, match="no results.json"):
+    with pytest.raises(InputError, match=r"no results\.json"):
         Evaluation.load(bad)
     for text, why in [
-        ("{", "bad"),
+        ("{", "JSON|line|column|expect"),
         ('{"format": "other"}', "format"),
         ('{"format": "nsil-evaluation", "version": 9}', "version 9"),
         (json.dumps(run.to_json() | {"seeds": {"evaluation": 1}}), "layout"),
