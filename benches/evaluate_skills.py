@@ -155,6 +155,8 @@ def main() -> None:
         t0 = time.monotonic()
 
         def progress(ev: dict[str, Any]) -> None:
+            if ev["event"] != "episode":
+                return
             e = ev["episode"]
             rate = ev["seconds"] / ev["done"]
             print(f"  episode {ev['done']}/{ev['of']} {e.kind} {e.start}->{e.goal}: "
