@@ -132,6 +132,16 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
         runs.append(run)
     assert focus(runs, 2, axes=(0, 1)) == [0]
     assert focus(runs, 2) == [0, 1]  # along all three nothing ends in one place
+    # A descent onto a disk (object 0) that sits on another (object 1): both end alike
+    # within 2 cm, but the hand ends at the disk it grasps; the one under it is 4-5 cm
+    # below by the two disks' sizes, which vary with the move.
+    runs = []
+    for under in (0.044, 0.05, 0.052):
+        run = np.zeros((10, 2 * 9 + 2))
+        run[:, 2] = np.linspace(0.2, 0.004, 10)
+        run[:, 9 + 2] = run[:, 2] + under
+        runs.append(run)
+    assert focus(runs, 2) == [0]
     # The carry: the cube (object 0) stays in the hand while the target comes 30 cm closer.
     assert steps[4].anchor == moved and steps[3].anchor == moved
     assert steps[0].anchor is None and steps[7].anchor is None  # reach, retreat: nothing held

@@ -11,8 +11,13 @@ it goes to. Only the offset's components along the axes the step drives count (t
 offsets lie along the action's translation axes): a move across ends over the disk it
 will pick at whatever height it crossed at, which differs with where the hand started. Of
 those objects, the ones it ends at along all three axes are kept if there are any: a
-descent ends at the height of every cube on the table, but over only one of them. A
-step with no such object (a grasp, a wait) keeps all of gamma's objects.
+descent ends at the height of every cube on the table, but over only one of them; and of
+these, the nearest (within ``spread`` of the nearest's mean distance at the end): Hanoi's
+descent also ends alike over the disk under the one it grasps, but that offset depends on
+the two disks' sizes, and a descent that watched it stopped 2.3 cm above the smallest disk
+(on a peg, where the demonstrations mostly had a bigger disk; traced, issue 17), its
+fingers closing on the top edge. A step with no such object (a grasp, a wait) keeps all of
+gamma's objects.
 """
 
 from __future__ import annotations
@@ -54,6 +59,14 @@ def focus(
     # Of those, the ones it ends at along all three axes, if any: a descent ends at the
     # height of every cube on the table, but over one of them.
     exact = [j for j in chosen if spread_at_end(j, (0, 1, 2)) < spread]
+    # And of those, the nearest: a descent ends at the disk it grasps, not at the one under
+    # it, whose offset at the end depends on which disk sits on it (their sizes).
+    if exact:
+        near = {
+            j: float(np.linalg.norm(last[:, POSE * j : POSE * j + 3], axis=1).mean()) for j in exact
+        }
+        closest = min(near.values())
+        exact = [j for j in exact if near[j] <= closest + spread]
     return exact or chosen or list(range(objects))
 
 
