@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -146,6 +147,10 @@ def main() -> None:
         record_demonstrations(env, data, args.demos, np.random.default_rng(task_seq),
                               prelude=args.prelude, noise=noise)
         demos_s = time.monotonic() - t0
+        shown = dict(sorted(Counter(
+            f"{ep['label']} {ep['entities'][0]}" for ep in Dataset(data.path) if ep["success"]
+        ).items()))
+        print(f"  demonstrated: {shown}", flush=True)
         t0 = time.monotonic()
         train(list(Dataset(data.path)), learned, folder / "skills", iterations=args.iterations,
               seed=policy_seed, policy=args.policy, termination=args.termination,
@@ -168,7 +173,7 @@ def main() -> None:
                       tasks=tasks, env_options=options, progress=progress)
         ev.save(folder / "evaluation")
         timing = {"demonstration_seed": demo_seed, "policy_seed": policy_seed,
-                  "termination_seed": stop_seed,
+                  "termination_seed": stop_seed, "demonstrated": shown,
                   "demonstrations_s": demos_s, "training_s": train_s,
                   "evaluation_s": time.monotonic() - t0,
                   "policy_s": {f"{label} step {st.index + 1}": st.seconds

@@ -144,18 +144,23 @@ def record_demonstrations(env: Any, data: Any, demos: int, rng: np.random.Genera
             config, skill = next_task(env, label, shown, rng)
             env.reset(config)
             moved = None
+            obj = skill.entities[0]
             if rng.random() < prelude:
                 # Start where another skill leaves the arm, as mid-task operators do; one
-                # that leaves the chosen skill possible.
-                first = [s for s in env.skills(env.detect()) if s.entities[0] != skill.entities[0]]
+                # that moves another object and leaves this one free to move (else the
+                # object demonstrated least is not the one demonstrated: one Hanoi
+                # training had one demonstration of disk1 and three of disk2).
+                first = [s for s in env.skills(config)
+                         if s.entities[0] != obj and _leaves_free(env, config, s, label, obj)]
                 if first:
                     before = first[int(rng.integers(len(first)))]
                     demonstrate(env, before, seed=int(rng.integers(2**31)), snapshots=False)
                     moved = before.entities[0]
             options = [s for s in env.skills(env.detect()) if s.label == label]
-            # Not the object the prelude just put down (the hand is still right above it,
-            # so there would be no move across to learn), as plans rarely move one twice.
-            options = [s for s in options if s.entities[0] != moved] or options
+            # The object chosen, else not the one the prelude just put down (the hand is
+            # still right above it, so there would be no move across to learn).
+            options = ([s for s in options if s.entities[0] == obj]
+                       or [s for s in options if s.entities[0] != moved] or options)
             if not options:
                 continue
             chosen = least_shown(options, shown, rng)
@@ -164,6 +169,12 @@ def record_demonstrations(env: Any, data: Any, demos: int, rng: np.random.Genera
                 data.append(demo)
                 shown[chosen.entities[0]] += 1
                 have += 1
+
+
+def _leaves_free(env: Any, config: Any, before: Any, label: str, obj: str) -> bool:
+    """Whether ``obj`` can still be moved by a ``label`` skill after ``before``."""
+    after = env.skills(env.expected(config, before))
+    return any(s.label == label and s.entities[0] == obj for s in after)
 
 
 def train(episodes: list[dict[str, Any]], learned: Any, folder: Path, *, iterations: int,
