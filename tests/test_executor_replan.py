@@ -185,3 +185,23 @@ def test_an_operator_that_always_misses_ends_after_max_plans(hanoi2: Scene) -> N
     # Already there: nothing is planned or run.
     there = runner.solve("s0")
     assert (there.plans, there.success, there.operators) == (0, True, [])
+
+
+def test_a_goal_the_learned_domain_cannot_reach_ends_the_episode(hanoi2: Scene) -> None:
+    """After a miss the scene may be in a known state the goal cannot be reached from (an
+    explored graph need not be strongly connected): the episode fails, saying so, instead
+    of the planner's error ending the run (seen in a stack evaluation)."""
+    env, _, _, _, _ = hanoi2
+    first = env.initial_config()
+    skill = env.skills(first)[0]
+    g = Graph(attrs={"env": env.name})
+    g.add_node("a", init=True, detected=[list(x) for x in first.sorted()])
+    after = env.expected(first, skill)
+    g.add_node("b", init=False, detected=[list(x) for x in after.sorted()])
+    g.add_edge("a", "b", skill.label, entities=list(skill.entities))  # one way only
+    learned = nsil.learn_domain(g, timeout=120)
+    env.reset(after)
+    runner = Executor(env, learned, still_library(learned, env), g)
+    episode = runner.solve("a", start="b")
+    assert not episode.success and episode.operators == []
+    assert episode.reason == "no plan from b to a in the learned domain"

@@ -22,7 +22,7 @@ import numpy as np
 
 from nsil.asp.model import LearnedDomain
 from nsil.envs.base import Config, Env
-from nsil.errors import InputError
+from nsil.errors import InputError, Unsolvable
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
 from nsil.skills.attitude import ROTATION
@@ -242,7 +242,13 @@ class Executor:
                 break
             ep.plans += 1
             problem = self.learned.problem_pddl(self.gi, init_node=current, goal_node=goal)
-            steps = make_plan(self.learned.domain_pddl, problem)
+            try:
+                steps = make_plan(self.learned.domain_pddl, problem)
+            except Unsolvable:
+                # A missed operator can leave the scene in a known state the goal cannot be
+                # reached from (in the explored graph, so in the learned domain).
+                ep.reason = f"no plan from {current} to {goal} in the learned domain"
+                break
             for action in steps:
                 assert current is not None  # a miss ends the plan below
                 expected = self.next.get((current, action.name.lower(), tuple(action.args)))
