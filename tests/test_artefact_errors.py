@@ -154,15 +154,6 @@ def test_checkpoints_with_wrong_contents_are_named(skills: Path) -> None:
     torch.save({**state, "config": {**state["config"], "patience": 0}}, step / "termination.pt")
     with pytest.raises(CheckpointError, match="its settings are invalid: termination option pat"):
         Termination.load(step)
-    for reach in (-1.0, float("nan"), "far", True):
-        torch.save({**state, "reach": reach}, step / "termination.pt")
-        with pytest.raises(CheckpointError, match="its reach must be a positive number"):
-            Termination.load(step)
-    torch.save({**state, "reach": 0.5}, step / "termination.pt")
-    assert Termination.load(step).reach == 0.5
-    old = {k: v for k, v in state.items() if k != "reach"}  # before the reach: none
-    torch.save(old, step / "termination.pt")
-    assert Termination.load(step).reach is None
     policy = torch.load(step / "policy.pt", weights_only=True)
     torch.save({**policy, "obs_dim": 3}, step / "policy.pt")
     with pytest.raises(CheckpointError, match=r"policy\.pt: its contents do not fit"):

@@ -26,7 +26,6 @@ length instead (:meth:`Termination.fit`)."""
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -57,7 +56,6 @@ from nsil.policy.diffusion import SEED_MAX
     spread=dict(low=0.0, help="most spread of a goal dimension's ends (fraction)"),
     negatives=dict(low=0, help='random "not done" points per observation'),
     radius=dict(above=0.0, help='least radius of the "done" region'),
-    within=dict(above=0.0, help="a step ends only within this many radii of the mean end"),
     timed_spread=dict(low=0.0, help="most spread of a timed still step's lengths"),
     seed=dict(low=0, high=SEED_MAX, help="seed of the weights and samples"),
 )
@@ -82,11 +80,6 @@ class TerminationConfig:
     """Random "not done" points per demonstrated observation."""
     radius: float = 0.03
     """Least radius of the "done" region, in units of each group's change."""
-    within: float = 1.25
-    """A step ends only within this many times the ends' radius (the farthest demonstrated
-    end from their mean, at least ``radius``) of their mean, whatever the classifier says:
-    an MLP extrapolates where its negatives are sparse, and on held-out layouts Hanoi's
-    across fired 4-7 cm short of its disk, three to four radii out."""
     timed_spread: float = 0.2
     """A still step whose demonstrated lengths spread (std) under this fraction of their
     mean ends after their median length instead (see :meth:`Termination.fit`)."""
@@ -151,9 +144,6 @@ class Termination:
         self.duration: int | None = None
         """Control steps after which a timed still step ends (None: the classifier)."""
         self.accuracy = 0.0
-        self.reach: float | None = None
-        """How far from the mean end (in the scaled inputs) the step may end, or None (an
-        older checkpoint: the classifier alone)."""
         self.net: torch.nn.Module = torch.nn.Identity()
 
     def _build(self, width: int) -> None:
@@ -213,7 +203,6 @@ class Termination:
         rng = np.random.default_rng(c.seed)
         ends = x[y > 0]
         radius = max(c.radius, float(np.linalg.norm(ends, axis=1).max()))
-        self.reach = c.within * radius
         box = np.abs(x).max(axis=0) * 1.5 + radius
         n = c.negatives * len(x)
         anywhere = rng.uniform(-box, box, size=(n - n // 2, x.shape[1]))
@@ -241,8 +230,7 @@ class Termination:
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
         with torch.no_grad():  # on the demonstrated observations only
-            inside = torch.from_numpy(np.linalg.norm(x, axis=1) <= self.reach)
-            guess = ((self.net(torch.from_numpy(x))[:, 0] > 0) & inside).float()
+            guess = (self.net(torch.from_numpy(x))[:, 0] > 0).float()
             self.accuracy = float((guess == torch.from_numpy(y)).float().mean())
         return self
 
@@ -250,10 +238,7 @@ class Termination:
     def done_probability(self, obs: NDArray[Any]) -> float:
         if not self.dims:
             raise RuntimeError("the termination classifier has not been trained or loaded")
-        inputs = self._inputs(np.asarray(obs, dtype=np.float64))
-        if self.reach is not None and float(np.linalg.norm(inputs)) > self.reach:
-            return 0.0
-        x = torch.from_numpy(inputs[None])
+        x = torch.from_numpy(self._inputs(np.asarray(obs, dtype=np.float64))[None])
         return float(torch.sigmoid(self.net(x))[0, 0])
 
     def save(self, folder: str | os.PathLike[str]) -> Path:
@@ -270,7 +255,6 @@ class Termination:
             "limit": self.limit,
             "duration": self.duration,
             "accuracy": self.accuracy,
-            "reach": self.reach,
         }
         write_with(path, lambda f: torch.save(state, f))
         return path
@@ -297,15 +281,6 @@ class Termination:
                 f"its center and scale must be lists of {len(dims)} numbers", path=str(path)
             )
 
-        reach = state.get("reach")  # absent in older checkpoints: the classifier alone
-        if reach is not None and (
-            isinstance(reach, bool)
-            or not isinstance(reach, int | float)
-            or not math.isfinite(reach)
-            or reach <= 0
-        ):
-            raise CheckpointError("its reach must be a positive number or null", path=str(path))
-
         def fill() -> None:
             t.dims = list(dims)
             t.center = np.asarray(center, dtype=np.float64)
@@ -315,7 +290,6 @@ class Termination:
             t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
             duration = state.get("duration")  # absent in older checkpoints: not timed
             t.duration = int(duration) if duration is not None else None
-            t.reach = float(reach) if reach is not None else None
 
         checkpoint.loading(path, fill)
         return t
