@@ -9,8 +9,10 @@ as acting-only checkpoints, with the task to solve, into a folder under
         --goal "on disk1 disk2" --goal "on disk2 disk3" --goal "on disk3 peg3"
 
 The source folder is what the end-to-end bench writes for one environment (``graph.json``,
-``skills/``, ``results.json``); ``results.json`` is copied as ``measured.json``, so the
-shipped skills carry the success rate they were measured at, and names the environment.
+``skills/``, ``results.json``), or one training of ``benches/evaluate_skills.py``
+(``training-K/`` with ``skills/`` and ``evaluation/results.json``, the graph one folder up:
+a held-out evaluation); the results are copied as ``measured.json``, so the shipped skills
+carry the success rate they were measured at, and name the environment.
 """
 
 from __future__ import annotations
@@ -34,9 +36,14 @@ def main() -> None:
     from nsil.skills.library import SkillLibrary
 
     src, dst = Path(args.source), Path(args.to)
-    measured = json.loads((src / "results.json").read_text())
+    held_out = (src / "evaluation" / "results.json").exists()
+    results = src / "evaluation" / "results.json" if held_out else src / "results.json"
+    measured = json.loads(results.read_text())
+    if held_out:  # an nsil.evaluate file: the share of all tasks solved
+        row = next(r for r in measured["summary"] if r["what"] in ("tasks", "random", "tower"))
+        measured["success_rate"] = row["solved"] / row["of"]
     goal = [atom.split() for atom in args.goal]
-    graph = Graph.load(src / "graph.json")
+    graph = Graph.load((src.parent if held_out else src) / "graph.json")
     if goal_node(graph, goal) is None:
         raise SystemExit(f"no explored state of {src / 'graph.json'} is the goal {args.goal}")
     library = SkillLibrary.load(src / "skills", device="cpu")
@@ -45,7 +52,7 @@ def main() -> None:
     dst.mkdir(parents=True)
     graph.save(dst / "graph.json")
     library.save(dst / "skills", for_acting=True)
-    shutil.copy(src / "results.json", dst / "measured.json")
+    (dst / "measured.json").write_text(json.dumps(measured, indent=1) + "\n")
     (dst / "task.json").write_text(json.dumps({"env": measured["env"], "goal": goal}, indent=1))
     size = sum(f.stat().st_size for f in dst.rglob("*") if f.is_file())
     print(f"shipped {graph.num_nodes} states, {sum(len(s.steps) for s in library.skills.values())}"
