@@ -14,6 +14,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from nsil.errors import InputError
+
 __all__ = [
     "Shape",
     "array",
@@ -47,28 +49,24 @@ def _kind(value: Any) -> str:
     return "an object"
 
 
-def load(path: Path) -> tuple[Any, str | None, int | None, int | None]:
-    """The JSON value in ``path``, or ``(None, reason, line, column)`` when it cannot be
-    read as JSON (the reason names the problem; line and column where known)."""
+def load(path: Path, error: type[InputError]) -> Any:
+    """The JSON value in ``path``; raises ``error`` (a file's own error class) naming the
+    file, and the line and column where known, when it cannot be read as JSON."""
+    reason, line, column = None, None, None
     try:
         data = path.read_bytes()
     except OSError as e:
-        return None, f"cannot be read ({e.strerror or e})", None, None
-    try:
-        text_ = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        return (
-            None,
-            f"is not UTF-8 text (byte {data[e.start]:#04x} at offset {e.start})",
-            None,
-            None,
-        )
-    try:
-        return json.loads(text_), None, None, None
-    except json.JSONDecodeError as e:
-        return None, f"is not valid JSON: {e.msg}", e.lineno, e.colno
-    except RecursionError:
-        return None, "is not valid JSON: nested too deeply", None, None
+        reason = f"cannot be read ({e.strerror or e})"
+    else:
+        try:
+            return json.loads(data.decode("utf-8"))
+        except UnicodeDecodeError as e:
+            reason = f"is not UTF-8 text (byte {data[e.start]:#04x} at offset {e.start})"
+        except json.JSONDecodeError as e:
+            reason, line, column = f"is not valid JSON: {e.msg}", e.lineno, e.colno
+        except RecursionError:
+            reason = "is not valid JSON: nested too deeply"
+    raise error(reason, path=str(path), line=line, column=column)
 
 
 def obj(value: Any, what: str) -> dict[str, Any]:

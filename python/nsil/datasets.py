@@ -81,9 +81,7 @@ def _group_attrs(folder: Path, what: str) -> dict[str, Any]:
     meta = folder / "zarr.json"
     if not meta.is_file():
         raise DatasetError(f"{what} has no zarr.json", path=str(folder))
-    value, reason, line, column = shape.load(meta)
-    if reason is not None:
-        raise DatasetError(reason, path=str(meta), line=line, column=column)
+    value = shape.load(meta, DatasetError)
     try:
         kind = shape.field(value, "node_type", "zarr.json")
         if kind != "group":

@@ -253,9 +253,7 @@ class Evaluation:
         path = given if given.is_file() else given / OUTPUTS[0]
         if not path.is_file():
             raise InputError("no results.json of `nsil evaluate` here", path=str(given))
-        value, reason, line, column = shape.load(path)
-        if reason is not None:
-            raise InputError(reason, path=str(path), line=line, column=column)
+        value = shape.load(path, InputError)
         try:
             return _evaluation(value)
         except (shape.Shape, TypeError) as e:

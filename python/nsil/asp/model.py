@@ -227,9 +227,7 @@ class LearnedDomain:
             raise LearnedDomainError(
                 "no learned.json here: not a folder written by `nsil learn`", path=str(given)
             )
-        value, reason, line, column = shape.load(path)
-        if reason is not None:
-            raise LearnedDomainError(reason, path=str(path), line=line, column=column)
+        value = shape.load(path, LearnedDomainError)
         return LearnedDomain.from_json(value, path=str(path))
 
     def save(

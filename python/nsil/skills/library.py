@@ -144,9 +144,7 @@ class SkillLibrary:
         index = root / "skills.json"
         if not index.is_file():
             raise CheckpointError("no skills.json here: not a skill library", path=str(root))
-        meta, reason, line, column = shape.load(index)
-        if reason is not None:
-            raise CheckpointError(reason, path=str(index), line=line, column=column)
+        meta = shape.load(index, CheckpointError)
         try:
             action_dim, saved = _read_index(meta)
             seeds = _read_seeds(meta)
