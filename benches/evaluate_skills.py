@@ -9,7 +9,9 @@ held-out ``--eval-seed`` with ``nsil.evaluate``.
     python benches/evaluate_skills.py hanoi --eval-seed 1000 --iterations 20 --demos 1 \\
         --episodes 1 --set disks=2        # a smoke run (minutes)
 
-On two cores, run the trainings side by side, then put them in one table:
+On two cores, run the trainings side by side, then put them in one table. Start the second
+only once the first has printed "training 1/3" (it has saved the explored graph and the
+learned domain, which the others then read instead of writing them too):
 
     python benches/evaluate_skills.py hanoi --eval-seed 1000 --only 1 &
     python benches/evaluate_skills.py hanoi --eval-seed 1000 --only 2; wait
@@ -110,6 +112,11 @@ def main() -> None:
     runs = [k for k in range(args.trainings) if args.only in (None, k + 1)]
     if args.combine:
         runs = []
+        missing = [f.name for f in folders
+                   if not (f / "training.json").is_file() or not (f / "evaluation").is_dir()]
+        if missing:
+            ap.error(f"not trained and evaluated yet: {', '.join(missing)} under {out} "
+                     "(--only K)")
     else:
         for k in runs:
             check_output(folders[k] / "evaluation")  # checked before hours of work

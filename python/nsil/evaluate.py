@@ -19,7 +19,7 @@ import os
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -276,7 +276,12 @@ def _evaluation(value: Any) -> Evaluation:
     result = Evaluation(
         shape.text(shape.field(doc, "env", "the results"), "env"),
         shape.obj(shape.field(doc, "env_options", "the results"), "env_options"),
-        Seeds(**{k: shape.integer(shape.field(seeds, k, "seeds"), k) for k in _SEED_FIELDS}),
+        Seeds(
+            **{
+                f.name: shape.integer(shape.field(seeds, f.name, "seeds"), f.name)
+                for f in fields(Seeds)
+            }
+        ),
         {k: shape.integers(v, f"training_seeds.{k}") for k, v in used.items()},
     )
     for k, e in enumerate(shape.array(shape.field(doc, "episodes", "the results"), "episodes")):
@@ -285,9 +290,6 @@ def _evaluation(value: Any) -> Evaluation:
         e["cause"] = Cause(**shape.obj(cause, f"episode {k}'s cause")) if cause else None
         result.episodes.append(EpisodeResult(**e))
     return result
-
-
-_SEED_FIELDS = ("evaluation", *STREAMS)
 
 
 def _row(name: str, what: str, k: int, n: int) -> dict[str, Any]:
