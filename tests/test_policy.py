@@ -3,6 +3,7 @@ exactly. Sizes are small so this runs in seconds on a CPU."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -93,6 +94,10 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     for p, q in zip(resumed.ema.parameters(), policy.ema.parameters(), strict=True):
         assert torch.allclose(p, q, atol=1e-5)
     assert not list((tmp_path / "b").glob("*.tmp"))
+    # How many actions it executes per prediction is read only when acting: a finished
+    # training resumed with another n_action trains no further and acts with the new one.
+    fewer = DiffusionPolicy(4, 2, replace(cfg, n_action=2)).fit(eps, folder=tmp_path / "b")
+    assert fewer.step == 300 and fewer.act(obs[:2]).shape == (2, 2)
 
     # Saved for acting only: a smaller file that acts the same and refuses to resume.
     policy.save(tmp_path / "ship", for_acting=True)
@@ -187,6 +192,23 @@ def test_termination_fires_at_the_demonstrated_end_only(tmp_path: Path) -> None:
     assert term.duration is None  # a moving step is never timed
 
 
+def _moves_across(
+    rng: np.random.Generator, steps: int, far: float, miss: float, rate: float
+) -> list[np.ndarray]:
+    """Five demonstrated moves across as a P-controller closes them: observations of the
+    x, y offset to the disk (starting 15 cm to ``far`` along y, ending within ``miss`` of
+    it) and two open fingers."""
+    runs = []
+    for _ in range(5):
+        start = np.array([rng.uniform(-0.05, 0.05), rng.uniform(0.15, far)])
+        end = rng.uniform(-miss, miss, 2)
+        run = np.zeros((steps, 4))
+        run[:, :2] = end + (start - end) * rate ** np.arange(steps)[:, None]
+        run[:, 2:] = 0.04
+        runs.append(run)
+    return runs
+
+
 def test_the_done_region_is_round_in_metres_whichever_way_the_demonstrations_went() -> None:
     """Issue 17's cause, on small data: Hanoi's five moves across ran 15-21 cm along y and a
     few cm along x, ending within 1.5 cm of the disk (the demonstrator's lining-up error).
@@ -197,14 +219,7 @@ def test_the_done_region_is_round_in_metres_whichever_way_the_demonstrations_wen
     from nsil.skills.steps import goal_groups
 
     rng = np.random.default_rng(3)
-    runs = []
-    for _ in range(5):
-        start = np.array([rng.uniform(-0.05, 0.05), rng.uniform(0.15, 0.21)])
-        end = rng.uniform(-0.015, 0.015, 2)
-        run = np.zeros((20, 4))  # x, y offset to the disk; two fingers, open
-        run[:, :2] = end + (start - end) * 0.8 ** np.arange(20)[:, None]
-        run[:, 2:] = 0.04
-        runs.append(run)
+    runs = _moves_across(rng, 20, far=0.21, miss=0.015, rate=0.8)
     cfg = TerminationConfig(iterations=1500)
     term = Termination(4, cfg).fit(runs, goal_groups((0, 1), 1, 4, pose=2, axes=(0, 1)))
     assert term.dims == [0, 1]
@@ -230,6 +245,52 @@ def test_the_done_region_is_round_in_metres_whichever_way_the_demonstrations_wen
     at_height[1] += 0.02  # at the grasp height, 2 cm to the side
     assert term.done_probability(at_height) < 0.5
     assert term.done_probability(down[0][-1]) > 0.5
+
+
+def test_a_moving_step_ends_in_its_ball_once_it_stops_closing_in(tmp_path: Path) -> None:
+    """Issue 17's held-out cause, on small data: Hanoi's demonstrated moves across end
+    anywhere within 3 cm of the disk, still moving (the demonstrator lines up roughly and
+    the descent corrects the rest), so a classifier's "done" region reached 3-5 cm out and
+    a learned across that was still heading for the disk at 0.5-0.8 of full speed ended
+    there; the descent could not close the gap. A moving step ends inside the ball of its
+    demonstrated ends only when it no longer gets closer to their mean."""
+    from nsil.policy import Stopper, Termination, TerminationConfig
+    from nsil.skills.steps import goal_groups
+
+    runs = _moves_across(np.random.default_rng(5), 25, far=0.25, miss=0.02, rate=0.85)
+    cfg = TerminationConfig()
+    term = Termination(4, cfg).fit(runs, goal_groups((0, 1), 1, 4, pose=2, axes=(0, 1)))
+    assert term.dims == [0, 1] and term.ball is not None
+    ends = np.stack([r[-1][:2] for r in runs])
+    assert term.ball == pytest.approx(np.linalg.norm(ends - ends.mean(0), axis=1).max())
+
+    def run_to(path: list[float]) -> int | None:
+        """Feeds a straight approach along y at these distances; when it ends."""
+        stop = Stopper(term)
+        for t, y in enumerate(path):
+            obs = np.zeros(4)
+            obs[:2] = term.center + np.array([0.0, y])
+            obs[2:] = 0.04
+            if stop(obs):
+                return None if stop.limited else t
+        return None
+
+    inside = 0.8 * term.ball
+    # Closing in at 1 cm per step: no end inside the ball until it passes the mean end ...
+    passing = [0.2 - 0.01 * t for t in range(30)]
+    ended = run_to(passing)
+    assert ended is not None and passing[ended - 1] < 0.0
+    # ... or stops there: it ends after ``patience`` observations that come no closer.
+    settles = [max(inside, 0.2 - 0.01 * t) for t in range(40)]
+    ended = run_to(settles)
+    arrived = settles.index(inside)
+    assert ended is not None and arrived <= ended <= arrived + cfg.patience
+    # Stopped outside the ball: not done (the step limit ends it).
+    assert run_to([max(1.5 * term.ball, 0.2 - 0.01 * t) for t in range(200)]) is None
+    assert term.done_probability(np.r_[term.center, 0.04, 0.04]) == 1.0
+    again = Termination.load(term.save(tmp_path).parent)
+    assert again.ball == term.ball and again.dims == term.dims
+    np.testing.assert_allclose(again.center, term.center)
 
 
 def test_a_still_step_of_even_length_is_a_timed_hold(tmp_path: Path) -> None:

@@ -90,9 +90,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             print(
                 f"{label} step {st.index + 1}: {what}; observes objects {st.focus} of gamma's"
                 + (f" from the carried object {st.anchor}" if st.anchor is not None else "")
-                + "; "
-                f"termination accuracy "
-                f"{100 * st.stop.accuracy:.0f} %; {st.seconds:.0f} s"
+                + f"; {st.stop.describe()}; {st.seconds:.0f} s"
             )
     print(f"wrote {args.output}/skills.json")
     return 0

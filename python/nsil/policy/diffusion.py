@@ -83,7 +83,10 @@ class PolicyConfig:
 
     horizon: int = 16
     n_obs: int = 4
-    n_action: int = 8
+    n_action: int = 4
+    """Actions executed per prediction: 0.2 s open loop at 20 Hz. With 8, Hanoi's learned
+    descent came down 3.7 cm in one chunk, past the grasp height with its sideways gap
+    still open, and took the disk underneath (issue 17)."""
     diffusion_steps: int = 100
     sampling_steps: int = 10
     width: int = 64
@@ -121,8 +124,9 @@ class PolicyConfig:
             )
 
 
-_RESUMABLE = {"iterations", "checkpoint_every", "device"}
-"""Settings a resumed training may change (it then runs to the new iteration count)."""
+_RESUMABLE = {"iterations", "checkpoint_every", "device", "n_action"}
+"""Settings a resumed training may change (it then runs to the new iteration count;
+``n_action`` is only read when acting)."""
 
 
 def resolve_device(name: str) -> torch.device:

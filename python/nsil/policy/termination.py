@@ -1,28 +1,35 @@
-"""The learned termination condition of an action step: a small classifier trained from the
-step boundaries in the demonstrations (the last ``tail`` observations of each step are
-"done"), on the part of the step's filtered observation that says where the step is going.
+"""The learned termination condition of an action step, from the step boundaries in the
+demonstrations, on the part of the step's filtered observation that says where the step is
+going.
 
 That part is the step's goal dimensions, judged in groups (one object's offset along every
 axis the step's view keeps is one group: a distance in metres): the groups the step changes
 (by more than ``travel`` of the largest change) and ends at one place in every
 demonstration (their spread at the end under ``spread`` of their change): the offset to
-the cube a reach goes to, the fingers a grasp closes. A classifier on everything, from five
-demonstrations, learnt cues that do not generalise (an MLP extrapolates its "done" region
-linearly, and fired five steps into a reach 20 cm from its cube); so besides the
-demonstrated observations it sees random points around them, farther than the demonstrated
-ends' spread from every end, labelled "not done". Inputs are centred on the mean end and
-scaled by their group's change, so "done" is a small ball around the origin, round in
-metres: scaled axis by axis, it was an ellipse as much longer along the way the
-demonstrations went (issue 17: Hanoi's move across ended 4-7 cm short of its disk). A
-moving step's groups are only its objects' offsets along the axes it drives or closes
-(:func:`nsil.skills.steps.goal_groups`): the hand's few degrees of tilt also end alike in
-five demonstrations, and a classifier that wanted them too never fired on Hanoi's move
-across.
+the cube a reach goes to, the fingers a grasp closes. A moving step's groups are only its
+objects' offsets along the axes it drives or closes (:func:`nsil.skills.steps.goal_groups`):
+the hand's few degrees of tilt also end alike in five demonstrations.
 
-At run time a step ends when the classifier says done ``patience`` times in a row, or at
-``limit`` steps (the longest demonstrated step times ``slack``), whichever comes first. A
-still step whose demonstrations all last about as long (a grasp, a release) ends after that
-length instead (:meth:`Termination.fit`)."""
+A moving step ends inside the ball around its demonstrated ends (centred on their mean, as
+wide as the farthest of them, at least ``reach``) once it stops closing in on their mean
+(comes closer by less than ``closing`` per control step, ``patience`` times in a row): at
+the place the demonstrations ended, as close as its own policy gets. A classifier there
+carried over badly between trainings (issue 17, held out): the demonstrated moves across
+end anywhere within 3 cm of their disk, still moving (lining up roughly, the descent
+corrects the rest), its "done" region reached 3-5 cm out, and a learned across still
+heading for the disk ended there, farther off than any descent had corrected.
+
+A still step whose demonstrations all last about as long (a grasp, a release) ends after
+that length; another (a wait on a cook timer, whose end no motion marks) by a small
+classifier: the last ``tail`` observations of each demonstration are "done", and random
+points around them, farther than their spread from every end, "not done" (an MLP
+extrapolates its "done" region linearly). Its inputs are centred on the mean end and scaled
+by their group's change, so "done" is round in metres. It ends when the classifier says
+done ``patience`` times in a row. Every step also ends at ``limit`` control steps (the
+longest demonstrated step times ``slack``), a moving step that is still closing in at
+``stretch`` times that: Hanoi's evaluation crosses from peg 3 to peg 1 with pegs displaced,
+farther than any of five demonstrated moves across, and its learned across was cut off
+at its limit 2-3 cm short in 76 of 333 moves (one training, development seed)."""
 
 from __future__ import annotations
 
@@ -57,6 +64,9 @@ from nsil.policy.diffusion import SEED_MAX
     negatives=dict(low=0, help='random "not done" points per observation'),
     radius=dict(above=0.0, help='least radius of the "done" region'),
     timed_spread=dict(low=0.0, help="most spread of a timed still step's lengths"),
+    reach=dict(above=0.0, help="least radius (m) of a moving step's done ball"),
+    closing=dict(low=0.0, help="least approach (m per control step) that is still closing in"),
+    stretch=dict(low=1.0, help="most steps of a moving step still closing in, times its limit"),
     seed=dict(low=0, high=SEED_MAX, help="seed of the weights and samples"),
 )
 @dataclass
@@ -83,6 +93,15 @@ class TerminationConfig:
     timed_spread: float = 0.2
     """A still step whose demonstrated lengths spread (std) under this fraction of their
     mean ends after their median length instead (see :meth:`Termination.fit`)."""
+    reach: float = 0.01
+    """Least radius, in metres, of the ball around a moving step's demonstrated ends inside
+    which it may end (see :meth:`Termination.fit`)."""
+    closing: float = 0.001
+    """A moving step inside its ball that gets closer to its demonstrated end by less than
+    this (metres per control step) has stopped closing in, and ends."""
+    stretch: float = 3.0
+    """A moving step still closing in at its step limit goes on, up to this many times the
+    limit (an evaluation's moves across may be longer than any demonstrated one)."""
     seed: int = 0
 
 
@@ -142,7 +161,10 @@ class Termination:
         self.scale = np.ones(0)
         self.limit = 0
         self.duration: int | None = None
-        """Control steps after which a timed still step ends (None: the classifier)."""
+        """Control steps after which a timed still step ends (None: not timed)."""
+        self.ball: float | None = None
+        """Radius (m) of a moving step's done ball around its mean end (None: the
+        classifier decides)."""
         self.accuracy = 0.0
         self.net: torch.nn.Module = torch.nn.Identity()
 
@@ -181,7 +203,9 @@ class Termination:
         grasp's classifier watched the disk's height in the hand (it moves 3 mm) and fired
         on disk1 while the fingers were still closing (the disk slipped out) or ran to its
         limit (107 of 130 moves). A wait whose length varies (a cook timer) keeps its
-        classifier. The classifier is trained either way."""
+        classifier; the classifier of a still step is trained either way. A moving step
+        gets its done ball instead (:attr:`ball`, no classifier); its :attr:`accuracy` is
+        how often being inside the ball agrees with the "done" labels."""
         c = self.cfg
         if not steps or any(len(s) == 0 for s in steps):
             raise ValueError("termination needs at least one non-empty demonstrated step")
@@ -193,10 +217,15 @@ class Termination:
         self.dims, self.scale = _select(first, last, c.travel, c.spread, groups)
         self.center = last[:, self.dims].mean(axis=0)
         self.limit = int(np.ceil(max(len(r) for r in runs) * c.slack))
+        if not still:
+            ends = np.linalg.norm(last[:, self.dims] - self.center, axis=1)
+            self.ball = max(c.reach, float(ends.max()))
+            inside = np.concatenate([self.distance(r) <= self.ball for r in runs])
+            self.accuracy = float((inside == self._labels(runs)).mean())
+            return self
+        self.ball = None
         x = self._inputs(np.concatenate(runs))
-        y = np.concatenate([(np.arange(len(r)) >= len(r) - c.tail) for r in runs]).astype(
-            np.float32
-        )
+        y = self._labels(runs).astype(np.float32)
         # Random points away from every demonstrated end, not done: half anywhere around
         # the data, half in a shell just outside the ends (without those the "done"
         # region spread to several centimetres from any demonstrated end).
@@ -234,10 +263,32 @@ class Termination:
             self.accuracy = float((guess == torch.from_numpy(y)).float().mean())
         return self
 
+    def describe(self) -> str:
+        """How the step ends, in words (printed by ``nsil train``)."""
+        if self.duration is not None:
+            return f"ends after {self.duration} control steps"
+        if self.ball is not None:
+            return f"ends within {100 * self.ball:.1f} cm of its demonstrated end"
+        return f"ends by a classifier ({100 * self.accuracy:.0f} % on the demonstrations)"
+
+    def _labels(self, runs: Sequence[NDArray[Any]]) -> NDArray[Any]:
+        """Per demonstrated observation: one of a step's last ``tail`` ("done")."""
+        return np.concatenate([np.arange(len(r)) >= len(r) - self.cfg.tail for r in runs])
+
+    def distance(self, obs: NDArray[Any]) -> NDArray[Any]:
+        """How far (m) the goal dimensions of ``obs`` (one or a stack) are from the mean
+        demonstrated end."""
+        out: NDArray[Any] = np.linalg.norm(np.asarray(obs)[..., self.dims] - self.center, axis=-1)
+        return out
+
     @torch.no_grad()
     def done_probability(self, obs: NDArray[Any]) -> float:
+        """The classifier's probability that the step is done at ``obs``; for a moving
+        step (which has a done ball instead) 1 inside its ball and 0 outside."""
         if not self.dims:
             raise RuntimeError("the termination classifier has not been trained or loaded")
+        if self.ball is not None:
+            return float(self.distance(np.asarray(obs, dtype=np.float64)) <= self.ball)
         x = torch.from_numpy(self._inputs(np.asarray(obs, dtype=np.float64))[None])
         return float(torch.sigmoid(self.net(x))[0, 0])
 
@@ -254,6 +305,7 @@ class Termination:
             "net": self.net.state_dict(),
             "limit": self.limit,
             "duration": self.duration,
+            "ball": self.ball,
             "accuracy": self.accuracy,
         }
         write_with(path, lambda f: torch.save(state, f))
@@ -285,11 +337,14 @@ class Termination:
             t.dims = list(dims)
             t.center = np.asarray(center, dtype=np.float64)
             t.scale = np.asarray(scale, dtype=np.float64)
-            t._build(len(t.dims))
-            t.net.load_state_dict(state["net"])
             t.limit, t.accuracy = int(state["limit"]), float(state["accuracy"])
             duration = state.get("duration")  # absent in older checkpoints: not timed
             t.duration = int(duration) if duration is not None else None
+            ball = state.get("ball")  # absent in older checkpoints: the classifier
+            t.ball = float(ball) if ball is not None else None
+            if t.ball is None:
+                t._build(len(t.dims))
+                t.net.load_state_dict(state["net"])
 
         checkpoint.loading(path, fill)
         return t
@@ -300,15 +355,31 @@ class Stopper:
 
     def __init__(self, term: Termination) -> None:
         self.term, self.count, self.steps = term, 0, 0
+        self.last: float | None = None
+        """A moving step's distance from its mean end at the observation before."""
+        self.closing = False
+        """Whether a moving step came closer to its mean end at the last observation."""
 
     def __call__(self, obs: NDArray[Any]) -> bool:
         self.steps += 1
-        if self.term.duration is not None:  # the first call sees the step's start
-            return self.steps > self.term.duration or self.limited
-        self.count = self.count + 1 if self.term.done_probability(obs) > 0.5 else 0
-        return self.count >= self.term.cfg.patience or self.limited
+        t = self.term
+        if t.duration is not None:  # the first call sees the step's start
+            return self.steps > t.duration or self.limited
+        if t.ball is not None:
+            d = float(t.distance(np.asarray(obs, dtype=np.float64)))
+            self.closing = self.last is None or d < self.last - t.cfg.closing
+            self.last = d
+            settled = d <= t.ball and not self.closing
+            self.count = self.count + 1 if settled else 0
+        else:
+            self.count = self.count + 1 if t.done_probability(obs) > 0.5 else 0
+        return self.count >= t.cfg.patience or self.limited
 
     @property
     def limited(self) -> bool:
-        """Whether the step limit (rather than the classifier) ends the step."""
-        return self.steps >= self.term.limit
+        """Whether the step limit (rather than the termination) ends the step: a moving
+        step still closing in goes on to ``stretch`` times its limit."""
+        t = self.term
+        if self.closing:
+            return self.steps >= t.cfg.stretch * t.limit
+        return self.steps >= t.limit
