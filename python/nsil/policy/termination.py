@@ -28,8 +28,8 @@ by their group's change, so "done" is round in metres. It ends when the classifi
 done ``patience`` times in a row. Every step also ends at ``limit`` control steps (the
 longest demonstrated step times ``slack``), a moving step that is still closing in at
 ``stretch`` times that: Hanoi's evaluation crosses from peg 3 to peg 1 with pegs displaced,
-farther than any of five demonstrated moves across, and its learned across was cut off
-at its limit 2-3 cm short in 76 of 333 moves (one training, development seed)."""
+farther than any of five demonstrated moves across, and one training's learned across ran
+to its limit in 76 of 333 moves (development seed)."""
 
 from __future__ import annotations
 
@@ -268,7 +268,7 @@ class Termination:
         if self.duration is not None:
             return f"ends after {self.duration} control steps"
         if self.ball is not None:
-            return f"ends within {100 * self.ball:.1f} cm of its demonstrated end"
+            return f"ends within {100 * self.ball:.1f} cm of its mean end once it stops closing in"
         return f"ends by a classifier ({100 * self.accuracy:.0f} % on the demonstrations)"
 
     def _labels(self, runs: Sequence[NDArray[Any]]) -> NDArray[Any]:
