@@ -70,6 +70,12 @@ def test_malformed_input_gives_a_clear_error(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+def test_demo_takes_a_seed_for_its_robot_half(tmp_path: Path) -> None:
+    r = run("demo", "--seed", "-1", "-o", str(tmp_path / "out"))
+    assert r.returncode == 2 and "argument --seed: must be from 0" in r.stderr
+    assert not (tmp_path / "out").exists()  # refused before any work
+
+
 def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     r = run("demo", "-o", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr

@@ -56,10 +56,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     )
     if args.no_robot:
         return 0 if ok else 1
-    return _demo_robot(args.output) if ok else 1
+    return _demo_robot(args.output, args.seed) if ok else 1
 
 
-def _demo_robot(out: str) -> int:
+def _demo_robot(out: str, seed: int = 0) -> int:
     """The demo's second half: the learned skills solve the shipped task (Hanoi 3x3: the
     tower from the first peg to the third) in the simulator."""
     from nsil.demo import run_robot
@@ -76,7 +76,7 @@ def _demo_robot(out: str) -> int:
             flush=True,
         )
 
-    r = run_robot(out, on_operator=moved)
+    r = run_robot(out, seed=seed, on_operator=moved)
     print(
         f"  domain     learned from the explored graph ({r['graph_nodes']} states, "
         f"{r['graph_edges']} moves) in {float(str(r['learn_seconds'])):.1f} s"
@@ -290,6 +290,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 def _parser() -> argparse.ArgumentParser:
     from nsil.asp.learner import MAX_PREDICATES, MAX_THREADS
     from nsil.cli_args import Parser, count, seconds
+    from nsil.cli_args import seed as seed_arg
 
     p = Parser(
         prog="nsil",
@@ -307,6 +308,13 @@ def _parser() -> argparse.ArgumentParser:
         "--no-robot",
         action="store_true",
         help="stop after planning (skip solving the task with the robot in the simulator)",
+    )
+    d.add_argument(
+        "--seed",
+        type=seed_arg,
+        default=0,
+        help="seed of the robot half's scene layout and the policies' sampling noise "
+        "(default: %(default)s)",
     )
     d.set_defaults(func=_cmd_demo)
 
