@@ -39,13 +39,15 @@ def main() -> None:
     held_out = (src / "evaluation" / "results.json").exists()
     results = src / "evaluation" / "results.json" if held_out else src / "results.json"
     measured = json.loads(results.read_text())
-    if held_out:  # an nsil.evaluate file: the share of all tasks solved
-        row = next(r for r in measured["summary"] if r["what"] in ("tasks", "random", "tower"))
+    if held_out:  # an nsil.evaluate file: the share of all tasks solved (its only kind)
+        rows = {r["what"]: r for r in measured["summary"]}
+        row = rows.get("tasks") or rows.get("random") or rows["tower"]
         measured["success_rate"] = row["solved"] / row["of"]
     goal = [atom.split() for atom in args.goal]
-    graph = Graph.load((src.parent if held_out else src) / "graph.json")
+    graph_path = (src.parent if held_out else src) / "graph.json"
+    graph = Graph.load(graph_path)
     if goal_node(graph, goal) is None:
-        raise SystemExit(f"no explored state of {src / 'graph.json'} is the goal {args.goal}")
+        raise SystemExit(f"no explored state of {graph_path} is the goal {args.goal}")
     library = SkillLibrary.load(src / "skills", device="cpu")
     if dst.exists():
         shutil.rmtree(dst)

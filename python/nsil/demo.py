@@ -13,9 +13,10 @@ Then the robot (:func:`run_robot`): the shipped explored graph of the simulated 
 (``data/hanoi-3x3-robot/graph.json``, the 27 states found by the explorer) gives the learned
 domain the executor plans with, and the shipped skills (``data/hanoi-3x3-robot/skills/``,
 diffusion policies and termination conditions trained from five scripted MOVE
-demonstrations by the end-to-end bench, shipped by ``scripts/ship_demo_skills.py``; 29 of
-30 random tasks measured, ``measured.json``) move the tower of three disks from the first
-peg to the third in robosuite (``task.json``).
+demonstrations by ``benches/evaluate_skills.py``, shipped by
+``scripts/ship_demo_skills.py``; its held-out evaluation, 60 of 60 tasks, is
+``measured.json``) move the tower of three disks from the first peg to the third in
+robosuite (``task.json``).
 """
 
 from __future__ import annotations
