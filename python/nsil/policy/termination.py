@@ -218,8 +218,7 @@ class Termination:
         self.center = last[:, self.dims].mean(axis=0)
         self.limit = int(np.ceil(max(len(r) for r in runs) * c.slack))
         if not still:
-            ends = np.linalg.norm(last[:, self.dims] - self.center, axis=1)
-            self.ball = max(c.reach, float(ends.max()))
+            self.ball = max(c.reach, float(self.distance(last).max()))
             inside = np.concatenate([self.distance(r) <= self.ball for r in runs])
             self.accuracy = float((inside == self._labels(runs)).mean())
             return self
