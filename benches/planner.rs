@@ -1,6 +1,7 @@
 //! Planner scaling (`cargo bench`): Towers of Hanoi with 3 pegs from 3 discs up to the
 //! largest solved within the limit, then blocksworld (4 operators, seeded random instances)
-//! and gripper. One run per task (they take seconds to minutes, so repeated sampling would
+//! and gripper; then optimal search (A* with LM-cut) on the same families, up to where it
+//! stops within the limit. One run per task (they take seconds to minutes, so repeated sampling would
 //! only measure patience); every plan is validated. Set `NSIL_BENCH_LIMIT` (seconds, default
 //! 60) and `NSIL_BENCH_HANOI_MAX` (default 20) to change the bounds.
 
@@ -8,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use nsil_plan::benchmarks::*;
 use nsil_plan::parse::{parse_domain, parse_problem};
-use nsil_plan::{plan_parsed, validate, Options, PlanError};
+use nsil_plan::{plan_parsed, validate, Options, PlanError, SearchMode};
 
 fn env(name: &str, default: u64) -> u64 {
     std::env::var(name)
@@ -18,10 +19,17 @@ fn env(name: &str, default: u64) -> u64 {
 }
 
 /// Plans one task; prints a row and returns whether it was solved.
-fn row(name: &str, domain: &str, problem: &str, limit: Duration, optimal: Option<usize>) -> bool {
+fn row(
+    name: &str,
+    domain: &str,
+    problem: &str,
+    (limit, search): (Duration, SearchMode),
+    optimal: Option<usize>,
+) -> bool {
     let d = parse_domain(domain).expect("generated domains parse");
     let p = parse_problem(problem, &d).expect("generated problems parse");
     let options = Options {
+        search,
         timeout: Some(limit),
         ..Options::default()
     };
@@ -60,12 +68,13 @@ fn main() {
         "{:<16} {:>9} {:>8} {:>9} {:>7} {:>11} {:>11} {:>7} {:>6}",
         "task", "seconds", "length", "optimal", "by", "expanded", "evaluated", "ops", "valid"
     );
+    let ff = (limit, SearchMode::Ff);
     for n in 3..=hanoi_max {
         if !row(
             &format!("hanoi-{n}"),
             HANOI_DOMAIN,
             &hanoi_problem(n),
-            limit,
+            ff,
             Some((1 << n) - 1),
         ) {
             break;
@@ -75,21 +84,49 @@ fn main() {
         if quick && n > 10 {
             break;
         }
+        let p = blocksworld_problem(n, 1);
         row(
             &format!("blocksworld-{n}"),
             BLOCKSWORLD_DOMAIN,
-            &blocksworld_problem(n, 1),
-            limit,
+            &p,
+            ff,
             None,
         );
     }
     for n in [10, 20, 50, 100] {
+        let optimal = Some(3 * n - usize::from(n % 2 == 0));
         row(
             &format!("gripper-{n}"),
             GRIPPER_DOMAIN,
             &gripper_problem(n),
-            limit,
-            Some(3 * n - usize::from(n % 2 == 0)),
+            ff,
+            optimal,
         );
+    }
+    // Optimal search: each family until the first task over the limit.
+    let astar = (limit, SearchMode::Optimal);
+    for n in 3..=hanoi_max {
+        let (name, p) = (format!("hanoi-{n}*"), hanoi_problem(n));
+        if !row(&name, HANOI_DOMAIN, &p, astar, Some((1 << n) - 1)) {
+            break;
+        }
+    }
+    for n in (6..=if quick { 8 } else { 20 }).step_by(2) {
+        let (name, p) = (format!("blocksworld-{n}*"), blocksworld_problem(n, 1));
+        if !row(&name, BLOCKSWORLD_DOMAIN, &p, astar, None) {
+            break;
+        }
+    }
+    for n in [2, 4, 6, 8, 10, 12] {
+        let optimal = Some(3 * n - usize::from(n % 2 == 0));
+        if !row(
+            &format!("gripper-{n}*"),
+            GRIPPER_DOMAIN,
+            &gripper_problem(n),
+            astar,
+            optimal,
+        ) {
+            break;
+        }
     }
 }

@@ -6,8 +6,8 @@
 //!
 //! - [`parse`]: PDDL text to the lifted model ([`pddl`]), errors with line and column.
 //! - [`ground`]: reachability-based grounding into a [`task::Task`], statics compiled away.
-//! - [`heuristic`]: h_FF with helpful actions, h_add.
-//! - [`search`]: enforced hill-climbing and greedy best-first search over packed states.
+//! - [`heuristic`]: h_FF with helpful actions, h_add; admissible h_max and LM-cut.
+//! - [`search`]: enforced hill-climbing, greedy best-first search and A* over packed states.
 //! - [`validate`]: an independent plan checker on the lifted model.
 //! - [`planner`]: all of it behind [`plan`].
 //! - [`limit`]: the deadline and cancel flag every stage asks as it goes.

@@ -9,6 +9,9 @@
 //! temporarily undoes a goal, so it prunes everything and hill-climbing gets stuck in its
 //! first breadth-first search, after a few dozen evaluations. Plain hill-climbing then solves
 //! Hanoi with optimal plans. Trying the pruned search first costs Hanoi nothing measurable.
+//!
+//! [`SearchMode::Optimal`] is A* with LM-cut instead: shortest plans, for tasks small enough
+//! to afford them (every extra step of a plan a robot executes is another chance to fail).
 
 use std::time::{Duration, Instant};
 
@@ -17,7 +20,7 @@ use crate::ground::{ground, GroundError};
 use crate::limit::Limit;
 use crate::parse::{parse_domain_within, parse_problem_within, ParseError};
 use crate::pddl::{Domain, Problem};
-use crate::search::{ehc, gbfs, Engine, HeuristicKind, Stats};
+use crate::search::{astar, ehc, gbfs, Engine, HeuristicKind, Outcome, Stats};
 use crate::task::Task;
 use crate::validate::Step;
 
@@ -31,6 +34,19 @@ pub enum SearchMode {
     Ehc,
     /// Greedy best-first search only.
     Gbfs,
+    /// A* with an admissible heuristic (LM-cut unless told otherwise): a shortest plan, at
+    /// a cost that grows much faster with the task than the other modes'.
+    Optimal,
+}
+
+impl SearchMode {
+    /// The heuristic the mode uses when [`Options::heuristic`] names none.
+    pub fn default_heuristic(self) -> HeuristicKind {
+        match self {
+            SearchMode::Optimal => HeuristicKind::LmCut,
+            _ => HeuristicKind::Ff,
+        }
+    }
 }
 
 /// Planner settings.
@@ -38,8 +54,9 @@ pub enum SearchMode {
 pub struct Options {
     /// The search strategy.
     pub search: SearchMode,
-    /// The heuristic.
-    pub heuristic: HeuristicKind,
+    /// The heuristic; `None` picks the search's own ([`SearchMode::default_heuristic`]).
+    /// Optimal search takes only admissible ones.
+    pub heuristic: Option<HeuristicKind>,
     /// Wall-clock limit for the whole call: parsing (for [`plan`]), grounding and search.
     /// One too large to represent is no limit.
     pub timeout: Option<Duration>,
@@ -49,7 +66,7 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             search: SearchMode::Ff,
-            heuristic: HeuristicKind::Ff,
+            heuristic: None,
             timeout: None,
         }
     }
@@ -61,7 +78,7 @@ pub struct Plan {
     /// The steps in order.
     pub steps: Vec<Step>,
     /// Which search found it: `"ehc+agd"` (hill-climbing with added-goal deletion),
-    /// `"ehc"` (plain hill-climbing) or `"gbfs"`.
+    /// `"ehc"` (plain hill-climbing), `"gbfs"` or `"astar"` (optimal).
     pub search: &'static str,
     /// Work done by all searches run (a failed EHC included).
     pub stats: Stats,
@@ -97,6 +114,9 @@ pub enum PlanError {
     /// An incomplete search (EHC alone) failed; the task may still be solvable.
     #[error("{0}")]
     Incomplete(String),
+    /// The options do not go together (an inadmissible heuristic for optimal search).
+    #[error("{0}")]
+    Options(String),
 }
 
 /// Plans from PDDL text; `options.timeout` counts from the call, parsing included.
@@ -154,6 +174,14 @@ pub fn plan_parsed_within(
     limit: &Limit,
     start: Instant,
 ) -> Result<Plan, PlanError> {
+    let heuristic = options
+        .heuristic
+        .unwrap_or(options.search.default_heuristic());
+    if options.search == SearchMode::Optimal && !heuristic.admissible() {
+        return Err(PlanError::Options(format!(
+            "optimal search needs an admissible heuristic (LM-cut or h_max), not {heuristic:?}"
+        )));
+    }
     let grounding_timeout = || PlanError::Timeout {
         seconds: limit.seconds(),
         stage: "grounding",
@@ -165,8 +193,7 @@ pub fn plan_parsed_within(
     })?;
     let ground_seconds = start.elapsed().as_secs_f64();
     let t_search = Instant::now();
-    let mut engine =
-        Engine::new(&task, options.heuristic, limit).map_err(|_| grounding_timeout())?;
+    let mut engine = Engine::new(&task, heuristic, limit).map_err(|_| grounding_timeout())?;
     let timeout = |engine: &Engine| PlanError::Timeout {
         seconds: limit.seconds(),
         stage: "search",
@@ -187,14 +214,19 @@ pub fn plan_parsed_within(
         }
     }
     if found.is_none() {
-        match gbfs::search(&mut engine).map_err(|_| timeout(&engine))? {
-            gbfs::Outcome::Plan(p) => found = Some((p, "gbfs")),
-            gbfs::Outcome::DeadEnd => {
+        let (outcome, which) = if options.search == SearchMode::Optimal {
+            (astar::search(&mut engine), "astar")
+        } else {
+            (gbfs::search(&mut engine), "gbfs")
+        };
+        match outcome.map_err(|_| timeout(&engine))? {
+            Outcome::Plan(p) => found = Some((p, which)),
+            Outcome::DeadEnd => {
                 return Err(PlanError::Unsolvable(
                     "the goal is unreachable from the initial state even ignoring deletes".into(),
                 ))
             }
-            gbfs::Outcome::Exhausted { states } => {
+            Outcome::Exhausted { states } => {
                 return Err(PlanError::Unsolvable(format!(
                 "complete search exhausted all {states} reachable states without reaching the goal"
             )))

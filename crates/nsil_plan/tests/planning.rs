@@ -23,10 +23,17 @@ fn all_modes() -> Vec<Options> {
         for heuristic in [HeuristicKind::Ff, HeuristicKind::Add] {
             v.push(Options {
                 search,
-                heuristic,
+                heuristic: Some(heuristic),
                 timeout: Some(Duration::from_secs(60)),
             });
         }
+    }
+    for heuristic in [HeuristicKind::LmCut, HeuristicKind::Max] {
+        v.push(Options {
+            search: SearchMode::Optimal,
+            heuristic: Some(heuristic),
+            timeout: Some(Duration::from_secs(60)),
+        });
     }
     v
 }

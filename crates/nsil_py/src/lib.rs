@@ -655,6 +655,7 @@ fn plan_error(
         }
         E::Unsolvable(r) => nsil_error(py, "Unsolvable", &format!("unsolvable: {r}"), None),
         E::Incomplete(r) => nsil_error(py, "SearchFailed", &r, None),
+        E::Options(r) => input_error(py, &r),
         ref t @ E::Timeout {
             seconds,
             stage,
@@ -693,7 +694,7 @@ type PlanTuple = (
 /// ground seconds, search seconds). `timeout` bounds the whole call, parsing included.
 /// Interruptible (Ctrl-C).
 #[pyfunction]
-#[pyo3(signature = (domain, problem, domain_path=None, problem_path=None, search="ff", heuristic="ff", timeout=None))]
+#[pyo3(signature = (domain, problem, domain_path=None, problem_path=None, search="ff", heuristic=None, timeout=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
     py: Python<'_>,
@@ -702,7 +703,7 @@ fn plan(
     domain_path: Option<&str>,
     problem_path: Option<&str>,
     search: &str,
-    heuristic: &str,
+    heuristic: Option<&str>,
     timeout: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PlanTuple> {
     guard(|| {
@@ -711,20 +712,28 @@ fn plan(
             "ff" => nsil_plan::SearchMode::Ff,
             "ehc" => nsil_plan::SearchMode::Ehc,
             "gbfs" => nsil_plan::SearchMode::Gbfs,
+            "optimal" => nsil_plan::SearchMode::Optimal,
             other => {
                 return Err(input_error(
                     py,
-                    &format!("search must be \"ff\", \"ehc\" or \"gbfs\", not {other:?}"),
+                    &format!(
+                        "search must be \"ff\", \"ehc\", \"gbfs\" or \"optimal\", not {other:?}"
+                    ),
                 ))
             }
         };
         let heuristic = match heuristic {
-            "ff" => nsil_plan::HeuristicKind::Ff,
-            "add" => nsil_plan::HeuristicKind::Add,
-            other => {
+            None => None,
+            Some("ff") => Some(nsil_plan::HeuristicKind::Ff),
+            Some("add") => Some(nsil_plan::HeuristicKind::Add),
+            Some("max") => Some(nsil_plan::HeuristicKind::Max),
+            Some("lmcut") => Some(nsil_plan::HeuristicKind::LmCut),
+            Some(other) => {
                 return Err(input_error(
                     py,
-                    &format!("heuristic must be \"ff\" or \"add\", not {other:?}"),
+                    &format!(
+                        "heuristic must be \"ff\", \"add\", \"max\" or \"lmcut\", not {other:?}"
+                    ),
                 ))
             }
         };

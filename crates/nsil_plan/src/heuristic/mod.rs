@@ -1,8 +1,11 @@
 //! Heuristics over the grounded task: [`ff`] (FF's relaxed-plan heuristic with helpful
-//! actions) and [`add`] (h_add, the sum of relaxed fact costs).
+//! actions) and [`add`] (h_add, the sum of relaxed fact costs) guide the satisficing
+//! searches; [`max`] (h_max) and [`lmcut`] (LM-cut) are admissible, for optimal search.
 
 pub mod add;
 pub mod ff;
+pub mod lmcut;
+pub mod max;
 
 use crate::limit::Limit;
 use crate::task::{FactId, Task};

@@ -12,21 +12,8 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{path, Engine, Timeout};
+use super::{path, Engine, Outcome, Timeout};
 use crate::state::Registry;
-
-/// Outcome of a complete search.
-pub enum Outcome {
-    /// A plan (operator indices).
-    Plan(Vec<u32>),
-    /// The reachable state space was exhausted without reaching the goal.
-    Exhausted {
-        /// Distinct states seen.
-        states: usize,
-    },
-    /// The initial state is a dead end for the heuristic (relaxed goal unreachable).
-    DeadEnd,
-}
 
 /// Extra turns the preferred list gets when the heuristic improves.
 const BOOST: i64 = 1000;

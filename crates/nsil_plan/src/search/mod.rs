@@ -1,12 +1,16 @@
-//! Search over the grounded task: [`ehc`] (FF's enforced hill-climbing over helpful actions)
-//! and [`gbfs`] (complete greedy best-first search). [`Engine`] holds what both share: the
-//! task index, the heuristic evaluator, successor generation and the statistics.
+//! Search over the grounded task: [`ehc`] (FF's enforced hill-climbing over helpful actions),
+//! [`gbfs`] (complete greedy best-first search) and [`astar`] (optimal plans). [`Engine`]
+//! holds what they share: the task index, the heuristic evaluator, successor generation and
+//! the statistics.
 
+pub mod astar;
 pub mod ehc;
 pub mod gbfs;
 
 use crate::heuristic::add::AddHeuristic;
 use crate::heuristic::ff::FfHeuristic;
+use crate::heuristic::lmcut::LmCutHeuristic;
+use crate::heuristic::max::MaxHeuristic;
 use crate::heuristic::{state_facts, Index, Value};
 use crate::limit::Limit;
 use crate::state;
@@ -31,6 +35,23 @@ pub enum HeuristicKind {
     Ff,
     /// The additive heuristic (no helpful actions: every applicable operator counts).
     Add,
+    /// h_max, the most expensive goal in the relaxation (admissible; no helpful actions).
+    Max,
+    /// LM-cut, a sum of disjunctive action landmarks (admissible; no helpful actions).
+    LmCut,
+}
+
+impl HeuristicKind {
+    /// Whether the heuristic never overestimates, as optimal search needs.
+    pub fn admissible(self) -> bool {
+        matches!(self, HeuristicKind::Max | HeuristicKind::LmCut)
+    }
+
+    /// Whether the heuristic reports helpful actions (the others count every applicable
+    /// operator as helpful).
+    fn helpful(self) -> bool {
+        self == HeuristicKind::Ff
+    }
 }
 
 /// Counters of the work a search did.
@@ -44,6 +65,19 @@ pub struct Stats {
     pub generated: u64,
 }
 
+/// Outcome of a complete search ([`gbfs`] or [`astar`]).
+pub enum Outcome {
+    /// A plan (operator indices); optimal from [`astar`].
+    Plan(Vec<u32>),
+    /// The reachable state space was exhausted without reaching the goal.
+    Exhausted {
+        /// Distinct states seen.
+        states: usize,
+    },
+    /// The initial state is a dead end for the heuristic (relaxed goal unreachable).
+    DeadEnd,
+}
+
 /// The limit expired (deadline passed or cancelled).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Timeout;
@@ -51,6 +85,28 @@ pub struct Timeout;
 enum Evaluator {
     Ff(Box<FfHeuristic>),
     Add(Box<AddHeuristic>),
+    Max(Box<MaxHeuristic>),
+    LmCut(Box<LmCutHeuristic>),
+}
+
+impl Evaluator {
+    /// The value of `s`; h_FF also fills `helpful` and applies added-goal deletion when
+    /// given `reached_by`. The others leave `helpful` alone.
+    fn eval(
+        &mut self,
+        task: &Task,
+        index: &Index,
+        s: &[u64],
+        helpful: Option<&mut Vec<u32>>,
+        reached_by: Option<u32>,
+    ) -> Value {
+        match self {
+            Evaluator::Ff(h) => h.eval(task, index, s, helpful, reached_by),
+            Evaluator::Add(h) => h.eval(task, index, s),
+            Evaluator::Max(h) => h.eval(task, index, s),
+            Evaluator::LmCut(h) => h.eval(task, index, s),
+        }
+    }
 }
 
 /// Shared search machinery for one task.
@@ -61,6 +117,7 @@ pub struct Engine<'t> {
     eval: Evaluator,
     /// Extra evaluators for [`Engine::evaluate_batch`]'s worker threads.
     workers: Vec<Evaluator>,
+    heuristic: HeuristicKind,
     /// Operators indexed by their first precondition (operators without any are in `always`).
     first_pre: Vec<Vec<u32>>,
     always: Vec<u32>,
@@ -79,6 +136,8 @@ impl<'t> Engine<'t> {
         let make = || match heuristic {
             HeuristicKind::Ff => Evaluator::Ff(Box::new(FfHeuristic::new(task))),
             HeuristicKind::Add => Evaluator::Add(Box::new(AddHeuristic::new(task))),
+            HeuristicKind::Max => Evaluator::Max(Box::new(MaxHeuristic::new(task))),
+            HeuristicKind::LmCut => Evaluator::LmCut(Box::new(LmCutHeuristic::new(task))),
         };
         let eval = make();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(MAX_THREADS));
@@ -102,6 +161,7 @@ impl<'t> Engine<'t> {
             index,
             eval,
             workers,
+            heuristic,
             first_pre,
             always,
             goal_mask: state::from_facts(task.words(), &task.goal),
@@ -138,18 +198,16 @@ impl<'t> Engine<'t> {
         if self.limit.expired() {
             return Err(Timeout);
         }
-        Ok(match &mut self.eval {
-            Evaluator::Ff(h) => h.eval(self.task, &self.index, s, helpful, None),
-            Evaluator::Add(h) => {
-                let v = h.eval(self.task, &self.index, s);
-                if let Some(out) = helpful {
-                    let mut ops = Vec::new();
-                    self.applicable(s, &mut ops);
-                    *out = ops;
-                }
-                v
-            }
-        })
+        if self.heuristic.helpful() {
+            return Ok(self.eval.eval(self.task, &self.index, s, helpful, None));
+        }
+        let v = self.eval.eval(self.task, &self.index, s, None, None);
+        if let Some(out) = helpful {
+            let mut ops = Vec::new();
+            self.applicable(s, &mut ops);
+            *out = ops;
+        }
+        Ok(v)
     }
 
     /// Evaluates `count` states stored back to back in `states`, in parallel when there are
@@ -201,13 +259,8 @@ impl<'t> Engine<'t> {
                 if limit.expired() {
                     return;
                 }
-                *v = match ev {
-                    Evaluator::Ff(e) => e.eval(task, index, s, Some(h), by.map(|b| b[k])),
-                    Evaluator::Add(e) => {
-                        h.clear();
-                        e.eval(task, index, s)
-                    }
-                };
+                h.clear();
+                *v = ev.eval(task, index, s, Some(h), by.map(|b| b[k]));
             }
         };
         if parts == 1 {
@@ -224,8 +277,8 @@ impl<'t> Engine<'t> {
         if self.limit.expired() {
             return Err(Timeout);
         }
-        if matches!(self.eval, Evaluator::Add(_)) {
-            // h_add has no helpful actions: every applicable operator counts.
+        if !self.heuristic.helpful() {
+            // No helpful actions: every applicable operator counts.
             for (i, h) in helpful[..count].iter_mut().enumerate() {
                 let mut ops = Vec::new();
                 self.applicable(&states[i * w..(i + 1) * w], &mut ops);
