@@ -129,6 +129,10 @@ def test_plan_and_validate_commands(tmp_path: Path) -> None:
     lines = r.stdout.splitlines()
     assert len([ln for ln in lines if ln.startswith("(")]) == 15
     assert "15 steps by ehc" in r.stdout
+    r = run("plan", str(d), str(p), "--search", "optimal")
+    assert r.returncode == 0 and "15 steps by astar" in r.stdout, r.stderr
+    r = run("plan", str(d), str(p), "--search", "optimal", "--heuristic", "add")
+    assert r.returncode == 2 and "admissible" in r.stderr
     r = run("validate", str(d), str(p), str(out))
     assert r.returncode == 0 and "in 15 steps" in r.stdout
     out.write_text("(move d1 peg1 peg3)\n")

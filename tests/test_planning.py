@@ -10,6 +10,7 @@ import pytest
 import nsil
 from nsil import _core
 from nsil.errors import (
+    InputError,
     InvalidPlan,
     PddlError,
     PlanningTimeout,
@@ -75,6 +76,26 @@ def test_other_domains_all_searches(family: str, size: int, search: str, heurist
     assert nsil.validate(domain, problem, p) == p.length > 0
 
 
+def test_optimal_search_finds_shortest_plans_and_takes_only_admissible_heuristics() -> None:
+    # Blocksworld 6, seeds 0-7: hill-climbing's plans are longer than optimal on some.
+    longer = 0
+    for seed in range(8):
+        domain, problem = _core.benchmark_task("blocksworld", 6, seed=seed)
+        ff = nsil.plan(domain, problem)
+        best = nsil.plan(domain, problem, search="optimal")
+        hmax = nsil.plan(domain, problem, search="optimal", heuristic="max")
+        assert best.search == hmax.search == "astar"
+        assert best.length == hmax.length <= ff.length
+        assert nsil.validate(domain, problem, best) == best.length
+        longer += best.length < ff.length
+    assert longer > 0
+    with pytest.raises(InputError, match="admissible"):
+        nsil.plan(domain, problem, search="optimal", heuristic="ff")
+    with pytest.raises(InputError, match="heuristic must be"):
+        nsil.plan(domain, problem, heuristic="lm-cut")  # type: ignore[arg-type]
+    assert len(nsil.plan(KITCHEN, KITCHEN_PROBLEM, search="optimal")) == 6
+
+
 def test_negative_preconditions_equality_constants_nullary(tmp_path: Path) -> None:
     d, pr = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
     d.write_text(KITCHEN)
@@ -124,7 +145,7 @@ def test_unsolvable_and_timeout_and_incomplete() -> None:
     with pytest.raises((SearchFailed, Unsolvable)):
         nsil.plan(trap, trap_problem, search="ehc")
     with pytest.raises(ValueError, match="search must be"):
-        nsil.plan(domain, problem, search="astar")  # type: ignore[arg-type]
+        nsil.plan(domain, problem, search="a-star")  # type: ignore[arg-type]
 
 
 def test_validate_reports_the_failing_step() -> None:

@@ -47,7 +47,7 @@ def plan(
     domain_path: str | None = None,
     problem_path: str | None = None,
     search: str = "ff",
-    heuristic: str = "ff",
+    heuristic: str | None = None,
     timeout: float | None = None,
 ) -> tuple[list[tuple[str, list[str]]], str, int, int, int, int, int, float, float]: ...
 def validate(

@@ -322,9 +322,11 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("domain", help="PDDL domain file")
     pl.add_argument("problem", help="PDDL problem file")
     pl.add_argument("-o", "--output", help="also write the plan (IPC format) to this file")
-    pl.add_argument("--search", choices=["ff", "ehc", "gbfs"], default="ff",
-                    help="ff: hill-climbing then best-first (default); ehc; gbfs")
-    pl.add_argument("--heuristic", choices=["ff", "add"], default="ff")
+    pl.add_argument("--search", choices=["ff", "ehc", "gbfs", "optimal"], default="ff",
+                    help="ff: hill-climbing then best-first (default); ehc; gbfs; "
+                         "optimal: A* for a shortest plan (small tasks)")
+    pl.add_argument("--heuristic", choices=["ff", "add", "max", "lmcut"],
+                    help="default ff; for --search optimal lmcut (or max)")
     pl.add_argument("--timeout", type=seconds, metavar="SECONDS",
                     help="time limit for parsing, grounding and search together")
     pl.add_argument("-q", "--quiet", action="store_true", help="print only the statistics")

@@ -25,8 +25,8 @@ from nsil.graph import Graph
 
 __all__ = ["Action", "Plan", "plan", "state_graph", "validate"]
 
-Search = Literal["ff", "ehc", "gbfs"]
-Heuristic = Literal["ff", "add"]
+Search = Literal["ff", "ehc", "gbfs", "optimal"]
+Heuristic = Literal["ff", "add", "max", "lmcut"]
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class Plan:
     actions: tuple[Action, ...]
     search: str
     """Which search found it: ``"ehc+agd"`` (hill-climbing with FF's added-goal deletion),
-    ``"ehc"`` (plain hill-climbing) or ``"gbfs"`` (best-first)."""
+    ``"ehc"`` (plain hill-climbing), ``"gbfs"`` (best-first) or ``"astar"`` (optimal)."""
     expanded: int
     """States expanded, by all searches run (a failed hill-climbing included)."""
     evaluated: int
@@ -169,15 +169,17 @@ def plan(
     problem: str | os.PathLike[str],
     *,
     search: Search = "ff",
-    heuristic: Heuristic = "ff",
+    heuristic: Heuristic | None = None,
     timeout: float | None = None,
 ) -> Plan:
     """Finds a plan for ``problem`` in ``domain`` (each a path or PDDL text: text when it
     starts with ``(`` or ``;`` and names no file).
 
     ``search`` is ``"ff"`` (hill-climbing, then best-first if it gets stuck: complete),
-    ``"ehc"`` (hill-climbing only) or ``"gbfs"`` (best-first only); ``heuristic`` is ``"ff"``
-    (relaxed plans, with helpful actions) or ``"add"``; ``timeout`` is in seconds for the
+    ``"ehc"`` (hill-climbing only), ``"gbfs"`` (best-first only) or ``"optimal"`` (A*: a
+    shortest plan, affordable on small tasks only). ``heuristic`` is ``"ff"`` (relaxed plans,
+    with helpful actions; the default) or ``"add"``, and for optimal search one that never
+    overestimates: ``"lmcut"`` (its default) or ``"max"``. ``timeout`` is in seconds for the
     whole call (``None`` or infinity: no limit; negative or NaN: :class:`InputError`).
 
     Raises :class:`nsil.errors.PddlError` (file, line, column, reason) for bad PDDL,
@@ -186,7 +188,7 @@ def plan(
     :class:`nsil.errors.SearchFailed` when ``search="ehc"`` gives up.
     """
     for name, value in (("search", search), ("heuristic", heuristic)):
-        if not isinstance(value, str):
+        if not isinstance(value, str) and not (name == "heuristic" and value is None):
             raise InputTypeError(f"{name} must be a str, not {type(value).__name__}")
     d_text, d_path = _read(domain)
     p_text, p_path = _read(problem)
