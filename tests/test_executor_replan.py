@@ -22,6 +22,7 @@ from nsil.asp.model import LearnedDomain
 from nsil.demos import NO_NOISE, demonstrate
 from nsil.envs import make
 from nsil.envs.base import Config, Env, Skill
+from nsil.errors import InputError
 from nsil.executor import Executor, OperatorRun
 from nsil.graph import Graph
 from nsil.policy import Termination, TerminationConfig
@@ -140,6 +141,7 @@ def test_an_operator_that_moved_nothing_is_replanned(hanoi2: Scene) -> None:
     assert episode.failed_step == f"MOVE({', '.join(plan.args)}) reached s0, not {missed.expected}"
     # Planned again from the same state: the same first move, then the tower built.
     assert episode.plans == 2 and episode.success and episode.reason == ""
+    assert episode.searches == ["astar", "astar"]
     assert [op.success for op in rest] == [True, True, True]
     assert (rest[0].label, rest[0].args) == (missed.label, missed.args)
     assert rest[-1].reached == goal and names[env.detect()] == goal
@@ -185,6 +187,33 @@ def test_an_operator_that_always_misses_ends_after_max_plans(hanoi2: Scene) -> N
     # Already there: nothing is planned or run.
     there = runner.solve("s0")
     assert (there.plans, there.success, there.operators) == (0, True, [])
+
+
+def test_plans_are_shortest_within_the_optimal_budget_and_ff_past_it(hanoi2: Scene) -> None:
+    env, graph, names, learned, still = hanoi2
+    goal = goal_of(names)
+    shortest = Executor(env, learned, still, graph).plan("s0", goal)
+    assert (shortest.search, len(shortest)) == ("astar", 3)
+    # Every start: A*'s plan is exactly as long as the shortest path in the graph.
+    for start in graph.nodes:
+        assert len(Executor(env, learned, still, graph).plan(start, goal)) == hops(
+            graph, start, goal
+        )
+    ff = Executor(env, learned, still, graph, optimal_seconds=0).plan("s0", goal)
+    assert ff.search != "astar" and len(ff) >= 3
+    with pytest.raises(InputError, match="optimal_seconds"):
+        Executor(env, learned, still, graph, optimal_seconds=-1)
+
+
+def hops(graph: Graph, start: str, goal: str) -> int:
+    """Breadth-first distance from ``start`` to ``goal`` over the graph's edges."""
+    seen, frontier, d = {start}, [start], 0
+    while goal not in seen:
+        frontier = list({e.target for e in graph.edges if e.source in frontier} - seen)
+        assert frontier, f"{goal} is unreachable from {start}"
+        seen.update(frontier)
+        d += 1
+    return d
 
 
 def test_a_goal_the_learned_domain_cannot_reach_ends_the_episode(hanoi2: Scene) -> None:

@@ -25,6 +25,7 @@ from nsil.envs.base import Config, Env
 from nsil.errors import InputError, Unsolvable
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
+from nsil.planning import Plan
 from nsil.skills.attitude import ROTATION
 from nsil.skills.library import SkillLibrary, TrainedStep
 from nsil.skills.oracle import View
@@ -56,6 +57,8 @@ class Episode:
     success: bool = False
     operators: list[OperatorRun] = field(default_factory=list)
     plans: int = 0
+    searches: list[str] = field(default_factory=list)
+    """Which search found each plan: ``"astar"`` (shortest) or the FF search's stage."""
     seconds: float = 0.0
     reason: str = ""
 
@@ -160,16 +163,24 @@ class Executor:
         max_plans: int = 4,
         seed: int = 0,
         probe: Callable[[], Any] | None = None,
+        optimal_seconds: float = 5.0,
     ) -> None:
         """``probe``: called after every action step, its answer kept in the operator's
         run (an evaluation hook, e.g. the environment's detector, to tell which step of a
-        failed operator went wrong; the executor itself never reads it)."""
+        failed operator went wrong; the executor itself never reads it).
+
+        ``optimal_seconds``: how long each plan may take to be a shortest one (A*), since
+        every extra operator is another chance for a skill to miss; past it, or with 0, the
+        FF search plans (fast, not always shortest)."""
         self.env, self.learned, self.library, self.graph = env, learned, library, graph
         self.matcher = matcher or DetectorMatcher()
         self.gi = graph_index
         self.max_plans = max_plans
         self.seed = seed
         self.probe = probe
+        if not optimal_seconds >= 0:
+            raise InputError(f"optimal_seconds must be 0 or more, not {optimal_seconds}")
+        self.optimal_seconds = optimal_seconds
         _check_parts(learned, library, graph, graph_index, max_plans)
         base = Path(pictures) if pictures is not None else None
         self.nodes = list(graph.nodes)
@@ -200,6 +211,24 @@ class Executor:
         i = self.matcher.find(snap, self.snapshots)
         return self.nodes[i] if i is not None else None
 
+    def plan(self, start: str, goal: str) -> Plan:
+        """A plan in the learned domain from node ``start`` to node ``goal``: a shortest one
+        if A* finds it within ``optimal_seconds``, else the FF search's. Raises
+        :class:`nsil.errors.Unsolvable` when the goal cannot be reached."""
+        from nsil.errors import PlanningTimeout
+        from nsil.planning import plan as make_plan
+
+        problem = self.learned.problem_pddl(self.gi, init_node=start, goal_node=goal)
+        if self.optimal_seconds > 0:
+            try:
+                return make_plan(
+                    self.learned.domain_pddl, problem, search="optimal",
+                    timeout=self.optimal_seconds,
+                )
+            except PlanningTimeout:
+                pass
+        return make_plan(self.learned.domain_pddl, problem)
+
     def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
         """Runs one grounded operator's action steps in the environment."""
         schema = self.schemas[name.lower()]
@@ -225,8 +254,6 @@ class Executor:
         """Plans from the state the scene is in (or ``start``) to node ``goal`` and acts,
         replanning after an operator that missed its effect, up to ``max_plans`` plans.
         ``on_operator`` hears of every operator run as it ends (for progress)."""
-        from nsil.planning import plan as make_plan
-
         for what, node in (("goal", goal), ("start", start)):
             if node is not None and node not in self.graph:
                 raise InputError(f"the {what} {node!r} is not a node of the graph")
@@ -241,14 +268,14 @@ class Executor:
                 ep.success = True
                 break
             ep.plans += 1
-            problem = self.learned.problem_pddl(self.gi, init_node=current, goal_node=goal)
             try:
-                steps = make_plan(self.learned.domain_pddl, problem)
+                steps = self.plan(current, goal)
             except Unsolvable:
                 # A missed operator can leave the scene in a known state the goal cannot be
                 # reached from (in the explored graph, so in the learned domain).
                 ep.reason = f"no plan from {current} to {goal} in the learned domain"
                 break
+            ep.searches.append(steps.search)
             for action in steps:
                 assert current is not None  # a miss ends the plan below
                 expected = self.next.get((current, action.name.lower(), tuple(action.args)))
