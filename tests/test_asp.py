@@ -11,7 +11,7 @@ import pytest
 
 import nsil
 from nsil import reference
-from nsil.asp import fit_instance, induced_graph, induces, learn_domain
+from nsil.asp import LearnedDomain, fit_instance, induced_graph, induces, learn_domain
 from nsil.errors import DomainNotFound, GraphError
 
 
@@ -50,6 +50,50 @@ def test_hanoi_3x3_generalises_to_4x3_and_3x4() -> None:
         fitted = fit_instance(learned, big, timeout=300)
         assert induces(fitted, 0, big)
         assert fitted.domain_pddl == learned.domain_pddl
+
+
+ROBOT_GRAPH = Path(nsil.__file__).parent / "data" / "hanoi-3x3-robot" / "graph.json"
+ARBITRARY = Path(__file__).parent / "data" / "hanoi-3x3-arbitrary-learned.json"
+"""A domain learned from ``ROBOT_GRAPH`` before valuations were made canonical (by a
+multi-threaded clingo, whose first model varies from run to run)."""
+
+
+def ambiguous(learned: LearnedDomain, graph: nsil.Graph) -> list[tuple[object, ...]]:
+    """Descriptions of a pair of objects that the true state (the detector's ``on`` atoms,
+    which objects are clear, which is smaller, the kinds) gives to pairs whose learned atom
+    differs: what no classifier of the scene could tell apart."""
+    inst = learned.instances[0]
+    seen: dict[tuple[object, ...], set[bool]] = {}
+    for node, atoms in inst.valuations.items():
+        on = {(a, b) for _, a, b in graph.node_attrs(node)["detected"]}
+        size = {o: int(o[4:]) if o.startswith("disk") else 99 for o in inst.objects}
+        facts = [("on", a, b) for a, b in on]
+        facts += [("clear", o) for o in inst.objects if all(b != o for _, b in on)]
+        facts += [("smaller", a, b) for a in size for b in size if size[a] < size[b]]
+        true = {tuple(a.strip("()").split()[1:]) for a in atoms}
+        for x in inst.objects:
+            for y in inst.objects:
+                roles = {x: "x", y: "y"}
+                described = frozenset(
+                    (f[0], *(roles[o] for o in f[1:])) for f in facts if set(f[1:]) <= {x, y}
+                )
+                key = (x == y, x.rstrip("0123456789"), y.rstrip("0123456789"), described)
+                seen.setdefault(key, set()).add((x, y) in true)
+    return [k for k, v in seen.items() if len(v) > 1]
+
+
+def test_valuations_follow_from_the_state_not_from_object_identity() -> None:
+    """Pairs of objects the true state describes alike get the same learned value, so a
+    classifier of the scene can learn them. The first model the solver finds need not have
+    this: atoms no transition touches come out at random (the saved domain has p1(peg2,
+    peg3) true and p1(peg1, peg2) false in every state)."""
+    graph = nsil.Graph.load(ROBOT_GRAPH)
+    arbitrary = LearnedDomain.from_json(json.loads(ARBITRARY.read_text()))
+    assert ambiguous(arbitrary, graph)
+    fitted = fit_instance(arbitrary, graph, timeout=300)
+    assert fitted.stats.fewest_atoms and not ambiguous(fitted, graph)
+    learned = learn_domain(graph, timeout=300)
+    assert learned.stats.fewest_atoms and not ambiguous(learned, graph)
 
 
 def test_without_hints_objects_are_found_by_symmetry_broken_search() -> None:

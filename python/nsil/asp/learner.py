@@ -2,11 +2,14 @@
 
 :func:`learn_domain` walks the signatures in cost order (:mod:`nsil.asp.signature`); for each
 it grounds ``domain.lp`` with the graphs' facts and solves, minimising statics and then
-preconditions. The first signature with a model is the simplest; the model is read back into
-a :class:`~nsil.asp.model.LearnedDomain` and verified: its PDDL, grounded by ``nsil_plan``,
-must induce a graph isomorphic to each input graph. :func:`fit_instance` finds an instance
-of an already learned domain for another graph, which is how a domain learned on a small
-graph is checked on larger ones.
+preconditions. The first signature with a model is the simplest. With its schemas fixed, a
+second solve picks the valuations with the fewest true atoms: among equally simple models the
+first one found sets atoms that no transition touches at random (Hanoi: one peg "related" to
+another and not to the third), which no observation of a scene could predict. The model is
+read back into a :class:`~nsil.asp.model.LearnedDomain` and verified: its PDDL, grounded by
+``nsil_plan``, must induce a graph isomorphic to each input graph. :func:`fit_instance`
+finds an instance of an already learned domain for another graph, which is how a domain
+learned on a small graph is checked on larger ones.
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ Progress = Callable[[dict[str, Any]], None]
 
 def _encoding() -> str:
     return resources.files("nsil.asp").joinpath("domain.lp").read_text(encoding="utf-8")
+
+
+FEWEST_ATOMS = "#minimize { 1@0,N,P,T : val(N,P,T) ; 1@0,G,P,T : sval(G,P,T) }."
+"""The objective, below every other, that makes valuations canonical (schemas pinned)."""
 
 
 MAX_PREDICATES = 16
@@ -392,6 +399,14 @@ def _learn(
         assert out.symbols is not None
         learned = _read_model(out.symbols, sig, problem, name, stats)
         stats.proven_optimal = all_refuted and out.status == "optimal"
+        # Canonical valuations, in the time left; without a proof the first model stays.
+        left = timeout - (time.monotonic() - start)
+        program = encoding + "\n" + problem.facts(sig) + extra
+        pinned = _pinned(learned, labels, data[0].objects)
+        canon = _solve(f"{program}\n{pinned}\n{FEWEST_ATOMS}", threads, left, None)
+        if canon.status == "optimal" and canon.symbols is not None:
+            learned = _read_model(canon.symbols, sig, problem, name, stats)
+            stats.fewest_atoms = True
         stats.seconds = time.monotonic() - start
         for gi, g in enumerate(gs):
             if learned.stats.merged and learned.stats.merged[gi]:
@@ -635,9 +650,10 @@ def fit_instance(
 ) -> LearnedDomain:
     """An instance of ``learned``'s domain (schemas unchanged) whose induced graph is
     isomorphic to ``graph``: the check that a domain learned on a small graph generalises to
-    a larger one. Returns a :class:`LearnedDomain` with that single instance (verified);
-    raises :class:`nsil.errors.DomainNotFound` if there is none (``proven``) or the time ran
-    out first."""
+    a larger one. Returns a :class:`LearnedDomain` with that single instance (verified), its
+    valuations with the fewest true atoms when that was proven within ``timeout``
+    (``stats.fewest_atoms``); raises :class:`nsil.errors.DomainNotFound` if there is none
+    (``proven``) or the time ran out first."""
     start = time.monotonic()
     _check_limits(timeout, threads)
     if not isinstance(learned, LearnedDomain):
@@ -662,7 +678,7 @@ def fit_instance(
     program = (
         _encoding() + "\n" + problem.facts(sig) + "\n" + _pinned(learned, labels, data[0].objects)
     )
-    out = _solve(program, threads, timeout, None)
+    out = _solve(f"{program}\n{FEWEST_ATOMS}", threads, timeout, None)
     stats = LearnStats(signatures_tried=1, seconds=time.monotonic() - start)
     stats.log.append({"signature": sig.describe(labels), "outcome": out.status})
     if out.symbols is None:
@@ -673,6 +689,7 @@ def fit_instance(
             bounds={},
             proven=out.status == "unsat",
         )
+    stats.fewest_atoms = out.status == "optimal"
     fitted = _read_model(out.symbols, sig, problem, learned.name, stats)
     fitted.predicates = list(learned.predicates)
     fitted.actions = list(learned.actions)

@@ -86,6 +86,10 @@ class LearnStats:
     seconds: float = 0.0
     proven_optimal: bool = False
     """Every cheaper signature was refuted and the solver proved this model's cost optimal."""
+    fewest_atoms: bool = False
+    """The valuations have the fewest true atoms the schemas allow (proven): an atom no
+    transition needs true is false rather than arbitrary, so a state's valuation follows
+    from what the scene shows (what a grounding classifier learns)."""
     log: list[dict[str, Any]] = field(default_factory=list)
     """One entry per signature tried: its description, outcome and seconds."""
     merged: list[list[list[str]]] = field(default_factory=list)
@@ -389,7 +393,7 @@ def _stat(key: str, value: Any) -> Any:
     where = f"stats.{key}"
     if key == "seconds":
         return shape.number(value, where)
-    if key == "proven_optimal":
+    if key in ("proven_optimal", "fewest_atoms"):
         return shape.flag(value, where)
     if key in ("log", "merged", "missing"):
         return shape.array(value, where)
