@@ -21,9 +21,10 @@ from nsil.envs import make
 from nsil.envs.base import Config
 from nsil.errors import CheckpointError, InputError, OutputError
 from nsil.evaluate import Evaluation, Seeds, combine, evaluate, recorded_seeds, wilson
+from nsil.explore.symbolic import model_graph
 from nsil.graph import Graph
 from nsil.skills.library import SkillLibrary
-from test_executor_replan import HOLD, Scripted, state_graph, still_library
+from test_executor_replan import HOLD, Scripted, still_library
 
 OPTIONS = {"disks": 2, "pegs": 3}
 SEED = 11
@@ -48,7 +49,7 @@ def parts() -> Parts:
     torch.set_num_threads(1)
     env = make("hanoi", seed=0, **OPTIONS)
     try:
-        graph, names = state_graph(env)
+        graph, names = model_graph(env)
         learned = nsil.learn_domain(graph, timeout=120)
         return graph, learned, limited_library(learned, env), names
     finally:

@@ -24,6 +24,7 @@ from nsil.envs import make
 from nsil.envs.base import Config, Env, Skill
 from nsil.errors import InputError
 from nsil.executor import Executor, OperatorRun
+from nsil.explore.symbolic import model_graph
 from nsil.graph import Graph
 from nsil.policy import Termination, TerminationConfig
 from nsil.skills.library import SkillLibrary, TrainedSkill, TrainedStep
@@ -31,26 +32,6 @@ from nsil.skills.oracle import View
 
 HOLD = 12
 """Control steps of the step that holds still."""
-
-
-def state_graph(env: Env) -> tuple[Graph, dict[Config, str]]:
-    """The scene's states and moves, breadth first from its initial configuration, with the
-    attributes exploration gives them (``init``, ``detected``, the edges' ``entities``)."""
-    first = env.initial_config()
-    names = {first: "s0"}
-    g = Graph(attrs={"env": env.name})
-    g.add_node("s0", init=True, detected=[list(a) for a in first.sorted()])
-    frontier = [first]
-    while frontier:
-        config = frontier.pop(0)
-        for skill in env.skills(config):
-            after = env.expected(config, skill)
-            if after not in names:
-                names[after] = f"s{len(names)}"
-                g.add_node(names[after], init=False, detected=[list(a) for a in after.sorted()])
-                frontier.append(after)
-            g.add_edge(names[config], names[after], skill.label, entities=list(skill.entities))
-    return g, names
 
 
 def still_library(learned: LearnedDomain, env: Env) -> SkillLibrary:
@@ -104,7 +85,7 @@ def hanoi2() -> Iterator[Scene]:
     torch.set_num_threads(1)
     env = make("hanoi", disks=2, pegs=3, seed=0)
     try:
-        graph, names = state_graph(env)
+        graph, names = model_graph(env)
         learned = nsil.learn_domain(graph, timeout=120)
         yield env, graph, names, learned, still_library(learned, env)
     finally:

@@ -1,0 +1,96 @@
+"""Symbol grounding in robosuite (Hanoi, 2 disks): classifiers of the learned predicate,
+trained on scenes of the explored states, read held-out scenes (pegs displaced elsewhere)
+and a scene with one more peg than training had; they survive a save and load."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import torch
+
+import nsil
+from nsil.asp.model import LearnedDomain
+from nsil.envs import make
+from nsil.errors import CheckpointError, InputError
+from nsil.explore.symbolic import model_graph
+from nsil.grounding import Grounding, arranged_scenes, layout_of, truth
+from nsil.grounding.classifier import ClassifierConfig
+from nsil.grounding.grounder import patterns
+
+FAST = ClassifierConfig(iterations=600)
+
+
+@pytest.fixture(scope="module")
+def trained() -> Iterator[tuple[LearnedDomain, Grounding]]:
+    torch.set_num_threads(1)
+    env = make("hanoi", disks=2, pegs=3, peg_jitter=0.1, seed=0)
+    try:
+        graph, _ = model_graph(env)
+        learned = nsil.learn_domain(graph, timeout=120)
+        scenes = list(arranged_scenes(env, graph, 4, seed=1))
+        yield learned, Grounding.fit(learned, scenes, config=FAST, seed=0)
+    finally:
+        env.close()
+
+
+def test_patterns_are_the_ways_arguments_can_coincide() -> None:
+    assert patterns(0) == [()]
+    assert patterns(2) == [(0, 0), (0, 1)]
+    assert len(patterns(3)) == 5  # the Bell number: xxx, xxy, xyx, xyy, xyz
+
+
+@pytest.mark.slow
+def test_held_out_scenes_and_a_fourth_peg_are_grounded(
+    trained: tuple[LearnedDomain, Grounding], tmp_path: Path
+) -> None:
+    learned, grounding = trained
+    env = make("hanoi", disks=2, pegs=3, peg_jitter=0.1, seed=5)
+    try:
+        graph, _ = model_graph(env)
+        held_out = [(truth(learned, 0, n), s) for n, s in arranged_scenes(env, graph, 1, seed=9)]
+    finally:
+        env.close()
+    report = grounding.report(held_out, learned.instances[0].objects)
+    assert report.exact == report.scenes == graph.num_nodes, report.summary()
+    # One peg more than any training scene: the states of the 2x4 instance, whose true
+    # valuations the learned domain's instance for that graph gives.
+    env = make("hanoi", disks=2, pegs=4, peg_jitter=0.1, seed=6)
+    try:
+        big, _ = model_graph(env)
+        fitted = nsil.fit_instance(learned, big, timeout=120)
+        scenes = [(truth(fitted, 0, n), s) for n, s in arranged_scenes(env, big, 1, seed=3)]
+        assert fitted.stats.fewest_atoms
+    finally:
+        env.close()
+    wide = grounding.report(scenes, fitted.instances[0].objects)
+    assert wide.exact >= 0.9 * wide.scenes, wide.summary()
+    # Saved and loaded, it grounds alike.
+    path = tmp_path / "grounding.pt"
+    grounding.save(path)
+    again = Grounding.load(path)
+    assert all(again.atoms(s) == grounding.atoms(s) for _, s in scenes[:5])
+
+
+def test_bad_grounding_files_and_scenes_say_what_is_wrong(
+    trained: tuple[LearnedDomain, Grounding], tmp_path: Path
+) -> None:
+    _, grounding = trained
+    with pytest.raises(CheckpointError, match="no such checkpoint"):
+        Grounding.load(tmp_path / "absent.pt")
+    damaged = tmp_path / "damaged.pt"
+    damaged.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+        Grounding.load(damaged)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"format": "other", "version": 1, "predicates": [], "classifiers": {}}, foreign)
+    with pytest.raises(CheckpointError, match="not a grounding"):
+        Grounding.load(foreign)
+    env = make("hanoi", disks=2, pegs=3, seed=0)
+    try:
+        scene = layout_of(env).scene(env.reset())
+    finally:
+        env.close()
+    with pytest.raises(InputError, match="no entity 'disk9'"):
+        grounding.atoms(scene, ["disk1", "disk9"])
