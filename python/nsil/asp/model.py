@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -161,15 +162,33 @@ class LearnedDomain:
         goal_true = inst.valuations[goal_node]
         ever = sorted({a for v in inst.valuations.values() for a in v})
         true = set(goal_true)
-        goal = goal_true + [f"(not {a})" for a in ever if a not in true]
-        reqs = "(:requirements :negative-preconditions)" if len(goal) > len(goal_true) else ""
+        absent = [a for a in ever if a not in true]
+        return self.problem_from_atoms(
+            inst.objects, init, goal_true, absent=absent, name=f"{self.name}-{graph}"
+        )
+
+    def problem_from_atoms(
+        self,
+        objects: Sequence[str],
+        init: Sequence[str],
+        goal: Sequence[str],
+        *,
+        absent: Sequence[str] = (),
+        name: str | None = None,
+    ) -> str:
+        """A problem over ``objects`` (constants of the domain left out: they are declared
+        there) starting with the atoms ``init`` true, whose goal is every atom of ``goal``
+        true and every atom of ``absent`` false: how a task posed on a grounded scene, with
+        any number of objects, reaches the planner."""
+        reqs = "(:requirements :negative-preconditions)" if absent else ""
         constants = set(self.constants)
+        conditions = [*goal, *(f"(not {a})" for a in absent)]
         return (
-            f"(define (problem {self.name}-{graph}) (:domain {self.name})\n"
+            f"(define (problem {name or self.name + '-task'}) (:domain {self.name})\n"
             f"  {reqs}\n"
-            f"  (:objects {' '.join(o for o in inst.objects if o not in constants)})\n"
+            f"  (:objects {' '.join(o for o in objects if o not in constants)})\n"
             f"  (:init {' '.join(init)})\n"
-            f"  (:goal (and {' '.join(goal)})))\n"
+            f"  (:goal (and {' '.join(conditions)})))\n"
         )
 
     def to_json(self) -> dict[str, Any]:
