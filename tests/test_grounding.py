@@ -12,12 +12,17 @@ import torch
 
 import nsil
 from nsil.asp.model import LearnedDomain
+from nsil.demos import NO_NOISE, demonstrate
 from nsil.envs import make
+from nsil.envs.base import Config, Skill
 from nsil.errors import CheckpointError, InputError
+from nsil.executor import OperatorRun
 from nsil.explore.symbolic import model_graph
+from nsil.grounded_executor import GroundedExecutor
 from nsil.grounding import Grounding, arranged_scenes, layout_of, truth
 from nsil.grounding.classifier import ClassifierConfig
 from nsil.grounding.grounder import patterns
+from nsil.skills.library import SkillLibrary
 
 FAST = ClassifierConfig(iterations=600)
 
@@ -94,3 +99,32 @@ def test_bad_grounding_files_and_scenes_say_what_is_wrong(
         env.close()
     with pytest.raises(InputError, match="no entity 'disk9'"):
         grounding.atoms(scene, ["disk1", "disk9"])
+
+
+class ScriptedScene(GroundedExecutor):
+    """Acts operators with the scripted demonstrator (the skills are not under test)."""
+
+    def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
+        skill = Skill(self.schemas[name.lower()].label, args)
+        demo = demonstrate(self.env, skill, noise=NO_NOISE, snapshots=False)
+        return OperatorRun(skill.label, args, steps=[demo.steps], limited=[False])
+
+
+@pytest.mark.slow
+def test_a_task_posed_from_scenes_is_planned_acted_and_checked_by_grounding(
+    trained: tuple[LearnedDomain, Grounding],
+) -> None:
+    learned, grounding = trained
+    env = make("hanoi", disks=2, pegs=3, peg_jitter=0.1, seed=12)
+    try:
+        tower = Config.of([("on", "disk1", "disk2"), ("on", "disk2", "peg3")])
+        env.reset(tower)
+        runner = ScriptedScene(env, learned, SkillLibrary({}), grounding, check_skills=False)
+        goal = runner.state()
+        env.reset(env.initial_config())
+        episode = runner.solve(goal)
+    finally:
+        env.close()
+    assert episode.success, (episode.reason, episode.misses)
+    assert (episode.plans, episode.searches, episode.lengths) == (1, ["astar"], [3])
+    assert all(op.success for op in episode.operators) and len(episode.operators) == 3

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from nsil.asp.model import LearnedDomain
+from nsil.asp.model import LearnedDomain, Schema
 from nsil.envs.base import Config, Env
 from nsil.errors import InputError, Unsolvable
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
@@ -117,6 +117,29 @@ def run_step(
             if done:
                 break
     return taken, stop.limited
+
+
+def run_operator(
+    env: Env,
+    library: SkillLibrary,
+    schema: Schema,
+    args: tuple[str, ...],
+    *,
+    seed: int = 0,
+    probe: Callable[[], Any] | None = None,
+) -> OperatorRun:
+    """Runs the learned skill of ``schema`` bound to ``args``: each action step in turn, seen
+    through its view of those objects, until its termination or its step limit."""
+    skill = library.skills[schema.label]
+    run = OperatorRun(schema.label, args)
+    for step in skill.steps:
+        view = step.view(schema, args, env.obs_keys)
+        taken, limited = run_step(env, view, step, seed=seed, action_dim=library.action_dim)
+        run.steps.append(taken)
+        run.limited.append(limited)
+        if probe is not None:
+            run.probes.append(probe())
+    return run
 
 
 def _check_parts(
@@ -231,19 +254,10 @@ class Executor:
 
     def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
         """Runs one grounded operator's action steps in the environment."""
-        schema = self.schemas[name.lower()]
-        skill = self.library.skills[schema.label]
-        run = OperatorRun(schema.label, args)
-        for step in skill.steps:
-            view = step.view(schema, args, self.env.obs_keys)
-            taken, limited = run_step(
-                self.env, view, step, seed=self.seed, action_dim=self.library.action_dim
-            )
-            run.steps.append(taken)
-            run.limited.append(limited)
-            if self.probe is not None:
-                run.probes.append(self.probe())
-        return run
+        return run_operator(
+            self.env, self.library, self.schemas[name.lower()], args, seed=self.seed,
+            probe=self.probe,
+        )
 
     def solve(
         self,
