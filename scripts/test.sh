@@ -16,10 +16,11 @@ mypy --strict python/nsil
 echo "== cargo test"
 cargo test --quiet
 echo "== pytest"
-# Run from the repository root against the installed wheel. Exit status 5 means pytest
+# Run from the repository root against the installed wheel; the 15 slowest tests are listed
+# (the default suite must stay under 15 minutes on 2 cores). Exit status 5 means pytest
 # collected no tests, which here can only be a broken test setup: fail on it like any other.
 status=0
-python -m pytest -q || status=$?
+python -m pytest -q --durations=15 || status=$?
 if [ "$status" -eq 5 ]; then
     echo "pytest collected no tests: failing" >&2
 fi
