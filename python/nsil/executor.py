@@ -25,7 +25,7 @@ from nsil.envs.base import Config, Env
 from nsil.errors import InputError, Unsolvable
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
-from nsil.planning import Plan
+from nsil.planning import Plan, shortest_plan
 from nsil.skills.attitude import ROTATION
 from nsil.skills.library import SkillLibrary, TrainedStep
 from nsil.skills.oracle import View
@@ -238,19 +238,8 @@ class Executor:
         """A plan in the learned domain from node ``start`` to node ``goal``: a shortest one
         if A* finds it within ``optimal_seconds``, else the FF search's. Raises
         :class:`nsil.errors.Unsolvable` when the goal cannot be reached."""
-        from nsil.errors import PlanningTimeout
-        from nsil.planning import plan as make_plan
-
         problem = self.learned.problem_pddl(self.gi, init_node=start, goal_node=goal)
-        if self.optimal_seconds > 0:
-            try:
-                return make_plan(
-                    self.learned.domain_pddl, problem, search="optimal",
-                    timeout=self.optimal_seconds,
-                )
-            except PlanningTimeout:
-                pass
-        return make_plan(self.learned.domain_pddl, problem)
+        return shortest_plan(self.learned.domain_pddl, problem, self.optimal_seconds)
 
     def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
         """Runs one grounded operator's action steps in the environment."""

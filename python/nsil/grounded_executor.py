@@ -18,10 +18,10 @@ from typing import Any
 
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.envs.base import Env
-from nsil.errors import InputError, PlanningTimeout, Unsolvable
+from nsil.errors import InputError, Unsolvable
 from nsil.executor import OperatorRun, run_operator
 from nsil.grounding import Grounding, Layout, layout_of
-from nsil.planning import Plan
+from nsil.planning import Plan, shortest_plan
 from nsil.skills.library import SkillLibrary
 
 
@@ -101,8 +101,6 @@ class GroundedExecutor:
     def plan(self, start: frozenset[str], goal: frozenset[str]) -> Plan:
         """A plan from ``start`` to exactly the fluent atoms of ``goal`` (every other fluent
         atom false), shortest if found within ``optimal_seconds``."""
-        from nsil.planning import plan as make_plan
-
         fluent_goal = self.fluent(goal)
         possible = {
             _atom(p.name, t)
@@ -114,15 +112,7 @@ class GroundedExecutor:
             self.objects, sorted(start), sorted(fluent_goal),
             absent=sorted(possible - fluent_goal),
         )
-        if self.optimal_seconds > 0:
-            try:
-                return make_plan(
-                    self.learned.domain_pddl, problem, search="optimal",
-                    timeout=self.optimal_seconds,
-                )
-            except PlanningTimeout:
-                pass
-        return make_plan(self.learned.domain_pddl, problem)
+        return shortest_plan(self.learned.domain_pddl, problem, self.optimal_seconds)
 
     def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
         return run_operator(

@@ -23,7 +23,7 @@ from nsil import _core
 from nsil.errors import InputError, InputTypeError, PddlError
 from nsil.graph import Graph
 
-__all__ = ["Action", "Plan", "plan", "state_graph", "validate"]
+__all__ = ["Action", "Plan", "plan", "shortest_plan", "state_graph", "validate"]
 
 Search = Literal["ff", "ehc", "gbfs", "optimal"]
 Heuristic = Literal["ff", "add", "max", "lmcut"]
@@ -206,6 +206,21 @@ def plan(
         ground_seconds=t_ground,
         search_seconds=t_search,
     )
+
+
+def shortest_plan(domain: str, problem: str, optimal_seconds: float) -> Plan:
+    """A shortest plan if optimal search finds one within ``optimal_seconds`` (0: do not
+    try), else the FF search's: what an executor acts, since every extra step of a plan is
+    another chance for a skill to miss. Raises :class:`nsil.errors.Unsolvable` like
+    :func:`plan`."""
+    from nsil.errors import PlanningTimeout
+
+    if optimal_seconds > 0:
+        try:
+            return plan(domain, problem, search="optimal", timeout=optimal_seconds)
+        except PlanningTimeout:
+            pass
+    return plan(domain, problem)
 
 
 def validate(
