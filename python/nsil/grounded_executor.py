@@ -11,7 +11,7 @@ the scene is really in, up to ``max_plans`` plans.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Collection, Iterable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from itertools import product
 from typing import Any
@@ -21,12 +21,9 @@ from nsil.envs.base import Env
 from nsil.errors import InputError, Unsolvable
 from nsil.executor import OperatorRun, run_operator
 from nsil.grounding import Grounding, Layout, layout_of
+from nsil.grounding.grounder import atom
 from nsil.planning import Plan, shortest_plan
 from nsil.skills.library import SkillLibrary
-
-
-def _atom(predicate: str, args: Iterable[str]) -> str:
-    return "(" + " ".join([predicate, *args]) + ")"
 
 
 def _bound(args: tuple[int | str, ...], binding: Sequence[str]) -> list[str]:
@@ -35,8 +32,8 @@ def _bound(args: tuple[int | str, ...], binding: Sequence[str]) -> list[str]:
 
 def successor(schema: Schema, binding: Sequence[str], state: frozenset[str]) -> frozenset[str]:
     """The state ``schema`` bound to ``binding`` leads to from ``state`` (adds win)."""
-    deleted = {_atom(p, _bound(a, binding)) for p, a in schema.delete}
-    added = {_atom(p, _bound(a, binding)) for p, a in schema.add}
+    deleted = {atom(p, _bound(a, binding)) for p, a in schema.delete}
+    added = {atom(p, _bound(a, binding)) for p, a in schema.add}
     return frozenset((state - deleted) | added)
 
 
@@ -103,7 +100,7 @@ class GroundedExecutor:
         atom false), shortest if found within ``optimal_seconds``."""
         fluent_goal = self.fluent(goal)
         possible = {
-            _atom(p.name, t)
+            atom(p.name, t)
             for p in self.learned.predicates
             if not p.static
             for t in product(self.objects, repeat=p.arity)

@@ -44,9 +44,12 @@ SAME_SIZE = 0.001
 """Boxes whose extents differ by less than this (m) along an axis are the same size there."""
 
 
-def object_width(attributes: int) -> int:
-    """Width of one object's features for a scene with ``attributes`` attribute names."""
-    return len(KINDS) + 2 + 1 + 2 * attributes
+def _kinds(scene: Scene) -> NDArray[Any]:
+    """Each object's kind, one-hot over :data:`KINDS`."""
+    out = np.zeros((len(scene.names), len(KINDS)))
+    for i, k in enumerate(scene.kinds):
+        out[i, KINDS.index(k)] = 1.0
+    return out
 
 
 def objects(scene: Scene, attr_names: tuple[str, ...]) -> NDArray[Any]:
@@ -54,9 +57,7 @@ def objects(scene: Scene, attr_names: tuple[str, ...]) -> NDArray[Any]:
     (the z axis's z component), attribute values and which it has (in ``attr_names`` order,
     the training scenes' attributes; others are ignored)."""
     n = len(scene.names)
-    kinds = np.zeros((n, len(KINDS)))
-    for i, k in enumerate(scene.kinds):
-        kinds[i, KINDS.index(k)] = 1.0
+    kinds = _kinds(scene)
     x, y = scene.quat[:, 0], scene.quat[:, 1]
     upright = 1.0 - 2.0 * (x * x + y * y)
     values, has = np.zeros((n, len(attr_names))), np.zeros((n, len(attr_names)))
@@ -78,10 +79,7 @@ def pairs(scene: Scene) -> NDArray[Any]:
     apart = np.abs(d[:, :, :2]) - (h[:, None, :2] + h[None, :, :2])
     diff = h[None, :, :] - h[:, None, :]
     grow = np.sign(diff) * (np.abs(diff) > SAME_SIZE)
-    kinds = np.zeros((len(scene.names), len(KINDS)))
-    for i, k in enumerate(scene.kinds):
-        kinds[i, KINDS.index(k)] = 1.0
-    kind_b = np.broadcast_to(kinds[None, :, :], (*d.shape[:2], len(KINDS)))
+    kind_b = np.broadcast_to(_kinds(scene)[None, :, :], (*d.shape[:2], len(KINDS)))
     return np.concatenate([gap[..., None], horizontal[..., None], apart, grow, kind_b], axis=2)
 
 

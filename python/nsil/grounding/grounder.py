@@ -16,7 +16,7 @@ explored.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -42,7 +42,8 @@ Observed = tuple[str, Scene]
 """A scene and the graph node (state) it was observed in."""
 
 
-def atom(predicate: str, names: Sequence[str]) -> str:
+def atom(predicate: str, names: Iterable[str]) -> str:
+    """An atom as the learned domain writes it: ``(p1 disk1 peg2)``."""
     return "(" + " ".join([predicate, *names]) + ")"
 
 

@@ -26,8 +26,7 @@ KINDS = ("movable", "fixed", "button")
 @dataclass(frozen=True)
 class Scene:
     """One observed scene: per entity (in ``names`` order) its kind, half extents (m),
-    position (m, world frame), quaternion (x, y, z, w) and attribute values; ``table_z`` is
-    the table top's height, the only absolute reference the features use."""
+    position (m, world frame), quaternion (x, y, z, w) and attribute values."""
 
     names: tuple[str, ...]
     kinds: tuple[str, ...]
@@ -38,7 +37,6 @@ class Scene:
     attrs: NDArray[Any]
     """Per entity, one value per attribute name (0 where it has none); ``has`` says which."""
     has: NDArray[Any]
-    table_z: float
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -51,7 +49,6 @@ class Layout:
     names: tuple[str, ...]
     kinds: tuple[str, ...]
     half: NDArray[Any]
-    table_z: float
 
     def scene(self, obs: Mapping[str, NDArray[Any]]) -> Scene:
         """The scene an observation (an environment's observation dict) shows."""
@@ -65,7 +62,7 @@ class Layout:
             i, j = self.names.index(entity), attr_names.index(attr)
             attrs[i, j], has[i, j] = value, 1.0
         return Scene(
-            self.names, self.kinds, self.half, pos, quat, attr_names, attrs, has, self.table_z
+            self.names, self.kinds, self.half, pos, quat, attr_names, attrs, has
         )
 
 
@@ -88,7 +85,7 @@ def attributes(
 
 def layout_of(env: Env) -> Layout:
     """The layout of an environment's scene, read from its box specifications."""
-    from nsil.envs.scene import TABLE_OFFSET, TABLE_SIZE
+    from nsil.envs.scene import TABLE_SIZE
 
     boxes = {b.name: b for b in env.scene.spec.boxes}
     kinds, halves = [], []
@@ -100,4 +97,4 @@ def layout_of(env: Env) -> Layout:
         b = boxes[n]
         kinds.append("button" if b.button else "movable" if b.free else "fixed")
         halves.append(tuple(b.half))
-    return Layout(tuple(env.entities), tuple(kinds), np.array(halves), float(TABLE_OFFSET[2]))
+    return Layout(tuple(env.entities), tuple(kinds), np.array(halves))
