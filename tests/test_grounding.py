@@ -4,6 +4,7 @@ and a scene with one more peg than training had; they survive a save and load.""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -12,10 +13,13 @@ import torch
 
 import nsil
 from nsil.asp.model import LearnedDomain
+from nsil.demo import robot_data_path
 from nsil.demos import NO_NOISE, demonstrate
 from nsil.envs import make
 from nsil.envs.base import Config, Skill
+from nsil.envs.goals import entities, named_configs, parse_config, tower_task
 from nsil.errors import CheckpointError, InputError
+from nsil.examples import hanoi as hanoi_graph
 from nsil.executor import OperatorRun
 from nsil.explore.symbolic import model_graph
 from nsil.grounded_executor import GroundedExecutor
@@ -23,6 +27,7 @@ from nsil.grounding import Grounding, arranged_scenes, layout_of, truth
 from nsil.grounding.classifier import ClassifierConfig
 from nsil.grounding.grounder import patterns
 from nsil.skills.library import SkillLibrary
+from nsil.solve import solve
 
 FAST = ClassifierConfig(iterations=600)
 
@@ -128,3 +133,80 @@ def test_a_task_posed_from_scenes_is_planned_acted_and_checked_by_grounding(
     assert episode.success, (episode.reason, episode.misses)
     assert (episode.plans, episode.searches, episode.lengths) == (1, ["astar"], [3])
     assert all(op.success for op in episode.operators) and len(episode.operators) == 3
+
+
+def test_named_configurations_and_written_ones_come_from_the_options_alone() -> None:
+    named = named_configs("hanoi", {"disks": 2, "pegs": 4})
+    assert list(named) == ["tower:peg1", "tower:peg2", "tower:peg3", "tower:peg4"]
+    assert named["tower:peg4"] == Config.of([("on", "disk1", "disk2"), ("on", "disk2", "peg4")])
+    start, goal = tower_task("stack", {"cubes": 2})
+    assert str(start) == "(on cube1 table) (on cube2 table)"
+    assert str(goal) == "(on cube1 cube2) (on cube2 table)"
+    objects = entities("hanoi", {"disks": 2})
+    assert objects == ["disk1", "disk2", "peg1", "peg2", "peg3"]
+    assert parse_config("(on disk1 peg2) on disk2 peg3", objects) == parse_config(
+        "on disk2 peg3, on disk1 peg2", objects
+    )
+    with pytest.raises(InputError, match="'disk3', which is not an object here"):
+        parse_config("on disk3 peg1", objects)
+    with pytest.raises(InputError, match="no atoms"):
+        parse_config(" , ", objects)
+    with pytest.raises(InputError, match="tower tasks exist for hanoi and stack"):
+        tower_task("kitchen")
+
+
+def test_solve_refuses_a_task_it_cannot_pose_before_the_scene_loads(
+    trained: tuple[LearnedDomain, Grounding],
+) -> None:
+    learned, grounding = trained
+    library = SkillLibrary.load(robot_data_path() / "skills", device="cpu")
+    with pytest.raises(InputError, match="'tower:peg9' is not a configuration"):
+        solve("hanoi", learned, library, grounding, goal="tower:peg9")
+    with pytest.raises(InputError, match="the start must be a name or a Config"):
+        solve("hanoi", learned, library, grounding, goal="random", start=frozenset())
+    other = nsil.learn_domain(hanoi_graph(1, 3), timeout=60)
+    with pytest.raises(InputError, match="trained for another"):
+        solve("hanoi", other, library, grounding, goal="tower:peg3")
+    with pytest.raises(InputError, match="the skills have no 'MOVE'"):
+        solve("hanoi", learned, SkillLibrary({}), grounding, goal="tower:peg3")
+
+
+@pytest.mark.slow
+def test_cli_grounds_and_solves_a_scene_posed_task_with_the_shipped_skills(
+    trained: tuple[LearnedDomain, Grounding], tmp_path: Path
+) -> None:
+    """The shipped skills (trained on 3 disks) move the 2-disk tower to the last peg,
+    from a domain and grounding learned on 2 disks; `nsil ground` writes a grounding
+    beside the domain that `nsil solve` reads by default."""
+    from test_cli import run
+
+    learned, grounding = trained
+    env = make("hanoi", disks=2, pegs=3, seed=0)
+    try:
+        graph, _ = model_graph(env)
+    finally:
+        env.close()
+    graph.save(tmp_path / "graph.json")
+    learned.save(tmp_path / "domain")
+    r = run("ground", "hanoi", "--graph", str(tmp_path / "graph.json"), "--domain",
+            str(tmp_path / "domain"), "--per-node", "1", "--iterations", "20", "--set",
+            "disks=2", "--json", str(tmp_path / "accuracy.json"))
+    assert r.returncode == 0, r.stderr
+    assert "fresh scenes:" in r.stdout and "states exact" in r.stdout
+    assert Grounding.load(tmp_path / "domain" / "grounding.pt").domain == grounding.domain
+    assert json.loads((tmp_path / "accuracy.json").read_text())["scenes"] == graph.num_nodes
+    # Solved with the fixture's better-trained grounding.
+    grounding.save(tmp_path / "domain" / "grounding.pt")
+    skills = robot_data_path() / "skills"
+    r = run("solve", "hanoi", "--domain", str(tmp_path / "domain"), "--skills", str(skills),
+            "--goal", "tower:peg3", "--set", "disks=2", "--set", "peg_jitter=0.1", "--seed",
+            "4", "--json", str(tmp_path / "solved.json"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "task 1/1: initial -> tower:peg3: solved" in r.stdout
+    assert r.stdout.count("  task 1: MOVE(") >= 3
+    assert "solved 1/1 task(s)" in r.stdout
+    task = json.loads((tmp_path / "solved.json").read_text())["tasks"][0]
+    assert task["success"] and task["lengths"][0] == 3 and task["searches"][0] == "astar"
+    r = run("solve", "hanoi", "--domain", str(tmp_path / "domain"), "--skills", str(skills),
+            "--goal", "on disk1 peg9", "--set", "disks=2")
+    assert r.returncode == 2 and "'peg9', which is not an object here" in r.stderr

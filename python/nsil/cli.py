@@ -362,10 +362,11 @@ def _parser() -> argparse.ArgumentParser:
     le.add_argument("-q", "--quiet", action="store_true", help="do not print the domain")
     le.set_defaults(func=_cmd_learn)
 
-    from nsil import cli_envs, cli_skills
+    from nsil import cli_envs, cli_skills, cli_solve
 
     cli_envs.add_parsers(sub)
     cli_skills.add_parsers(sub)
+    cli_solve.add_parsers(sub)
 
     g = sub.add_parser("graph", help="inspect, minimise and compare state graphs")
     gs = g.add_subparsers(dest="graph_command", metavar="ACTION", required=True)

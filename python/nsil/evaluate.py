@@ -467,24 +467,6 @@ def combine(
     return Combined(given, evs, dict(info or {}))
 
 
-def _tower(env: str, options: Mapping[str, Any]) -> tuple[Config, Config]:
-    """The tower task's start and goal configurations (Hanoi: every disk from the first peg
-    to the last; Stack: every cube from the table into one stack, cube1 on top)."""
-    from nsil.envs.base import Config
-
-    def stack(items: Sequence[str], base: str) -> Config:
-        below = [*items[1:], base]
-        return Config.of(("on", a, b) for a, b in zip(items, below, strict=True))
-
-    if env == "hanoi":
-        disks = [f"disk{i}" for i in range(1, options["disks"] + 1)]
-        return stack(disks, "peg1"), stack(disks, f"peg{options['pegs']}")
-    if env == "stack":
-        cubes = [f"cube{i}" for i in range(1, options["cubes"] + 1)]
-        return Config.of(("on", c, "table") for c in cubes), stack(cubes, "table")
-    raise InputError(f"tower tasks exist for hanoi and stack, not {env}; use tasks='random'")
-
-
 def _states(graph: Graph) -> dict[str, Config]:
     """Each node's detected configuration (what a reset arranges)."""
     from nsil.envs.base import Config
@@ -603,6 +585,7 @@ def evaluate(
     ``{"event": "episode", "done", "of", "successes", "seconds", "episode"}`` after each
     episode."""
     from nsil.envs import make
+    from nsil.envs.goals import tower_task
     from nsil.envs.options import OPTIONS, check
     from nsil.executor import Executor, _check_parts
 
@@ -620,7 +603,7 @@ def evaluate(
     seeds = Seeds.derive(seed)
     states = _states(graph)
     kinds = TASKS[tasks]
-    tower = _tower(env_name, full) if "tower" in kinds else None
+    tower = tower_task(env_name, full) if "tower" in kinds else None
     plan = _tasks(kinds, episodes, graph, states, tower, np.random.default_rng(seeds.task))
     result = Evaluation(env_name, full, seeds, used)
     if progress is not None:

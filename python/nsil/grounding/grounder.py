@@ -42,6 +42,13 @@ Observed = tuple[str, Scene]
 """A scene and the graph node (state) it was observed in."""
 
 
+def fingerprint(learned: LearnedDomain) -> str:
+    """A short digest of ``learned``'s PDDL domain: what a grounding was trained for."""
+    import hashlib
+
+    return hashlib.sha256(learned.domain_pddl.encode()).hexdigest()[:16]
+
+
 def atom(predicate: str, names: Iterable[str]) -> str:
     """An atom as the learned domain writes it: ``(p1 disk1 peg2)``."""
     return "(" + " ".join([predicate, *names]) + ")"
@@ -98,9 +105,12 @@ class Grounding:
         attr_names: tuple[str, ...],
         classifiers: dict[str, Classifier],
         config: ClassifierConfig,
+        domain: str = "",
     ) -> None:
+        """``domain``: the fingerprint of the learned domain it was trained for
+        (:func:`fingerprint`; empty: not known)."""
         self.predicates, self.attr_names = predicates, attr_names
-        self.classifiers, self.config = classifiers, config
+        self.classifiers, self.config, self.domain = classifiers, config, domain
 
     @staticmethod
     def fit(
@@ -148,7 +158,26 @@ class Grounding:
                 if progress:
                     how = "the tuple alone" if simple else "the scene"
                     progress(f"grounding {key}: {len(y)} tuples, {int(y.sum())} true, from {how}")
-        return Grounding(list(learned.predicates), attr_names, classifiers, cfg)
+        return Grounding(
+            list(learned.predicates), attr_names, classifiers, cfg, fingerprint(learned)
+        )
+
+    def check(self, learned: LearnedDomain) -> None:
+        """Raises :class:`~nsil.errors.InputError` unless this grounding was trained for
+        ``learned`` (its predicates, and its PDDL if the grounding recorded it)."""
+        mine = {(p.name, p.arity) for p in self.predicates}
+        theirs = {(p.name, p.arity) for p in learned.predicates}
+        if mine != theirs:
+            show = lambda ps: ", ".join(f"{n}/{a}" for n, a in sorted(ps))  # noqa: E731
+            raise InputError(
+                f"the grounding reads the predicates {show(mine)}, the domain has "
+                f"{show(theirs)}: it was trained for another domain"
+            )
+        if self.domain and self.domain != fingerprint(learned):
+            raise InputError(
+                "the grounding was trained for another learned domain (its PDDL differs); "
+                "fit one for this domain (`nsil ground`)"
+            )
 
     def atoms(self, scene: Scene, objects: Sequence[str] | None = None) -> frozenset[str]:
         """The atoms that hold in ``scene``, over ``objects`` (default: all its entities)."""
@@ -201,6 +230,7 @@ class Grounding:
             "attr_names": list(self.attr_names),
             "config": asdict(self.config),
             "classifiers": {n: c.state() for n, c in self.classifiers.items()},
+            "domain": self.domain,
         }
 
     def save(self, path: str | os.PathLike[str], *, outputs: Outputs | None = None) -> None:
@@ -237,10 +267,11 @@ class Grounding:
                 for key, c in state["classifiers"].items()
             }
             attr_names = tuple(str(a) for a in state.get("attr_names", []))
+            domain = str(state.get("domain", ""))
         except (KeyError, TypeError, ValueError, RuntimeError) as e:
             reason = f"a damaged grounding ({type(e).__name__}: {e})"
             raise CheckpointError(reason, path=where) from None
-        return Grounding(preds, attr_names, classifiers, cfg)
+        return Grounding(preds, attr_names, classifiers, cfg, domain)
 
 
 def patterns(arity: int) -> list[tuple[int, ...]]:

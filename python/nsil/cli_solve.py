@@ -1,0 +1,233 @@
+"""The scene commands of the ``nsil`` CLI: ``nsil ground`` learns to read the learned
+predicates from scenes of an explored graph (:mod:`nsil.grounding`), ``nsil solve`` poses a
+task on a scene of any size and solves it with the learned domain, skills and grounding
+(:mod:`nsil.solve`). torch and robosuite are imported only when they run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_parsers"]
+
+GROUNDING_FILE = "grounding.pt"
+"""Where ``nsil ground`` saves a grounding by default: beside the domain it reads."""
+
+
+def _cmd_ground(args: argparse.Namespace) -> int:
+    from nsil import envs
+    from nsil._atomic import write_text
+    from nsil.asp.model import LearnedDomain
+    from nsil.cli_envs import env_options, key_values
+    from nsil.errors import InputError
+    from nsil.graph import Graph
+    from nsil.grounding import Grounding, arranged_scenes, truth
+    from nsil.grounding.classifier import ClassifierConfig
+    from nsil.outputs import check_file
+
+    out = check_file(args.output or Path(args.domain) / GROUNDING_FILE)
+    report_path = check_file(args.json) if args.json is not None else None
+    learned = LearnedDomain.load(args.domain)
+    graph = Graph.load(args.graph)
+    if not 0 <= args.instance < len(learned.instances):
+        raise InputError(
+            f"--instance {args.instance}: the domain has {len(learned.instances)} instance(s)"
+        )
+    inst = learned.instances[args.instance]
+    if set(inst.valuations) != set(graph.nodes):
+        raise InputError(
+            f"{args.graph} is not the graph the domain's instance {args.instance} was learned "
+            f"from ({graph.num_nodes} nodes against {len(inst.valuations)} states)"
+        )
+    options = key_values(args.set, **env_options(args.env))
+    env = envs.make(args.env, seed=args.seed, **options)
+    try:
+        print(f"arranging {args.per_node} scene(s) of each of {graph.num_nodes} states", flush=True)
+        scenes = list(arranged_scenes(env, graph, args.per_node, seed=args.seed))
+        grounding = Grounding.fit(
+            learned,
+            scenes,
+            instance=args.instance,
+            config=ClassifierConfig(iterations=args.iterations),
+            seed=args.seed,
+            progress=lambda line: print(line, flush=True),
+        )
+        # Checked on fresh scenes: other layouts than any it trained on.
+        fresh = [
+            (truth(learned, args.instance, n), s)
+            for n, s in arranged_scenes(env, graph, 1, seed=args.seed + 1)
+        ]
+    finally:
+        env.close()
+    report = grounding.report(fresh, inst.objects)
+    print(f"fresh scenes: {report.summary()}")
+    grounding.save(out)
+    if report_path is not None:
+        write_text(report_path, json.dumps(report.to_json(), indent=1) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from nsil._atomic import write_text
+    from nsil.asp.model import LearnedDomain
+    from nsil.cli_envs import env_options, key_values
+    from nsil.envs.goals import entities, named_configs, parse_config
+    from nsil.envs.options import OPTIONS
+    from nsil.errors import InputError
+    from nsil.grounding import Grounding
+    from nsil.outputs import check_file
+    from nsil.skills.library import SkillLibrary
+    from nsil.solve import solve
+
+    report = check_file(args.json) if args.json is not None else None
+    options = key_values(args.set, **env_options(args.env))
+    learned = LearnedDomain.load(args.domain)
+    library = SkillLibrary.load(args.skills)
+    grounding = Grounding.load(args.grounding or Path(args.domain) / GROUNDING_FILE)
+    full = {k: o.default for k, o in OPTIONS[args.env].items() if k != "seed"} | options
+    named = set(named_configs(args.env, full)) | {"random", "initial"}
+    objects = entities(args.env, full)
+    predicates = {p.name for p in learned.predicates}
+
+    def where(text: str, what: str) -> Any:
+        """A name as it is; atoms of learned predicates (goal only) as a set; else a
+        configuration of the scene's objects."""
+        text = text.strip()
+        if text in named:
+            return text
+        learned_atoms = re.findall(r"\(([^()]*)\)", text)
+        if (
+            what == "goal"
+            and learned_atoms
+            and all(a.split() and a.split()[0] in predicates for a in learned_atoms)
+        ):
+            return frozenset("(" + " ".join(a.split()) + ")" for a in learned_atoms)
+        if objects is None:
+            raise InputError(
+                f"--{what}: {args.env} names no configurations and has no atoms "
+                "to set up from the command line; use learned atoms"
+            )
+        return parse_config(text, objects)
+
+    goal, start = where(args.goal, "goal"), where(args.start, "start")
+
+    def on_operator(i: int, op: Any) -> None:
+        mark = "ok" if op.success else "missed"
+        print(
+            f"  task {i + 1}: {op.label}({', '.join(op.args)}) {mark}, {sum(op.steps)} steps",
+            flush=True,
+        )
+
+    def on_task(i: int, solved: Any) -> None:
+        ep = solved.episode
+        how = "solved" if ep.success else f"FAILED ({ep.reason or 'an operator missed'})"
+        print(
+            f"task {i + 1}/{args.episodes}: {solved.start} -> {solved.goal}: {how} in "
+            f"{ep.seconds:.1f} s, {len(ep.operators)} operator(s), {ep.plans} plan(s) "
+            f"{ep.lengths}",
+            flush=True,
+        )
+        for miss in ep.misses:
+            print(f"  missed {miss}")
+
+    result = solve(
+        args.env,
+        learned,
+        library,
+        grounding,
+        goal=goal,
+        start=start,
+        episodes=args.episodes,
+        seed=args.seed,
+        env_options=options,
+        max_plans=args.max_plans,
+        optimal_seconds=args.optimal_seconds,
+        on_operator=on_operator,
+        on_task=on_task,
+    )
+    print(result.summary())
+    if report is not None:
+        write_text(report, json.dumps(result.to_json(), indent=1) + "\n")
+    return 0 if result.successes else 1
+
+
+def add_parsers(sub: Any) -> None:
+    from nsil.cli_args import count, seed
+    from nsil.envs import ENVIRONMENTS
+
+    gr = sub.add_parser(
+        "ground", help="learn to read the learned predicates from scenes of an explored graph"
+    )
+    gr.add_argument("env", choices=ENVIRONMENTS)
+    gr.add_argument("--graph", required=True, help="the explored graph the domain came from")
+    gr.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    gr.add_argument(
+        "--instance", type=count(0), default=0, help="which of the domain's instances the graph is"
+    )
+    gr.add_argument("-o", "--output", help=f"grounding file (default: DOMAIN/{GROUNDING_FILE})")
+    gr.add_argument(
+        "--per-node",
+        type=count(1, 1000),
+        default=6,
+        help="scenes arranged in each state (other layouts each time)",
+    )
+    gr.add_argument("--iterations", type=count(1), default=1500, help="per classifier")
+    gr.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="environment option, e.g. --set peg_jitter=0.1",
+    )
+    gr.add_argument("--seed", type=seed, default=0)
+    gr.add_argument("--json", help="also write the accuracy on fresh scenes here")
+    gr.set_defaults(func=_cmd_ground)
+
+    so = sub.add_parser(
+        "solve",
+        help="pose a task on a scene of any size and solve it with learned parts "
+        "(exit 1 if none was solved)",
+    )
+    so.add_argument("env", choices=ENVIRONMENTS)
+    so.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    so.add_argument("--skills", required=True, help="folder written by `nsil train`")
+    so.add_argument(
+        "--grounding", help=f"file written by `nsil ground` (default: DOMAIN/{GROUNDING_FILE})"
+    )
+    so.add_argument(
+        "--goal",
+        required=True,
+        help="a named configuration (hanoi: tower:pegK; stack: tower), random, "
+        "atoms of the environment ('on disk1 disk2, on disk2 peg3') or learned "
+        "atoms ('(p1 disk1 disk2) (p2 peg3)')",
+    )
+    so.add_argument(
+        "--start",
+        default="initial",
+        help="initial (default), random, a named configuration or atoms",
+    )
+    so.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="environment option, e.g. --set disks=5 --set pegs=4",
+    )
+    so.add_argument("--episodes", type=count(1), default=1)
+    so.add_argument("--seed", type=seed, default=0)
+    so.add_argument(
+        "--max-plans",
+        type=count(1, 100),
+        default=4,
+        help="plans per task (replanning after a missed operator)",
+    )
+    so.add_argument(
+        "--optimal-seconds",
+        type=float,
+        default=5.0,
+        help="time for a shortest plan before the FF-style search takes over",
+    )
+    so.add_argument("--json", help="also write the per-task results here")
+    so.set_defaults(func=_cmd_solve)

@@ -1,0 +1,216 @@
+"""Tasks posed from scenes and solved with learned parts: ``nsil solve`` and :func:`solve`.
+
+No explored graph of the task's instance is needed. The scene is set up with as many objects
+as the environment is given (``disks=5, pegs=4``), the start and the goal are grounded from
+scenes (:mod:`nsil.grounding`) or the goal given as learned atoms, and the
+:class:`~nsil.grounded_executor.GroundedExecutor` plans over every object, acts the skills
+and checks each operator's effects by grounding again. A domain, skills and grounding
+learned on Hanoi 3x3 can so be tried zero-shot on Hanoi 5x4.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from nsil.errors import InputError
+
+if TYPE_CHECKING:
+    from nsil.asp.model import LearnedDomain
+    from nsil.envs.base import Config, Env
+    from nsil.executor import OperatorRun
+    from nsil.grounded_executor import SceneEpisode
+    from nsil.grounding import Grounding
+    from nsil.skills.library import SkillLibrary
+
+__all__ = ["SolveResult", "Solved", "solve"]
+
+
+@dataclass
+class Solved:
+    """One task: what it was posed as and how it went."""
+
+    start: str
+    goal: str
+    episode: SceneEpisode
+
+    def to_json(self) -> dict[str, Any]:
+        ep = self.episode
+        return {
+            "start": self.start,
+            "goal": self.goal,
+            "success": ep.success,
+            "plans": ep.plans,
+            "lengths": ep.lengths,
+            "searches": ep.searches,
+            "operators": [
+                {"label": o.label, "args": list(o.args), "success": o.success, "steps": o.steps}
+                for o in ep.operators
+            ],
+            "misses": ep.misses,
+            "reason": ep.reason,
+            "seconds": round(ep.seconds, 3),
+        }
+
+
+@dataclass
+class SolveResult:
+    """Every task :func:`solve` ran, with the seeds and options it ran them under."""
+
+    env: str
+    options: dict[str, Any]
+    seed: int
+    tasks: list[Solved] = field(default_factory=list)
+
+    @property
+    def successes(self) -> int:
+        return sum(t.episode.success for t in self.tasks)
+
+    @property
+    def moves(self) -> tuple[int, int]:
+        """Operators that reached their effects, and operators run."""
+        ops = [o for t in self.tasks for o in t.episode.operators]
+        return sum(o.success for o in ops), len(ops)
+
+    def summary(self) -> str:
+        ok, ran = self.moves
+        n = len(self.tasks)
+        return (
+            f"solved {self.successes}/{n} task(s) ({100 * self.successes / max(1, n):.0f} %); "
+            f"operators {ok}/{ran} reached their effects"
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format": "nsil-solve",
+            "version": 1,
+            "env": self.env,
+            "options": self.options,
+            "seed": self.seed,
+            "successes": self.successes,
+            "tasks": [t.to_json() for t in self.tasks],
+        }
+
+
+def _check_where(what: str, where: Any, named: Mapping[str, Config], atoms_ok: bool) -> None:
+    from nsil.envs.base import Config
+
+    if isinstance(where, Config) or (atoms_ok and isinstance(where, frozenset)):
+        return
+    if isinstance(where, str) and (where in named or where in ("random", "initial")):
+        return
+    if isinstance(where, str):
+        names = ", ".join([*named, "random", "initial"])
+        raise InputError(f"the {what} {where!r} is not a configuration this scene names ({names})")
+    kinds = "a name, a Config or learned atoms" if atoms_ok else "a name or a Config"
+    raise InputError(f"the {what} must be {kinds}, not {type(where).__name__}")
+
+
+def _config(env: Env, where: str | Config, named: Mapping[str, Config]) -> Config:
+    if isinstance(where, str):
+        if where == "random":
+            return env.random_config()
+        if where == "initial":
+            return env.initial_config()
+        return named[where]
+    return where
+
+
+def _grounded_goal(
+    env: Env, runner: Any, goal: str | Config | frozenset[str], named: Mapping[str, Config]
+) -> tuple[frozenset[str], str]:
+    """The goal's atoms and how to show it; a configuration is set up and grounded."""
+    if isinstance(goal, frozenset):
+        return goal, " ".join(sorted(goal))
+    config = _config(env, goal, named)
+    env.reset(config)
+    return runner.state(), goal if isinstance(goal, str) and goal != "random" else str(config)
+
+
+def solve(
+    env_name: str,
+    learned: LearnedDomain,
+    library: SkillLibrary,
+    grounding: Grounding,
+    *,
+    goal: str | Config | frozenset[str],
+    start: str | Config = "initial",
+    episodes: int = 1,
+    seed: int = 0,
+    env_options: Mapping[str, Any] | None = None,
+    max_plans: int = 4,
+    optimal_seconds: float = 5.0,
+    on_operator: Callable[[int, OperatorRun], None] | None = None,
+    on_task: Callable[[int, Solved], None] | None = None,
+) -> SolveResult:
+    """Poses ``episodes`` tasks from ``start`` to ``goal`` in a fresh ``env_name`` scene with
+    ``env_options`` (any number of objects it offers) and solves each with the learned
+    domain, skills and grounding. A start or goal is a configuration the environment names
+    (:func:`nsil.envs.goals.named_configs`, e.g. ``"tower:peg3"``), ``"random"`` (a random
+    legal configuration; a random start differs from the goal), ``"initial"`` (where
+    exploration starts) or a :class:`~nsil.envs.base.Config` to set up; the goal may also
+    be learned atoms (``frozenset({"(p1 disk1 disk2)", ...})``), taken as they are.
+    Episode ``i`` draws its layout (and random configurations) and the policies' sampling
+    noise from ``seed`` and ``i``.
+
+    Checked before the scene loads (:class:`~nsil.errors.InputError`): names the scene has
+    no configuration for, a grounding trained for another domain, skills missing an
+    operator. ``on_operator(i, run)`` hears of every operator as it ends and
+    ``on_task(i, solved)`` of every task."""
+    from nsil.envs import make
+    from nsil.envs.goals import named_configs
+    from nsil.envs.options import OPTIONS, check
+    from nsil.grounded_executor import GroundedExecutor
+
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
+    options = dict(env_options or {})
+    if "seed" in options:
+        raise InputError("env_options: the seed argument sets the layouts' seeds, not 'seed'")
+    options = check(env_name, options)
+    full = {k: o.default for k, o in OPTIONS[env_name].items() if k != "seed"} | options
+    named = named_configs(env_name, full)
+    _check_where("start", start, named, atoms_ok=False)
+    _check_where("goal", goal, named, atoms_ok=True)
+    grounding.check(learned)
+    missing = sorted({a.label for a in learned.actions} - set(library.skills))
+    if missing:
+        raise InputError(f"the skills have no {missing[0]!r}")
+    result = SolveResult(env_name, full, seed)
+    children = np.random.SeedSequence(seed).spawn(episodes)
+    env = make(env_name, seed=seed, **options)
+    try:
+        runner = GroundedExecutor(
+            env,
+            learned,
+            library,
+            grounding,
+            max_plans=max_plans,
+            optimal_seconds=optimal_seconds,
+        )
+        for i, child in enumerate(children):
+            layout, noise = child.spawn(2)
+            env.rng = np.random.default_rng(layout)
+            runner.seed = int(noise.generate_state(1)[0])
+            goal_atoms, shown_goal = _grounded_goal(env, runner, goal, named)
+            start_config = _config(env, start, named)
+            for _ in range(100):  # a random start other than the goal
+                env.reset(start_config)
+                if start != "random" or runner.fluent(runner.state()) != runner.fluent(goal_atoms):
+                    break
+                start_config = env.random_config()
+            shown_start = (
+                start if isinstance(start, str) and start != "random" else str(start_config)
+            )
+            report = None if on_operator is None else (lambda op, i=i: on_operator(i, op))
+            episode = runner.solve(goal_atoms, on_operator=report)
+            solved = Solved(shown_start, shown_goal, episode)
+            result.tasks.append(solved)
+            if on_task is not None:
+                on_task(i, solved)
+    finally:
+        env.close()
+    return result
