@@ -210,3 +210,6 @@ def test_cli_grounds_and_solves_a_scene_posed_task_with_the_shipped_skills(
     r = run("solve", "hanoi", "--domain", str(tmp_path / "domain"), "--skills", str(skills),
             "--goal", "on disk1 peg9", "--set", "disks=2")
     assert r.returncode == 2 and "'peg9', which is not an object here" in r.stderr
+    r = run("solve", "hanoi", "--domain", str(tmp_path / "domain"), "--skills", str(skills),
+            "--goal", "tower:peg9")
+    assert r.returncode == 2 and "'tower:peg9' is not a configuration hanoi names" in r.stderr

@@ -106,6 +106,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             and all(a.split() and a.split()[0] in predicates for a in learned_atoms)
         ):
             return frozenset("(" + " ".join(a.split()) + ")" for a in learned_atoms)
+        if not learned_atoms and len(text.split()) == 1:
+            raise InputError(
+                f"--{what} {text!r} is not a configuration {args.env} names here "
+                f"({', '.join(sorted(named))}) nor atoms"
+            )
         if objects is None:
             raise InputError(
                 f"--{what}: {args.env} names no configurations and has no atoms "
@@ -156,7 +161,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import count, seed
+    from nsil.cli_args import count, seconds, seed
     from nsil.envs import ENVIRONMENTS
 
     gr = sub.add_parser(
@@ -225,7 +230,7 @@ def add_parsers(sub: Any) -> None:
     )
     so.add_argument(
         "--optimal-seconds",
-        type=float,
+        type=seconds,
         default=5.0,
         help="time for a shortest plan before the FF-style search takes over",
     )
