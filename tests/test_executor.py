@@ -173,6 +173,7 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
         )
         ran = json.loads((tmp_path / "run.json").read_text())
         assert len(ran) == 1 and status == (0 if ran[0]["success"] else 1)
+        _check_finetune(again, data.path, learned, tmp_path, capsys)
         # A miss names the operator and where the scene went instead.
         if not ran[0]["success"]:
             failed = re.fullmatch(r"MOVE\((.+)\) reached (.+), not (s\d+)", ran[0]["failed"])
@@ -183,3 +184,41 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
             )
     finally:
         env.close()
+
+
+def _check_finetune(
+    lib: SkillLibrary, data: Path, learned: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Fine-tuning one step trains that step's policy further and leaves every other step,
+    and the library it started from, as they were; the CLI writes only a new folder."""
+    from nsil.cli import main
+    from nsil.errors import InputError
+    from nsil.skills.finetune import finetune_skills
+
+    before = lib.skills["MOVE"].steps[0].policy
+    trained_for = before.step
+    weights = [p.detach().clone() for p in before.ema.parameters()]
+    tuned = finetune_skills(lib, list(Dataset(data)), learned, {"MOVE": [1]}, iterations=10,
+                            rotations=0)
+    step1 = tuned.skills["MOVE"].steps[0].policy
+    assert step1.step == trained_for + 10 and before.step == trained_for
+    assert any(not torch.equal(a, b) for a, b in zip(weights, step1.ema.parameters(), strict=True))
+    assert all(torch.equal(a, b) for a, b in zip(weights, before.ema.parameters(), strict=True))
+    for old, new in zip(lib.skills["MOVE"].steps[1:], tuned.skills["MOVE"].steps[1:], strict=True):
+        assert new.policy is old.policy
+    assert tuned.skills["MOVE"].info["finetuned"]["steps"] == [1]
+    with pytest.raises(InputError, match="holds every dimension"):
+        finetune_skills(lib, list(Dataset(data)), learned, {"MOVE": [2]})
+    with pytest.raises(InputError, match="MOVE has steps 1-7, not 9"):
+        finetune_skills(lib, list(Dataset(data)), learned, {"MOVE": [9]})
+    args = ["finetune", str(data), "--domain", str(tmp_path / "learned"), "--skills",
+            str(tmp_path / "skills"), "--step", "MOVE:3", "--iterations", "5", "--rotations", "0"]
+    saved = (tmp_path / "skills" / "skills.json").read_bytes()
+    capsys.readouterr()
+    assert main([*args, "-o", str(tmp_path / "skills")]) == 2
+    assert "not over the ones they start from" in capsys.readouterr().err
+    assert main([*args, "-o", str(tmp_path / "tuned")]) == 0
+    assert "MOVE step 3: 5 more iterations" in capsys.readouterr().out
+    assert (tmp_path / "skills" / "skills.json").read_bytes() == saved
+    back = SkillLibrary.load(tmp_path / "tuned")
+    assert back.skills["MOVE"].steps[2].policy.step == lib.skills["MOVE"].steps[2].policy.step + 5

@@ -1,5 +1,6 @@
 """The skill commands of the ``nsil`` CLI: ``nsil train`` learns every action step's policy
-and termination from a dataset, ``nsil run`` plans and acts in a simulated environment,
+and termination from a dataset, ``nsil finetune`` trains chosen steps further on more
+demonstrations, ``nsil run`` plans and acts in a simulated environment,
 ``nsil evaluate`` measures skills on held-out tasks (:mod:`nsil.evaluate`). torch and
 robosuite are imported only when they run."""
 
@@ -93,6 +94,64 @@ def _cmd_train(args: argparse.Namespace) -> int:
                 + f"; {st.stop.describe()}; {st.seconds:.0f} s"
             )
     print(f"wrote {args.output}/skills.json")
+    return 0
+
+
+def _cmd_finetune(args: argparse.Namespace) -> int:
+    from nsil.asp.model import LearnedDomain
+    from nsil.cli_envs import _progress
+    from nsil.datasets import Dataset
+    from nsil.errors import InputError, OutputError
+    from nsil.skills.finetune import finetune_skills
+    from nsil.skills.library import SkillLibrary, check_folder
+
+    folder = check_folder(args.output)
+    if folder.resolve() == Path(args.skills).resolve():
+        raise OutputError("the fine-tuned skills go into a new folder, not over the ones "
+                          "they start from", path=str(folder))
+    if folder.exists() and any(folder.iterdir()):
+        raise OutputError("the folder is not empty; fine-tuned skills go into a new folder",
+                          path=str(folder))
+    steps: dict[str, list[int]] = {}
+    for item in args.step:
+        label, _, k = item.partition(":")
+        if not label or not k.isdigit():
+            raise InputError(f"--step {item!r}: expected LABEL:K, e.g. MOVE:1")
+        steps.setdefault(label, []).append(int(k))
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    learned = LearnedDomain.load(args.domain)
+    library = SkillLibrary.load(args.skills)
+    episodes = [ep for path in args.datasets for ep in Dataset(path)]
+    bar = _progress(args.iterations, "fine-tuning")
+    task = bar.add_task("fine-tuning", total=args.iterations, rate="", info="")
+
+    def progress(ev: dict[str, Any]) -> None:
+        if ev["event"] == "step":
+            bar.start()
+            bar.reset(task, total=args.iterations, description=f"{ev['label']} step {ev['step']}")
+        elif ev["event"] == "train":
+            rate = ev["iteration"] / max(1e-9, ev["seconds"])
+            bar.update(task, completed=ev["iteration"], rate=f"{rate:.0f} it/s",
+                       info=f"loss {ev['loss']:.4f}")
+
+    try:
+        tuned = finetune_skills(
+            library, episodes, learned, steps, iterations=args.iterations,
+            lr_scale=args.lr_scale, rotations=args.rotations, seed=args.seed,
+            progress=progress, source=", ".join(args.datasets),
+        )
+    finally:
+        bar.stop()
+    tuned.save(folder)
+    for label, ks in steps.items():
+        for k in sorted(set(ks)):
+            st = tuned.skills[label].steps[k - 1]
+            print(f"{label} step {k}: {args.iterations} more iterations on "
+                  f"{tuned.skills[label].demos} demonstrations, {st.seconds:.0f} s")
+    print(f"wrote {folder}/skills.json")
     return 0
 
 
@@ -203,7 +262,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import count, seed
+    from nsil.cli_args import count, seed, share
     from nsil.envs import ENVIRONMENTS
 
     tr = sub.add_parser("train", help="train every action step's policy from a dataset")
@@ -226,6 +285,27 @@ def add_parsers(sub: Any) -> None:
         help="policy setting, e.g. --policy width=64 --policy layers=2",
     )
     tr.set_defaults(func=_cmd_train)
+
+    ft = sub.add_parser(
+        "finetune",
+        help="train chosen step policies further on more demonstrations, into a new folder",
+    )
+    ft.add_argument("datasets", nargs="+", metavar="X.zarr",
+                    help="the demonstrations to learn from: the old ones and the new ones")
+    ft.add_argument("--domain", required=True, help="folder written by `nsil learn`")
+    ft.add_argument("--skills", required=True, help="the trained skills to start from")
+    ft.add_argument("-o", "--output", required=True, help="new folder for the fine-tuned skills")
+    ft.add_argument("--step", action="append", required=True, metavar="LABEL:K",
+                    help="a step to fine-tune (repeatable), e.g. --step MOVE:1")
+    ft.add_argument("--iterations", type=count(1), default=1000, help="per step")
+    ft.add_argument("--lr-scale", type=share, default=0.3,
+                    help="the learning rate as a share of the training's")
+    ft.add_argument("--rotations", type=count(0), default=16,
+                    help="turned copies per demonstration (0: none)")
+    ft.add_argument("--threads", type=count(0, 1024), default=0,
+                    help="torch CPU threads (0: torch's default)")
+    ft.add_argument("--seed", type=seed, default=0)
+    ft.set_defaults(func=_cmd_finetune)
 
     ru = sub.add_parser(
         "run",

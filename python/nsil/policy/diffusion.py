@@ -250,13 +250,33 @@ class DiffusionPolicy:
                 gen.set_state(self._gen_state)
         else:
             self.obs_norm, self.act_norm = MinMax.fit(obs_w, c.obs_floor), MinMax.fit(act_w)
+        self._train(obs_w, act_w, opt, gen, c.iterations, self._lr, ckpt, progress)
+        self.model.eval()
+        return self
+
+    def _train(
+        self,
+        obs_w: NDArray[Any],
+        act_w: NDArray[Any],
+        opt: Any,
+        gen: torch.Generator,
+        until: int,
+        lr_at: Callable[[int], float],
+        ckpt: Path | None,
+        progress: Progress | None,
+        base: int = 0,
+    ) -> None:
+        """Denoising steps on the windows until ``self.step`` reaches ``until``, at the
+        learning rate ``lr_at(step)``; checkpoints into ``ckpt`` when it is given. Progress
+        counts iterations from ``base``."""
+        c = self.cfg
         assert self.obs_norm is not None and self.act_norm is not None
         obs_t = torch.from_numpy(self.obs_norm.normalise(obs_w)).to(self.device)
         act_t = torch.from_numpy(self.act_norm.normalise(act_w)).to(self.device)
         abar = torch.tensor(self.schedule.alphas_cumprod, dtype=torch.float32, device=self.device)
         self.model.train()
         t0 = time.monotonic()
-        while self.step < c.iterations:
+        while self.step < until:
             idx = torch.randint(0, len(obs_t), (c.batch,), generator=gen).to(self.device)
             x0, cond = act_t[idx], obs_t[idx]
             if c.obs_noise > 0:
@@ -267,7 +287,7 @@ class DiffusionPolicy:
             noisy = a.sqrt() * x0 + (1 - a).sqrt() * noise
             loss = torch.nn.functional.mse_loss(self.model(noisy, t, cond), noise)
             for g in opt.param_groups:
-                g["lr"] = self._lr(self.step)
+                g["lr"] = lr_at(self.step)
             opt.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             torch.nn.utils.clip_grad_norm_(self.model.parameters(), 1.0)
@@ -278,21 +298,50 @@ class DiffusionPolicy:
                     pe.mul_(decay).add_(pm.detach(), alpha=1 - decay)
             self.step += 1
             self.losses.append(float(loss.detach()))
-            if progress and (self.step % 10 == 0 or self.step == c.iterations):
+            if progress and (self.step % 10 == 0 or self.step == until):
                 progress(
                     {
-                        "iteration": self.step,
-                        "of": c.iterations,
+                        "iteration": self.step - base,
+                        "of": until - base,
                         "loss": self.losses[-1],
                         "seconds": time.monotonic() - t0,
                     }
                 )
-            if ckpt is not None and (
-                self.step % c.checkpoint_every == 0 or self.step == c.iterations
-            ):
+            if ckpt is not None and (self.step % c.checkpoint_every == 0 or self.step == until):
                 self._gen_state = gen.get_state()
                 self.save(ckpt.parent, opt)
         self.model.eval()
+
+    def finetune(
+        self,
+        episodes: Sequence[tuple[NDArray[Any], NDArray[Any]]],
+        iterations: int,
+        *,
+        lr_scale: float = 0.3,
+        seed: int = 0,
+        progress: Progress | None = None,
+    ) -> DiffusionPolicy:
+        """Goes on training a trained policy for ``iterations`` more steps on ``episodes``
+        (the old demonstrations and the new ones, so it does not forget the old), with a
+        fresh optimiser at ``lr_scale`` times the learning rate (short warm-up, cosine
+        decay). The normalisers stay: the new data is read on the scale the model knows."""
+        c = self.cfg
+        if self.obs_norm is None or self.act_norm is None:
+            raise RuntimeError("the policy has not been trained or loaded")
+        obs_w, act_w = windows(episodes, c.n_obs, c.horizon)
+        peak = c.lr * lr_scale
+        opt = torch.optim.AdamW(self.model.parameters(), lr=peak, weight_decay=c.weight_decay)
+        gen = torch.Generator().manual_seed(seed)
+        start, warm = self.step, max(1, iterations // 10)
+
+        def lr_at(step: int) -> float:
+            k = step - start
+            if k < warm:
+                return peak * (k + 1) / warm
+            done = min(1.0, (k - warm) / max(1, iterations - warm))
+            return peak * 0.5 * (1 + math.cos(math.pi * done))
+
+        self._train(obs_w, act_w, opt, gen, start + iterations, lr_at, None, progress, start)
         return self
 
     # --- acting ---------------------------------------------------------------------------
