@@ -6,7 +6,7 @@ that state. A :class:`~nsil.grounding.classifier.Classifier` per predicate and *
 (which arguments are the same object: ``p(x, x)`` is in effect another predicate than
 ``p(x, y)``) learns whether the atom holds of a tuple. Each first tries to explain its data
 from the tuple alone (its members and the pairs among them) and takes in the rest of the
-scene only if that fails on held-back scenes: the simpler classifier is the one that carries
+scene only if that makes fewer mistakes on held-back scenes: the simpler classifier is the one that carries
 over to scenes with more objects, since whatever it ignores cannot mislead it there. A
 grounded state is then a set of atoms over whatever objects the scene has, more than in
 training included, which is what lets the planner work on tasks larger than anything
@@ -150,8 +150,8 @@ class Grounding:
                 key = _key(p.name, pat)
                 simple = None
                 if p.arity and out.any():
-                    trial = Classifier.fit(rows(x, ~out), y[~out], p.arity, cfg, seed + k, False)
-                    if ((trial.logits(rows(x, out)) > 0) == (y[out] > 0.5)).all():
+                    alone = _misses(x, y, out, p.arity, cfg, seed + k, False)
+                    if alone == 0 or alone <= _misses(x, y, out, p.arity, cfg, seed + k, True):
                         simple = Classifier.fit(x, y, p.arity, cfg, seed + k, False)
                 model = simple or Classifier.fit(x, y, p.arity, cfg, seed + k, True)
                 classifiers[key] = model
@@ -272,6 +272,19 @@ class Grounding:
             reason = f"a damaged grounding ({type(e).__name__}: {e})"
             raise CheckpointError(reason, path=where) from None
         return Grounding(preds, attr_names, classifiers, cfg, domain)
+
+
+def _misses(
+    x: Any, y: NDArray[Any], out: NDArray[Any], arity: int, cfg: Any, seed: int, context: bool
+) -> int:
+    """Held-back tuples a classifier trained on the rest gets wrong (``context``: with the
+    scene). The tuple-alone classifier is kept unless the scene's makes fewer mistakes: one
+    ambiguous held-back scene must not hand the predicate to the model that carries over
+    worse to bigger scenes."""
+    from nsil.grounding.classifier import Classifier
+
+    trial = Classifier.fit(rows(x, ~out), y[~out], arity, cfg, seed, context)
+    return int(((trial.logits(rows(x, out)) > 0) != (y[out] > 0.5)).sum())
 
 
 def patterns(arity: int) -> list[tuple[int, ...]]:
