@@ -8,6 +8,7 @@ import json
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -25,7 +26,7 @@ from nsil.explore.symbolic import model_graph
 from nsil.grounded_executor import GroundedExecutor
 from nsil.grounding import Grounding, arranged_scenes, layout_of, truth
 from nsil.grounding.classifier import ClassifierConfig
-from nsil.grounding.grounder import patterns
+from nsil.grounding.grounder import _better, patterns
 from nsil.skills.library import SkillLibrary
 from nsil.solve import solve
 
@@ -49,6 +50,16 @@ def test_patterns_are_the_ways_arguments_can_coincide() -> None:
     assert patterns(0) == [()]
     assert patterns(2) == [(0, 0), (0, 1)]
     assert len(patterns(3)) == 5  # the Bell number: xxx, xxy, xyx, xyy, xyz
+
+
+def test_the_scene_classifier_must_be_significantly_better_to_be_chosen() -> None:
+    alone, scene = np.zeros(500, dtype=bool), np.zeros(500, dtype=bool)
+    alone[0] = True  # one held-back tuple the tuple-alone classifier misses
+    assert not _better(alone, scene)
+    alone[:8] = True
+    assert _better(alone, scene)
+    scene[8:16] = True  # as many new mistakes as it fixes
+    assert not _better(alone, scene)
 
 
 @pytest.mark.slow

@@ -6,8 +6,9 @@ that state. A :class:`~nsil.grounding.classifier.Classifier` per predicate and *
 (which arguments are the same object: ``p(x, x)`` is in effect another predicate than
 ``p(x, y)``) learns whether the atom holds of a tuple. Each first tries to explain its data
 from the tuple alone (its members and the pairs among them) and takes in the rest of the
-scene only if that makes fewer mistakes on held-back scenes: the simpler classifier is the one that carries
-over to scenes with more objects, since whatever it ignores cannot mislead it there. A
+scene only if that is significantly better on held-back scenes: the simpler classifier is
+the one that carries over to scenes with more objects, since whatever it ignores cannot
+mislead it there. A
 grounded state is then a set of atoms over whatever objects the scene has, more than in
 training included, which is what lets the planner work on tasks larger than anything
 explored.
@@ -15,6 +16,7 @@ explored.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
@@ -151,7 +153,9 @@ class Grounding:
                 simple = None
                 if p.arity and out.any():
                     alone = _misses(x, y, out, p.arity, cfg, seed + k, False)
-                    if alone == 0 or alone <= _misses(x, y, out, p.arity, cfg, seed + k, True):
+                    if not alone.any() or not _better(
+                        alone, _misses(x, y, out, p.arity, cfg, seed + k, True)
+                    ):
                         simple = Classifier.fit(x, y, p.arity, cfg, seed + k, False)
                 model = simple or Classifier.fit(x, y, p.arity, cfg, seed + k, True)
                 classifiers[key] = model
@@ -276,15 +280,28 @@ class Grounding:
 
 def _misses(
     x: Any, y: NDArray[Any], out: NDArray[Any], arity: int, cfg: Any, seed: int, context: bool
-) -> int:
-    """Held-back tuples a classifier trained on the rest gets wrong (``context``: with the
-    scene). The tuple-alone classifier is kept unless the scene's makes fewer mistakes: one
-    ambiguous held-back scene must not hand the predicate to the model that carries over
-    worse to bigger scenes."""
+) -> NDArray[Any]:
+    """Which held-back tuples a classifier trained on the rest gets wrong (``context``:
+    with the scene)."""
     from nsil.grounding.classifier import Classifier
 
     trial = Classifier.fit(rows(x, ~out), y[~out], arity, cfg, seed, context)
-    return int(((trial.logits(rows(x, out)) > 0) != (y[out] > 0.5)).sum())
+    wrong: NDArray[Any] = (trial.logits(rows(x, out)) > 0) != (y[out] > 0.5)
+    return wrong
+
+
+def _better(alone: NDArray[Any], scene: NDArray[Any], level: float = 0.05) -> bool:
+    """Whether the scene's classifier is significantly better on the held-back tuples than
+    the tuple-alone one (exact one-sided McNemar test on the tuples they disagree on).
+    The simpler classifier carries over better to bigger scenes, so it is given up only
+    for a real gain: one ambiguous held-back scene must not decide."""
+    fixed = int((alone & ~scene).sum())
+    broken = int((~alone & scene).sum())
+    n = fixed + broken
+    if fixed <= broken:
+        return False
+    tail = sum(math.comb(n, j) for j in range(fixed, n + 1)) / 2**n
+    return tail < level
 
 
 def patterns(arity: int) -> list[tuple[int, ...]]:
