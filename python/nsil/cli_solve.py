@@ -76,7 +76,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.cli_envs import env_options, key_values
     from nsil.envs.goals import entities, named_configs, parse_config
-    from nsil.envs.options import OPTIONS
+    from nsil.envs.options import with_defaults
     from nsil.errors import InputError
     from nsil.grounding import Grounding
     from nsil.outputs import check_file
@@ -88,7 +88,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
     grounding = Grounding.load(args.grounding or Path(args.domain) / GROUNDING_FILE)
-    full = {k: o.default for k, o in OPTIONS[args.env].items() if k != "seed"} | options
+    full = with_defaults(args.env, options)
     named = set(named_configs(args.env, full)) | {"random", "initial"}
     objects = entities(args.env, full)
     predicates = {p.name for p in learned.predicates}

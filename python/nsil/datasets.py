@@ -60,14 +60,9 @@ def _config_json(config: Any) -> list[list[str]]:
 def same_setup(env: str, a: dict[str, Any], b: dict[str, Any]) -> bool:
     """Whether two option sets of ``env`` build the same scene: equal once the declared
     defaults fill what either leaves out (the seed aside: it varies per run)."""
-    from nsil.envs.options import OPTIONS
+    from nsil.envs.options import with_defaults
 
-    defaults = {k: o.default for k, o in OPTIONS.get(env, {}).items()}
-
-    def full(c: dict[str, Any]) -> dict[str, Any]:
-        return {k: v for k, v in (defaults | c).items() if k != "seed"}
-
-    return full(a) == full(b)
+    return with_defaults(env, a) == with_defaults(env, b)
 
 
 def _first_line(e: BaseException) -> str:

@@ -586,18 +586,15 @@ def evaluate(
     episode."""
     from nsil.envs import make
     from nsil.envs.goals import tower_task
-    from nsil.envs.options import OPTIONS, check
+    from nsil.envs.options import scene_options, with_defaults
     from nsil.executor import Executor, _check_parts
 
     if tasks not in TASKS:
         raise InputError(f"tasks must be one of {', '.join(TASKS)}, not {tasks!r}")
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
-    options = dict(env_options or {})
-    if "seed" in options:
-        raise InputError("env_options: the evaluation seed sets the layouts' seeds, not 'seed'")
-    options = check(env_name, options)
-    full = {k: o.default for k, o in OPTIONS[env_name].items() if k != "seed"} | options
+    options = scene_options(env_name, env_options, "evaluation seed")
+    full = with_defaults(env_name, options)
     _check_parts(learned, library, graph, 0, max_plans)
     used = _check_seed(seed, library)
     seeds = Seeds.derive(seed)

@@ -162,16 +162,13 @@ def solve(
     ``on_task(i, solved)`` of every task."""
     from nsil.envs import make
     from nsil.envs.goals import named_configs
-    from nsil.envs.options import OPTIONS, check
+    from nsil.envs.options import scene_options, with_defaults
     from nsil.grounded_executor import GroundedExecutor
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
-    options = dict(env_options or {})
-    if "seed" in options:
-        raise InputError("env_options: the seed argument sets the layouts' seeds, not 'seed'")
-    options = check(env_name, options)
-    full = {k: o.default for k, o in OPTIONS[env_name].items() if k != "seed"} | options
+    options = scene_options(env_name, env_options, "seed argument")
+    full = with_defaults(env_name, options)
     named = named_configs(env_name, full)
     _check_where("start", start, named, atoms_ok=False)
     _check_where("goal", goal, named, atoms_ok=True)

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from nsil.envs.base import Config
-from nsil.envs.options import OPTIONS
+from nsil.envs.options import with_defaults
 from nsil.errors import InputError
 
 __all__ = ["TOWER_TASKS", "entities", "named_configs", "parse_config", "tower_task"]
@@ -27,14 +27,10 @@ def _stack(items: Sequence[str], base: str) -> Config:
     return Config.of(("on", a, b) for a, b in zip(items, below, strict=True))
 
 
-def _full(env: str, options: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: o.default for k, o in OPTIONS[env].items()} | dict(options)
-
-
 def entities(env: str, options: Mapping[str, Any] | None = None) -> list[str] | None:
     """The objects of environment ``env`` with ``options``, where they follow from the
     options alone (Hanoi, Stack; else None)."""
-    full = _full(env, options or {})
+    full = with_defaults(env, options or {})
     if env == "hanoi":
         disks = [f"disk{i}" for i in range(1, full["disks"] + 1)]
         return disks + [f"peg{k}" for k in range(1, full["pegs"] + 1)]
@@ -46,7 +42,7 @@ def entities(env: str, options: Mapping[str, Any] | None = None) -> list[str] | 
 def named_configs(env: str, options: Mapping[str, Any] | None = None) -> dict[str, Config]:
     """The configurations environment ``env`` with ``options`` names, in order (Hanoi:
     ``tower:pegK``, all disks on peg K; Stack: ``table`` and ``tower``)."""
-    full = _full(env, options or {})
+    full = with_defaults(env, options or {})
     objects = entities(env, full) or []
     if env == "hanoi":
         disks, pegs = objects[: full["disks"]], objects[full["disks"] :]

@@ -79,3 +79,21 @@ def check(env: str, values: Mapping[str, Any]) -> dict[str, Any]:
         hint = f"; did you mean {close[0]}?" if close else ""
         raise OptionError(f"unknown environment {env!r}{hint} (choose from {', '.join(OPTIONS)})")
     return check_all(env, OPTIONS[env], values)
+
+
+def with_defaults(env: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with the declared defaults of ``env`` filling what they leave out, the
+    seed aside (it varies per run): the scene they build, in full."""
+    defaults = {k: o.default for k, o in OPTIONS.get(env, {}).items()}
+    return {k: v for k, v in (defaults | dict(values)).items() if k != "seed"}
+
+
+def scene_options(env: str, values: Mapping[str, Any] | None, seeds: str) -> dict[str, Any]:
+    """``values`` checked as options of ``env`` for a run whose ``seeds`` argument sets
+    the layouts' seeds (so a ``seed`` among them is refused)."""
+    from nsil.errors import InputError
+
+    given = dict(values or {})
+    if "seed" in given:
+        raise InputError(f"env_options: the {seeds} sets the layouts' seeds, not 'seed'")
+    return check(env, given)
