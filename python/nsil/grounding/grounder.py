@@ -172,7 +172,10 @@ class Grounding:
         mine = {(p.name, p.arity) for p in self.predicates}
         theirs = {(p.name, p.arity) for p in learned.predicates}
         if mine != theirs:
-            show = lambda ps: ", ".join(f"{n}/{a}" for n, a in sorted(ps))  # noqa: E731
+
+            def show(ps: set[tuple[str, int]]) -> str:
+                return ", ".join(f"{n}/{a}" for n, a in sorted(ps))
+
             raise InputError(
                 f"the grounding reads the predicates {show(mine)}, the domain has "
                 f"{show(theirs)}: it was trained for another domain"
@@ -301,7 +304,7 @@ def _better(alone: NDArray[Any], scene: NDArray[Any], level: float = 0.05) -> bo
     if fixed <= broken:
         return False
     tail = sum(math.comb(n, j) for j in range(fixed, n + 1)) / 2**n
-    return tail < level
+    return bool(tail < level)
 
 
 def patterns(arity: int) -> list[tuple[int, ...]]:
