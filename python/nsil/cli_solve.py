@@ -81,7 +81,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil.grounding import Grounding
     from nsil.outputs import check_file
     from nsil.skills.library import SkillLibrary
-    from nsil.solve import solve
+    from nsil.solve import KEYWORDS, solve
 
     report = check_file(args.json) if args.json is not None else None
     options = key_values(args.set, **env_options(args.env))
@@ -89,7 +89,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     library = SkillLibrary.load(args.skills)
     grounding = Grounding.load(args.grounding or Path(args.domain) / GROUNDING_FILE)
     full = with_defaults(args.env, options)
-    named = set(named_configs(args.env, full)) | {"random", "initial"}
+    named = set(named_configs(args.env, full)) | set(KEYWORDS)
     objects = entities(args.env, full)
     predicates = {p.name for p in learned.predicates}
 

@@ -26,7 +26,10 @@ if TYPE_CHECKING:
     from nsil.grounding import Grounding
     from nsil.skills.library import SkillLibrary
 
-__all__ = ["SolveResult", "Solved", "solve"]
+__all__ = ["KEYWORDS", "SolveResult", "Solved", "solve"]
+
+KEYWORDS = ("random", "initial")
+"""A start or goal by these words, beside the configurations the environment names."""
 
 
 @dataclass
@@ -100,10 +103,10 @@ def _check_where(what: str, where: Any, named: Mapping[str, Config], atoms_ok: b
 
     if isinstance(where, Config) or (atoms_ok and isinstance(where, frozenset)):
         return
-    if isinstance(where, str) and (where in named or where in ("random", "initial")):
+    if isinstance(where, str) and (where in named or where in KEYWORDS):
         return
     if isinstance(where, str):
-        names = ", ".join([*named, "random", "initial"])
+        names = ", ".join([*named, *KEYWORDS])
         raise InputError(f"the {what} {where!r} is not a configuration this scene names ({names})")
     kinds = "a name, a Config or learned atoms" if atoms_ok else "a name or a Config"
     raise InputError(f"the {what} must be {kinds}, not {type(where).__name__}")
