@@ -73,17 +73,47 @@ class BlocksEnv(Env):
         tops = [self.top(b)[2] for b in self.movable if b != carried]
         return float(max(tops + [self.top(p)[2] for p in self.places]))
 
+    def pile_heights(self) -> list[float]:
+        """The heights of the boxes of the largest scene this environment's options allow
+        (here: this scene's movable boxes; an environment with a count option, e.g.
+        Hanoi's ``disks``, gives those of its largest count)."""
+        return [2 * float(self.half(b)[2]) for b in self.movable]
+
     def clearance(self) -> float:
-        """How far a lift raises the carried box above where it stood, in every move of this
-        scene: over the tallest pile the other boxes could make on the highest support,
-        from the lowest one, with the margin of :meth:`highest`'s users (a hand at the
-        carried box's height plus 6 cm). One rise for every move, so a learned lift can see
-        where it ends (its old support's offset); a rise to a height that depends on what
-        stands elsewhere, or on where the hand started, varies between demonstrations in a
-        way the lift's view does not show."""
-        heights = sorted(2 * float(self.half(b)[2]) for b in self.movable) or [0.0]
+        """How far a lift raises the carried box above where it stood, in every move of
+        every scene of this environment: over the tallest pile the other boxes of the
+        largest scene (:meth:`pile_heights`) could make on the highest support, from the
+        lowest one, with the margin of :meth:`highest`'s users (a hand at the carried box's
+        height plus 6 cm). One rise for every move, so a learned lift can see where it ends
+        (its old support's offset); a rise to a height that depends on what stands
+        elsewhere, or on where the hand started, varies between demonstrations in a way
+        the lift's view does not show. And one rise for every scene size, so skills learned
+        on three Hanoi disks lift high enough on seven (issue 18: a rise that grew with the
+        scene made the 3-disk skills sweep 4-disk towers over)."""
+        heights = sorted(self.pile_heights()) or [0.0]
         tops = [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
         return max(tops) - min(tops) + sum(heights[1:]) + heights[-1] / 2 + 0.06
+
+    def home_height(self) -> float:
+        """The lowest height the hand starts an episode at: where it is after putting a box
+        down on the lowest place and rising by :meth:`clearance`, as after every move. From
+        there a move across clears every pile of every scene size, as the next move after
+        a put-down does; the arm's reset pose (1.01 m) is below a 4-disk tower's top."""
+        tops = [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
+        return min(tops) + self.clearance()
+
+    def _settle(self, steps: int = 10) -> None:
+        """Lets the placed objects come to rest, then raises the open hand straight up to
+        :meth:`home_height` (at most 60 steps) if it is below it."""
+        super()._settle(steps)
+        home = self.home_height()
+        for _ in range(60):
+            z = float(self.scene._get_observations(force_update=True)["robot0_eef_pos"][2])
+            if z >= home - 0.01:
+                break
+            up = np.zeros(7)
+            up[2], up[-1] = min(1.0, 10.0 * (home - z)), -1.0
+            self.scene.step(up)
 
     def grasp_offset(self, name: str) -> NDArray[Any]:
         """Where the gripper holds a box, relative to its centre (a cube: the centre)."""

@@ -10,10 +10,18 @@ import numpy as np
 
 from nsil.envs.base import Config, Skill
 from nsil.envs.blocks import COLOURS, BlocksEnv
-from nsil.envs.options import check
+from nsil.envs.options import OPTIONS, check
 from nsil.envs.scene import TABLE_OFFSET, Box, SceneSpec
 
 PEG_HALF = (0.045, 0.045, 0.005)
+
+
+def disk_halves(disks: int) -> list[float]:
+    """The half sizes of ``disks`` disks, smallest first: cubes from 3.6 to 6.8 cm wide
+    whatever their number (one 5 cm disk alone)."""
+    if disks == 1:
+        return [0.025]
+    return [float(h) for h in np.linspace(0.018, 0.034, disks)]
 
 
 class HanoiEnv(BlocksEnv):
@@ -46,9 +54,8 @@ class HanoiEnv(BlocksEnv):
 
     def scene_spec(self) -> SceneSpec:
         boxes = []
-        halves = np.linspace(0.018, 0.034, self.disks) if self.disks > 1 else [0.025]
-        for name, h, c in zip(self.movable, halves, COLOURS, strict=False):
-            boxes.append(Box(name, (float(h), float(h), float(h)), (*c, 1.0)))
+        for name, h, c in zip(self.movable, disk_halves(self.disks), COLOURS, strict=False):
+            boxes.append(Box(name, (h, h, h), (*c, 1.0)))
         for p in self.places:
             boxes.append(
                 Box(p, PEG_HALF, (0.35, 0.3, 0.25, 1.0), fixed=True, pos=tuple(self.nominal[p]))
@@ -56,6 +63,13 @@ class HanoiEnv(BlocksEnv):
         for b in boxes:
             self.boxes[b.name] = b
         return SceneSpec(boxes)
+
+    def pile_heights(self) -> list[float]:
+        """The disks of the most disks the options allow: a demonstration on 3 disks lifts
+        as high as one on 7 must."""
+        most = OPTIONS[self.name]["disks"].high
+        assert most is not None
+        return [2 * h for h in disk_halves(int(most))]
 
     def _jitter_pegs(self) -> None:
         for _ in range(1000):

@@ -8,8 +8,10 @@ from typing import Any
 
 from nsil.envs.base import Config, Skill
 from nsil.envs.blocks import COLOURS, TABLE, BlocksEnv
-from nsil.envs.options import check
+from nsil.envs.options import OPTIONS, check
 from nsil.envs.scene import Box, SceneSpec
+
+CUBE_HALF = 0.02
 
 
 class StackEnv(BlocksEnv):
@@ -24,12 +26,17 @@ class StackEnv(BlocksEnv):
 
     def scene_spec(self) -> SceneSpec:
         boxes = [
-            Box(n, (0.02, 0.02, 0.02), (*c, 1.0))
-            for n, c in zip(self.movable, COLOURS, strict=False)
+            Box(n, (CUBE_HALF,) * 3, (*c, 1.0)) for n, c in zip(self.movable, COLOURS, strict=False)
         ]
         for b in boxes:
             self.boxes[b.name] = b
         return SceneSpec(boxes)
+
+    def pile_heights(self) -> list[float]:
+        """The cubes of the most cubes the options allow (see :meth:`BlocksEnv.clearance`)."""
+        most = OPTIONS[self.name]["cubes"].high
+        assert most is not None
+        return [2 * CUBE_HALF] * int(most)
 
     def initial_config(self) -> Config:
         return Config.of(("on", c, TABLE) for c in self.movable)

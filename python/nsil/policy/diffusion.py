@@ -348,14 +348,22 @@ class DiffusionPolicy:
     @torch.no_grad()
     def predict(self, history: NDArray[Any], seed: int | None = None) -> NDArray[Any]:
         """The whole predicted horizon ``(horizon, Da)`` for an observation history
-        ``(n_obs, Do)`` (the latest last; shorter histories are padded with the first)."""
+        ``(n_obs, Do)`` (the latest last; shorter histories are padded with the first).
+
+        An observation beyond the demonstrated range is read as the range's edge: the
+        network never saw inputs past [-1, 1] and extrapolates them arbitrarily, while a
+        demonstrated skill past its range does what it did at the edge (a descent from
+        higher than any demonstrated one goes down at full speed until it is in range).
+        This is what lets a skill learned on Hanoi 3x3 act on taller scenes."""
         if self.obs_norm is None or self.act_norm is None:
             raise RuntimeError("the policy has not been trained or loaded")
         c = self.cfg
         h = np.asarray(history, dtype=np.float32).reshape(-1, self.obs_dim)
         if len(h) < c.n_obs:
             h = np.concatenate([np.repeat(h[:1], c.n_obs - len(h), axis=0), h])
-        cond = torch.from_numpy(self.obs_norm.normalise(h[-c.n_obs :]))[None].to(self.device)
+        cond = torch.from_numpy(self.obs_norm.normalise(h[-c.n_obs :], clip=True))[None].to(
+            self.device
+        )
         gen = torch.Generator().manual_seed(seed if seed is not None else c.seed)
         x = torch.randn((1, c.horizon, self.action_dim), generator=gen).to(self.device)
         steps = self.schedule.sampling_steps(c.sampling_steps)

@@ -37,8 +37,12 @@ class MinMax:
         span = self.high - self.low
         return np.where(span > 1e-9, span, 1.0)
 
-    def normalise(self, x: NDArray[Any]) -> NDArray[Any]:
+    def normalise(self, x: NDArray[Any], clip: bool = False) -> NDArray[Any]:
+        """``clip``: values beyond the training range become its edge (see
+        :meth:`nsil.policy.diffusion.DiffusionPolicy.predict`)."""
         out: NDArray[Any] = 2.0 * (np.asarray(x) - self.low) / self._span() - 1.0
+        if clip:
+            out = np.clip(out, -1.0, 1.0)
         flat = (self.high - self.low) <= 1e-9
         return np.where(flat, 0.0, out).astype(np.float32)
 
