@@ -109,7 +109,7 @@ def test_every_lift_raises_the_box_by_the_scenes_clearance(stack3) -> None:  # t
     from nsil.demos.pick_place import CLOSE, PickPlace, reach
 
     rises = []
-    for start_z in (None, 1.08):  # from home, and from a hand 7 cm higher
+    for start_z in (None, stack3.home_height() + 0.07):  # from home, and 7 cm higher
         stack3.reset(stack3.initial_config())
         if start_z is not None:
             here = stack3.observation()["eef_pos"].copy()
@@ -123,6 +123,24 @@ def test_every_lift_raises_the_box_by_the_scenes_clearance(stack3) -> None:  # t
     # The lift stops within its 2 cm tolerance of the clearance, wherever the hand started.
     assert stack3.clearance() > 0.08 + 0.06  # over a pile of the two other cubes
     assert all(abs(r - stack3.clearance()) < 0.025 for r in rises), rises
+
+
+def test_lift_and_start_height_are_the_same_for_every_scene_size(hanoi23) -> None:  # type: ignore[no-untyped-def]
+    # Skills learned on small scenes lift and cross as high as the largest scene needs:
+    # one clearance for 2 disks and for 7, and every episode starts with the hand above a
+    # 7-disk tower (the arm's reset pose, 1.01 m, is below a 4-disk one's top).
+    big = make("hanoi", disks=7, pegs=5, seed=0)
+    try:
+        big.reset(big.initial_config())
+        tower = 2 * sum(float(big.half(d)[2]) for d in big.movable)
+        assert big.clearance() == pytest.approx(hanoi23.clearance())
+        assert big.clearance() > tower - 2 * float(big.half("disk1")[2]) + 0.06
+        assert big.home_height() == pytest.approx(hanoi23.home_height())
+        for env in (hanoi23, big):
+            z = env.reset(env.initial_config())["eef_pos"][2]
+            assert z >= env.home_height() - 0.012 > big.top("disk1")[2] + 0.05
+    finally:
+        big.close()
 
 
 def test_demonstrations_are_spread_over_the_objects(hanoi23) -> None:  # type: ignore[no-untyped-def]

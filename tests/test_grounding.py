@@ -146,6 +146,48 @@ def test_a_task_posed_from_scenes_is_planned_acted_and_checked_by_grounding(
     assert all(op.success for op in episode.operators) and len(episode.operators) == 3
 
 
+class Fumbling(GroundedExecutor):
+    """Skills that do nothing: every operator misses its effects."""
+
+    def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
+        return OperatorRun(self.schemas[name.lower()].label, args, steps=[0], limited=[True])
+
+
+def test_an_expert_shows_a_missed_operator_again_from_the_state_before_it(
+    trained: tuple[LearnedDomain, Grounding], tmp_path: Path
+) -> None:
+    from nsil.datasets import Dataset
+    from nsil.solve import SolveResult, _expert
+
+    learned, grounding = trained
+    env = make("hanoi", disks=2, pegs=3, peg_jitter=0.1, seed=5)
+    path = tmp_path / "experts.zarr"
+    try:
+        runner = Fumbling(env, learned, SkillLibrary({}), grounding, check_skills=False)
+        env.reset(Config.of([("on", "disk1", "disk2"), ("on", "disk2", "peg3")]))
+        goal = runner.state()
+        result = SolveResult("hanoi", {"disks": 2}, 0)
+        options = {"disks": 2, "pegs": 3, "peg_jitter": 0.1, "control_freq": 20}
+        starts, episodes = [], []
+        for _ in range(2):  # the second task finds the one showing allowed kept already
+            starts.append(env.reset(env.initial_config()))
+            show = _expert(env, path, options, result, None, 0, 1)
+            episodes.append(runner.solve(goal, on_miss=show))
+    finally:
+        env.close()
+    for episode in episodes:
+        assert not episode.success and len(episode.operators) == 1
+        assert episode.reason.startswith("ended where an operator missed")
+    data = Dataset(path)
+    assert len(data) == 1 and result.experts == data.names()
+    shown = data.episode(0)
+    first = episodes[0].operators[0]
+    assert shown["success"] and shown["label"] == first.label == "MOVE"
+    assert tuple(shown["entities"]) == first.args
+    # Shown from where the skill started, not from where it left the scene.
+    assert np.allclose(shown["obs"]["disk1_pos"][0], starts[0]["disk1_pos"], atol=1e-3)
+
+
 def test_named_configurations_and_written_ones_come_from_the_options_alone() -> None:
     named = named_configs("hanoi", {"disks": 2, "pegs": 4})
     assert list(named) == ["tower:peg1", "tower:peg2", "tower:peg3", "tower:peg4"]

@@ -54,6 +54,7 @@ def test_schedule_and_normaliser() -> None:
     n = MinMax.fit(x)
     assert np.allclose(n.normalise(x), [[-1, 0, -1], [1, 0, 1]])
     assert np.allclose(n.unnormalise(n.normalise(x)), x)
+    assert np.allclose(n.normalise(np.array([[5.0, 9.0, -1.0]]), clip=True), [[1, 0, -1]])
 
 
 def test_windows_pad_at_the_edges() -> None:
@@ -79,6 +80,12 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
         assert float(np.dot(first, a[1])) > 0.5 * np.linalg.norm(first) * np.linalg.norm(a[1])
     again = DiffusionPolicy.load(tmp_path / "a")
     assert np.allclose(again.act(obs[:2]), chunk, atol=1e-5)
+    # Past the demonstrated range an observation reads as the range's edge (a descent
+    # from higher than any demonstrated goes down as from the highest one).
+    assert policy.obs_norm is not None
+    far = obs[:2] + 10.0 * (policy.obs_norm.high - policy.obs_norm.low)
+    edge = np.broadcast_to(policy.obs_norm.high, far.shape)
+    assert np.allclose(policy.act(far, seed=3), policy.act(edge, seed=3), atol=1e-5)
 
     # Interrupted after its checkpoint at step 200 and resumed, training ends with the same
     # weights as without the interruption.

@@ -153,8 +153,15 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         optimal_seconds=args.optimal_seconds,
         on_operator=on_operator,
         on_task=on_task,
+        experts=args.experts,
+        max_experts=args.max_experts,
     )
     print(result.summary())
+    if args.experts is not None:
+        print(
+            f"kept {len(result.experts)} expert demonstration(s) in {args.experts}"
+            + (f": {', '.join(result.experts)}" if result.experts else "")
+        )
     if report is not None:
         write_text(report, json.dumps(result.to_json(), indent=1) + "\n")
     return 0 if result.successes else 1
@@ -233,6 +240,15 @@ def add_parsers(sub: Any) -> None:
         type=seconds,
         default=5.0,
         help="time for a shortest plan before the FF-style search takes over",
+    )
+    so.add_argument(
+        "--experts",
+        metavar="DATASET",
+        help="where an operator misses, have the scripted expert show it from the state "
+        "before and keep the showing in this dataset (for `nsil finetune`); the task ends there",
+    )
+    so.add_argument(
+        "--max-experts", type=count(0), default=5, help="expert demonstrations kept at most"
     )
     so.add_argument("--json", help="also write the per-task results here")
     so.set_defaults(func=_cmd_solve)

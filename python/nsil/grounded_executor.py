@@ -121,9 +121,13 @@ class GroundedExecutor:
         self,
         goal: frozenset[str],
         on_operator: Callable[[OperatorRun], None] | None = None,
+        on_miss: Callable[[str, tuple[str, ...], Any], bool] | None = None,
     ) -> SceneEpisode:
         """Acts until the scene grounds to ``goal``'s fluent atoms exactly, replanning from
-        the grounded state after an operator whose effects did not show."""
+        the grounded state after an operator whose effects did not show.
+        ``on_miss(label, args, state)`` hears of such an operator with the simulator state
+        from before it (where an expert can show it again); if it returns True the episode
+        ends there."""
         t0 = time.monotonic()
         ep = SceneEpisode()
         target = self.fluent(goal)
@@ -143,6 +147,7 @@ class GroundedExecutor:
             for action in steps:
                 schema = self.schemas[action.name.lower()]
                 expected = successor(schema, action.args, current)
+                before = self.env.state() if on_miss is not None else None
                 op = self.run_operator(action.name, tuple(action.args))
                 current = self.state()
                 op.expected = " ".join(sorted(self.fluent(expected)))
@@ -153,6 +158,10 @@ class GroundedExecutor:
                 if not op.success:
                     wrong = sorted(self.fluent(expected) ^ self.fluent(current))
                     ep.misses.append(f"{action.name}({', '.join(action.args)}): {' '.join(wrong)}")
+                    if on_miss is not None and on_miss(schema.label, tuple(action.args), before):
+                        ep.reason = "ended where an operator missed (an expert showed it)"
+                        ep.seconds = time.monotonic() - t0
+                        return ep
                     break
             else:
                 ep.success = self.fluent(current) == target

@@ -10,6 +10,7 @@ learned on Hanoi 3x3 can so be tried zero-shot on Hanoi 5x4.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -20,6 +21,7 @@ from nsil.errors import InputError
 
 if TYPE_CHECKING:
     from nsil.asp.model import LearnedDomain
+    from nsil.demos import Noise
     from nsil.envs.base import Config, Env
     from nsil.executor import OperatorRun
     from nsil.grounded_executor import SceneEpisode
@@ -67,6 +69,8 @@ class SolveResult:
     options: dict[str, Any]
     seed: int
     tasks: list[Solved] = field(default_factory=list)
+    experts: list[str] = field(default_factory=list)
+    """The expert demonstrations recorded where an operator missed (dataset episodes)."""
 
     @property
     def successes(self) -> int:
@@ -95,6 +99,7 @@ class SolveResult:
             "seed": self.seed,
             "successes": self.successes,
             "tasks": [t.to_json() for t in self.tasks],
+            "experts": self.experts,
         }
 
 
@@ -148,6 +153,9 @@ def solve(
     optimal_seconds: float = 5.0,
     on_operator: Callable[[int, OperatorRun], None] | None = None,
     on_task: Callable[[int, Solved], None] | None = None,
+    experts: str | os.PathLike[str] | None = None,
+    max_experts: int = 5,
+    expert_noise: Noise | None = None,
 ) -> SolveResult:
     """Poses ``episodes`` tasks from ``start`` to ``goal`` in a fresh ``env_name`` scene with
     ``env_options`` (any number of objects it offers) and solves each with the learned
@@ -162,7 +170,14 @@ def solve(
     Checked before the scene loads (:class:`~nsil.errors.InputError`): names the scene has
     no configuration for, a grounding trained for another domain, skills missing an
     operator. ``on_operator(i, run)`` hears of every operator as it ends and
-    ``on_task(i, solved)`` of every task."""
+    ``on_task(i, solved)`` of every task.
+
+    With ``experts`` (a dataset path: made on the first showing kept, else appended to if
+    it is one of this scene), the first
+    ``max_experts`` operators that miss are shown again by the scripted demonstrator (the
+    expert) from the state before them, and each successful showing is kept there; the
+    task ends at that miss (the expert's help is not the skills' success). These are the
+    few-shot demonstrations ``nsil finetune`` trains the skills further on."""
     from nsil.envs import make
     from nsil.envs.goals import named_configs
     from nsil.envs.options import scene_options, with_defaults
@@ -170,6 +185,8 @@ def solve(
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
+    if isinstance(max_experts, bool) or not isinstance(max_experts, int) or max_experts < 0:
+        raise InputError(f"max_experts must be an integer of 0 or more, not {max_experts!r}")
     options = scene_options(env_name, env_options, "seed argument")
     full = with_defaults(env_name, options)
     named = named_configs(env_name, full)
@@ -179,6 +196,10 @@ def solve(
     missing = sorted({a.label for a in learned.actions} - set(library.skills))
     if missing:
         raise InputError(f"the skills have no {missing[0]!r}")
+    if experts is not None:
+        from nsil.datasets import Dataset
+
+        Dataset.check(experts, env_name, full)
     result = SolveResult(env_name, full, seed)
     children = np.random.SeedSequence(seed).spawn(episodes)
     env = make(env_name, seed=seed, **options)
@@ -206,7 +227,10 @@ def solve(
                 start if isinstance(start, str) and start != "random" else str(start_config)
             )
             report = None if on_operator is None else (lambda op, i=i: on_operator(i, op))
-            episode = runner.solve(goal_atoms, on_operator=report)
+            shown = None
+            if experts is not None and len(result.experts) < max_experts:
+                shown = _expert(env, experts, full, result, expert_noise, runner.seed, max_experts)
+            episode = runner.solve(goal_atoms, on_operator=report, on_miss=shown)
             solved = Solved(shown_start, shown_goal, episode)
             result.tasks.append(solved)
             if on_task is not None:
@@ -214,3 +238,37 @@ def solve(
     finally:
         env.close()
     return result
+
+
+def _expert(
+    env: Env,
+    path: str | os.PathLike[str],
+    options: dict[str, Any],
+    result: SolveResult,
+    noise: Noise | None,
+    seed: int,
+    most: int,
+) -> Callable[[str, tuple[str, ...], Any], bool]:
+    """The ``on_miss`` that has the scripted demonstrator show a missed operator again
+    from the state before it, keeping the showing in the dataset at ``path`` (its episode
+    name in ``result.experts``) when it reaches its configuration, up to ``most`` in all.
+    An operator the environment has no such skill for (the learned binding names no legal
+    move there) ends the task unshown."""
+    from nsil.datasets import Dataset
+    from nsil.demos import demonstrate
+    from nsil.envs.base import Skill
+
+    def show(label: str, args: tuple[str, ...], before: Any) -> bool:
+        if len(result.experts) >= most:
+            return True
+        env.restore(before)
+        skill = Skill(label, args)
+        if skill not in env.skills(env.detect()):
+            return True
+        demo = demonstrate(env, skill, seed=seed + len(result.experts), noise=noise, state=before)
+        if demo.success:
+            data = Dataset(path, env=env.name, env_config=options, mode="a")
+            result.experts.append(data.append(demo))
+        return True
+
+    return show

@@ -1,0 +1,219 @@
+"""Zero-shot (and fine-tuned) Hanoi on scenes bigger than any trained on (issue 18): a
+domain, skills and grounding learned on Hanoi 3x3 pose and solve tasks on 4x3 .. 7x5 with
+``nsil.solve``, pegs displaced up to 10 cm, no exploration of the big instances.
+
+    python benches/zero_shot.py --domain D --skills S --eval-seed 2718 \\
+        --sizes 4x3,5x3,4x4,7x5 --episodes 15 --out bench-results/zero-shot/training-1
+    python benches/zero_shot.py --combine bench-results/zero-shot/training-* \\
+        --out bench-results/zero-shot/combined
+    python benches/zero_shot.py --domain D --skills S --eval-seed 3 --sizes 4x3 \\
+        --episodes 1                 # a smoke run (minutes)
+
+Per size, ``--episodes`` tower transfers (the initial tower to the last peg) and as many
+random tasks (a random configuration to another), each task's layout and the policies'
+noise drawn from ``--eval-seed`` (refused if the skills' training recorded it). Per task:
+solved or not, the operators that reached their effects, and the paper's advancement: the
+share of the first plan's operators achieved before the first miss (1 when solved).
+Writes ``--out``/``results.json`` (per size and kind: tasks solved with a 95 % Wilson
+interval, operators, mean advancement; every task) and ``results.png``. ``--combine`` pools
+such folders (one per training) into one table and plot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+KINDS = ("tower", "random")
+
+
+def size_seed(eval_seed: int, disks: int, pegs: int, kind: int) -> int:
+    """The seed of one size's tasks of one kind: independent streams per size and kind."""
+    seq = np.random.SeedSequence(eval_seed, spawn_key=(disks, pegs, kind))
+    return int(seq.generate_state(1, np.uint32)[0])
+
+
+def advancement(task: dict[str, Any]) -> float:
+    """The share of the first plan's operators achieved before the first miss."""
+    if task["success"]:
+        return 1.0
+    first = task["lengths"][0] if task["lengths"] else 0
+    if first == 0:
+        return 0.0
+    done = 0
+    for op in task["operators"]:
+        if not op["success"]:
+            break
+        done += 1
+    return min(1.0, done / first)
+
+
+def rows_of(tasks: list[dict[str, Any]], sizes: list[str]) -> list[dict[str, Any]]:
+    from nsil.evaluate import wilson
+
+    rows = []
+    for size in sizes:
+        for kind in (*KINDS, "tasks"):
+            mine = [t for t in tasks if t["size"] == size and kind in (t["kind"], "tasks")]
+            if not mine:
+                continue
+            k = sum(t["success"] for t in mine)
+            ops = [o for t in mine for o in t["operators"]]
+            ok = sum(o["success"] for o in ops)
+            rows.append({
+                "size": size, "kind": kind, "solved": k, "of": len(mine),
+                "rate": k / len(mine), "interval": list(wilson(k, len(mine))),
+                "operators_ok": ok, "operators": len(ops),
+                "operator_interval": list(wilson(ok, len(ops))) if ops else None,
+                "advancement": float(np.mean([t["advancement"] for t in mine])),
+                "trainings": sorted({t.get("training", "") for t in mine}),
+            })
+    return rows
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    lines = ["| size | kind | tasks | interval | operators | advancement |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        lo, hi = r["interval"]
+        lines.append(f"| {r['size']} | {r['kind']} | {r['solved']}/{r['of']} | "
+                     f"{100 * lo:.1f}-{100 * hi:.1f} % | {r['operators_ok']}/{r['operators']} | "
+                     f"{100 * r['advancement']:.1f} % |")
+    return "\n".join(lines)
+
+
+def plot(rows: list[dict[str, Any]], title: str) -> bytes:
+    """Success (95 % interval) and mean advancement per size, all tasks pooled."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shown = [r for r in rows if r["kind"] == "tasks"]
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    try:
+        x = np.arange(len(shown))
+        rate = [100 * r["rate"] for r in shown]
+        below = [100 * (r["rate"] - r["interval"][0]) for r in shown]
+        above = [100 * (r["interval"][1] - r["rate"]) for r in shown]
+        ax.bar(x - 0.2, rate, 0.4, yerr=[below, above], capsize=4, color="#55a868",
+               label="tasks solved")
+        ax.bar(x + 0.2, [100 * r["advancement"] for r in shown], 0.4, color="#4c72b0",
+               label="advancement")
+        ax.set_xticks(x, [f"{r['size']}\n{r['solved']}/{r['of']}" for r in shown])
+        ax.set_ylim(0, 105)
+        ax.set_ylabel("% (95 % Wilson interval)")
+        ax.set_title(title)
+        ax.legend(loc="lower left", fontsize=8)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+    finally:
+        plt.close(fig)
+    return buf.getvalue()
+
+
+def save(out: Path, info: dict[str, Any], tasks: list[dict[str, Any]], sizes: list[str],
+         title: str) -> None:
+    from nsil._atomic import write_bytes, write_text
+
+    rows = rows_of(tasks, sizes)
+    out.mkdir(parents=True, exist_ok=True)
+    body = {"format": "nsil-zero-shot", "version": 1, **info, "rows": rows, "tasks": tasks}
+    write_text(out / "results.json", json.dumps(body, indent=1) + "\n")
+    write_bytes(out / "results.png", plot(rows, title))
+    print(table(rows), flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--domain", help="folder written by `nsil learn` (on Hanoi 3x3)")
+    ap.add_argument("--skills", help="folder written by `nsil train` or `nsil finetune`")
+    ap.add_argument("--grounding", help="default: DOMAIN/grounding.pt")
+    ap.add_argument("--eval-seed", type=int)
+    ap.add_argument("--sizes", default="4x3,5x3,4x4,7x5", help="disks x pegs, comma-separated")
+    ap.add_argument("--episodes", type=int, default=15, help="tasks per kind and size")
+    ap.add_argument("--jitter", type=float, default=0.1, help="peg displacement (m)")
+    ap.add_argument("--optimal-seconds", type=float, default=5.0)
+    ap.add_argument("--max-plans", type=int, default=4)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--label", default="", help="a name for this run in combined tables")
+    ap.add_argument("--combine", nargs="+", metavar="FOLDER",
+                    help="pool these runs' results.json instead of running")
+    ap.add_argument("--out", default="bench-results/zero-shot")
+    args = ap.parse_args()
+    out = Path(args.out)
+
+    if args.combine:
+        runs = [json.loads((Path(f) / "results.json").read_text()) for f in args.combine]
+        sizes = list(dict.fromkeys(s for r in runs for s in r["sizes"]))
+        tasks = [t | {"training": r.get("label") or f} for r, f in
+                 zip(runs, args.combine, strict=True) for t in r["tasks"]]
+        save(out, {"runs": [{k: r[k] for k in ("label", "skills", "seeds")} for r in runs],
+                   "sizes": sizes}, tasks, sizes,
+             f"Hanoi zero-shot, {len(runs)} training(s) pooled")
+        return
+    for need in ("domain", "skills", "eval_seed"):
+        if getattr(args, need) is None:
+            ap.error(f"--{need.replace('_', '-')} is needed unless --combine")
+
+    import torch
+
+    torch.set_num_threads(args.threads)
+    from nsil.asp.model import LearnedDomain
+    from nsil.evaluate import recorded_seeds
+    from nsil.grounding import Grounding
+    from nsil.skills.library import SkillLibrary
+    from nsil.solve import solve
+
+    learned = LearnedDomain.load(args.domain)
+    library = SkillLibrary.load(args.skills)
+    grounding = Grounding.load(args.grounding or Path(args.domain) / "grounding.pt")
+    used = {s for seeds in recorded_seeds(library).values() for s in seeds}
+    if args.eval_seed in used:
+        ap.error(f"--eval-seed {args.eval_seed} is a seed the skills were trained with")
+    sizes = [s for s in args.sizes.split(",") if s]
+    tasks: list[dict[str, Any]] = []
+    seeds: dict[str, int] = {}
+    total = 2 * args.episodes * len(sizes)
+    t0 = time.monotonic()
+    for size in sizes:
+        disks, pegs = (int(x) for x in size.split("x"))
+        options = {"disks": disks, "pegs": pegs, "peg_jitter": args.jitter}
+        for k, kind in enumerate(KINDS):
+            seed = size_seed(args.eval_seed, disks, pegs, k)
+            seeds[f"{size} {kind}"] = seed
+            start, goal = ("initial", f"tower:peg{pegs}") if kind == "tower" else ("random",) * 2
+
+            def heard(i: int, solved: Any, size: str = size, kind: str = kind) -> None:
+                done = len(tasks) + 1
+                rate = (time.monotonic() - t0) / done
+                ep = solved.episode
+                print(f"{size} {kind} {i + 1}/{args.episodes}: "
+                      f"{'solved' if ep.success else 'FAILED (' + (ep.reason or 'missed') + ')'}"
+                      f", {len(ep.operators)} operators, {ep.seconds:.0f} s; "
+                      f"{rate:.0f} s/task, ETA {rate * (total - done) / 60:.0f} min", flush=True)
+                task = solved.to_json() | {"size": size, "kind": kind, "index": i}
+                task["advancement"] = advancement(task)
+                tasks.append(task)
+
+            solve("hanoi", learned, library, grounding, goal=goal, start=start,
+                  episodes=args.episodes, seed=seed, env_options=options,
+                  max_plans=args.max_plans, optimal_seconds=args.optimal_seconds,
+                  on_task=heard)
+    info = {"label": args.label, "skills": str(args.skills), "domain": str(args.domain),
+            "eval_seed": args.eval_seed, "seeds": seeds, "sizes": sizes,
+            "episodes_per_kind": args.episodes, "jitter": args.jitter,
+            "seconds": round(time.monotonic() - t0, 1)}
+    save(out, info, tasks, sizes, f"Hanoi zero-shot {args.label}".strip())
+
+
+if __name__ == "__main__":
+    main()
