@@ -11,7 +11,18 @@ import math
 from collections.abc import Callable
 from typing import NoReturn
 
-__all__ = ["Parser", "count", "seconds", "seed", "share"]
+__all__ = ["Parser", "add_env_options", "count", "seconds", "seed", "share"]
+
+
+def add_env_options(parser: argparse.ArgumentParser, example: str = "disks=4 --set pegs=3") -> None:
+    """The repeatable ``--set KEY=VALUE`` of every command that builds a scene (checked
+    against the environment's declared options by :func:`nsil.cli_envs.key_values`)."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help=f"environment option, e.g. --set {example}",
+    )
 
 
 class Parser(argparse.ArgumentParser):
@@ -63,4 +74,3 @@ def share(text: str) -> float:
     if not math.isfinite(value) or value < 0:
         raise argparse.ArgumentTypeError(f"must be a finite non-negative number, not {text}")
     return value
-

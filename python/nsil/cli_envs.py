@@ -255,14 +255,9 @@ def add_parsers(sub: Any) -> None:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    from nsil.cli_args import seed, share
+    from nsil.cli_args import add_env_options, seed, share
 
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="environment option, e.g. --set disks=4 --set pegs=3",
-    )
+    add_env_options(p)
     p.add_argument("--seed", type=seed, default=0)
     p.add_argument(
         "--noise-mean",

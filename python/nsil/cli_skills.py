@@ -262,7 +262,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import count, seed, share
+    from nsil.cli_args import add_env_options, count, seed, share
     from nsil.envs import ENVIRONMENTS
 
     tr = sub.add_parser("train", help="train every action step's policy from a dataset")
@@ -315,7 +315,7 @@ def add_parsers(sub: Any) -> None:
     ru.add_argument("--task", required=True, metavar="NODE", help="the goal state (a node)")
     ru.add_argument("--episodes", type=count(1), default=1)
     ru.add_argument("--matcher", choices=["detector", "image"], default="detector")
-    ru.add_argument("--set", action="append", metavar="KEY=VALUE")
+    add_env_options(ru, "peg_jitter=0.1")
     ru.add_argument("--seed", type=seed, default=0)
     ru.add_argument("--json", help="also write the per-episode results here")
     ru.set_defaults(func=_cmd_run)
@@ -333,8 +333,7 @@ def add_parsers(sub: Any) -> None:
     ev.add_argument("--matcher", choices=["detector", "image"], default="detector")
     ev.add_argument("--max-plans", type=count(1, 100), default=4,
                     help="plans per task (replanning after a missed operator)")
-    ev.add_argument("--set", action="append", metavar="KEY=VALUE",
-                    help="environment option, e.g. --set peg_jitter=0.1 (the full range)")
+    add_env_options(ev, "peg_jitter=0.1 (the full range)")
     ev.add_argument("-o", "--output", required=True,
                     help="folder for results.json and results.png")
     ev.set_defaults(func=_cmd_evaluate)

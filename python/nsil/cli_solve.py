@@ -168,7 +168,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import count, seconds, seed
+    from nsil.cli_args import add_env_options, count, seconds, seed
     from nsil.envs import ENVIRONMENTS
 
     gr = sub.add_parser(
@@ -188,12 +188,7 @@ def add_parsers(sub: Any) -> None:
         help="scenes arranged in each state (other layouts each time)",
     )
     gr.add_argument("--iterations", type=count(1), default=1500, help="per classifier")
-    gr.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="environment option, e.g. --set peg_jitter=0.1",
-    )
+    add_env_options(gr, "peg_jitter=0.1")
     gr.add_argument("--seed", type=seed, default=0)
     gr.add_argument("--json", help="also write the accuracy on fresh scenes here")
     gr.set_defaults(func=_cmd_ground)
@@ -221,12 +216,7 @@ def add_parsers(sub: Any) -> None:
         default="initial",
         help="initial (default), random, a named configuration or atoms",
     )
-    so.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="environment option, e.g. --set disks=5 --set pegs=4",
-    )
+    add_env_options(so, "disks=5 --set pegs=4")
     so.add_argument("--episodes", type=count(1), default=1)
     so.add_argument("--seed", type=seed, default=0)
     so.add_argument(
