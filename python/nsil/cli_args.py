@@ -11,7 +11,16 @@ import math
 from collections.abc import Callable
 from typing import NoReturn
 
-__all__ = ["Parser", "add_env_options", "count", "seconds", "seed", "share"]
+__all__ = [
+    "Parser",
+    "add_env_options",
+    "add_threads",
+    "count",
+    "seconds",
+    "seed",
+    "set_threads",
+    "share",
+]
 
 
 def add_env_options(parser: argparse.ArgumentParser, example: str = "disks=4 --set pegs=3") -> None:
@@ -23,6 +32,21 @@ def add_env_options(parser: argparse.ArgumentParser, example: str = "disks=4 --s
         metavar="KEY=VALUE",
         help=f"environment option, e.g. --set {example}",
     )
+
+
+def add_threads(parser: argparse.ArgumentParser) -> None:
+    """``--threads N`` of every command that runs torch (0: torch's default, all cores)."""
+    parser.add_argument(
+        "--threads", type=count(0, 1024), default=0, help="torch CPU threads (0: torch's default)"
+    )
+
+
+def set_threads(threads: int) -> None:
+    """Applies ``--threads`` (imports torch only when it is set)."""
+    if threads:
+        import torch
+
+        torch.set_num_threads(threads)
 
 
 class Parser(argparse.ArgumentParser):

@@ -25,16 +25,14 @@ def _cmd_train(args: argparse.Namespace) -> int:
     )
 
     from nsil.asp.model import LearnedDomain
+    from nsil.cli_args import set_threads
     from nsil.datasets import Dataset
     from nsil.policy import PolicyConfig, TerminationConfig
     from nsil.policy.diffusion import resolve_device
     from nsil.skills.library import check_folder, train_skills, training_sets
 
     folder = check_folder(args.output)
-    if args.threads:
-        import torch
-
-        torch.set_num_threads(args.threads)
+    set_threads(args.threads)
     learned = LearnedDomain.load(args.domain)
     episodes = list(Dataset(args.dataset))
     from nsil.cli_envs import key_values
@@ -99,6 +97,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_finetune(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
+    from nsil.cli_args import set_threads
     from nsil.cli_envs import _progress
     from nsil.datasets import Dataset
     from nsil.errors import InputError, OutputError
@@ -118,10 +117,7 @@ def _cmd_finetune(args: argparse.Namespace) -> int:
         if not label or not k.isdigit():
             raise InputError(f"--step {item!r}: expected LABEL:K, e.g. MOVE:1")
         steps.setdefault(label, []).append(int(k))
-    if args.threads:
-        import torch
-
-        torch.set_num_threads(args.threads)
+    set_threads(args.threads)
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
     episodes = [ep for path in args.datasets for ep in Dataset(path)]
@@ -262,7 +258,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import add_env_options, count, seed, share
+    from nsil.cli_args import add_env_options, add_threads, count, seed, share
     from nsil.envs import ENVIRONMENTS
 
     tr = sub.add_parser("train", help="train every action step's policy from a dataset")
@@ -272,8 +268,7 @@ def add_parsers(sub: Any) -> None:
     tr.add_argument("--labels", nargs="+", help="only these skills (default: all)")
     tr.add_argument("--iterations", type=count(1), default=5000, help="per policy")
     tr.add_argument("--device", default="auto", help="auto (a GPU if present), cpu, cuda")
-    tr.add_argument("--threads", type=count(0, 1024), default=0,
-                    help="torch CPU threads (0: torch's default)")
+    add_threads(tr)
     tr.add_argument("--seed", type=seed, default=0)
     tr.add_argument(
         "--rotations", type=count(0), default=16, help="turned copies per demonstration (0: none)"
@@ -302,8 +297,7 @@ def add_parsers(sub: Any) -> None:
                     help="the learning rate as a share of the training's")
     ft.add_argument("--rotations", type=count(0), default=16,
                     help="turned copies per demonstration (0: none)")
-    ft.add_argument("--threads", type=count(0, 1024), default=0,
-                    help="torch CPU threads (0: torch's default)")
+    add_threads(ft)
     ft.add_argument("--seed", type=seed, default=0)
     ft.set_defaults(func=_cmd_finetune)
 

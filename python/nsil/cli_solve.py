@@ -21,6 +21,7 @@ def _cmd_ground(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
+    from nsil.cli_args import set_threads
     from nsil.cli_envs import env_options, key_values
     from nsil.errors import InputError
     from nsil.graph import Graph
@@ -29,6 +30,7 @@ def _cmd_ground(args: argparse.Namespace) -> int:
     from nsil.outputs import check_file
 
     out = check_file(args.output or Path(args.domain) / GROUNDING_FILE)
+    set_threads(args.threads)
     report_path = check_file(args.json) if args.json is not None else None
     learned = LearnedDomain.load(args.domain)
     graph = Graph.load(args.graph)
@@ -74,6 +76,7 @@ def _cmd_ground(args: argparse.Namespace) -> int:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
+    from nsil.cli_args import set_threads
     from nsil.cli_envs import env_options, key_values
     from nsil.envs.goals import entities, named_configs, parse_config
     from nsil.envs.options import with_defaults
@@ -84,6 +87,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil.solve import KEYWORDS, solve
 
     report = check_file(args.json) if args.json is not None else None
+    set_threads(args.threads)
     options = key_values(args.set, **env_options(args.env))
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
@@ -168,7 +172,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import add_env_options, count, seconds, seed
+    from nsil.cli_args import add_env_options, add_threads, count, seconds, seed
     from nsil.envs import ENVIRONMENTS
 
     gr = sub.add_parser(
@@ -190,6 +194,7 @@ def add_parsers(sub: Any) -> None:
     gr.add_argument("--iterations", type=count(1), default=1500, help="per classifier")
     add_env_options(gr, "peg_jitter=0.1")
     gr.add_argument("--seed", type=seed, default=0)
+    add_threads(gr)
     gr.add_argument("--json", help="also write the accuracy on fresh scenes here")
     gr.set_defaults(func=_cmd_ground)
 
@@ -219,6 +224,7 @@ def add_parsers(sub: Any) -> None:
     add_env_options(so, "disks=5 --set pegs=4")
     so.add_argument("--episodes", type=count(1), default=1)
     so.add_argument("--seed", type=seed, default=0)
+    add_threads(so)
     so.add_argument(
         "--max-plans",
         type=count(1, 100),
