@@ -20,8 +20,8 @@ from nsil.skills.library import (
     Progress,
     SkillLibrary,
     TrainedSkill,
-    _relay,
     schema_for,
+    step_progress,
     training_sets,
 )
 from nsil.skills.steps import step_data
@@ -90,7 +90,7 @@ def finetune_skills(
             policy = copy.deepcopy(st.policy)
             seen = rotated(sd.episodes, len(sd.focus), sd.free, rotations, seed, sd.pose)
             policy.finetune(seen, iterations, lr_scale=lr_scale, seed=seed,
-                            progress=_relay(progress, label, k - 1))
+                            progress=step_progress(progress, label, k - 1))
             new_steps[k - 1] = copy.copy(st)
             new_steps[k - 1].policy = policy
             new_steps[k - 1].seconds = time.monotonic() - t0

@@ -263,7 +263,7 @@ def _read_step(st: Any, where: str, action_dim: int) -> tuple[TrainedStep, bool]
     return step, acts
 
 
-def _relay(progress: Progress | None, label: str, index: int) -> Progress | None:
+def step_progress(progress: Progress | None, label: str, index: int) -> Progress | None:
     """Training events of one step, tagged with the skill and step."""
     if progress is None:
         return None
@@ -442,7 +442,7 @@ def train_skills(
                 seen = rotated(
                     sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, sd.pose
                 )
-                policy.fit(seen, folder=d, progress=_relay(progress, label, sd.index))
+                policy.fit(seen, folder=d, progress=step_progress(progress, label, sd.index))
             if d is not None and (d / "termination.pt").exists():
                 stop = Termination.load(d)
             else:
