@@ -109,6 +109,7 @@ def plot(rows: list[dict[str, Any]], title: str) -> bytes:
                label="advancement")
         ax.set_xticks(x, [f"{r['size']}\n{r['solved']}/{r['of']}" for r in shown])
         ax.set_ylim(0, 105)
+        ax.set_xlim(-0.7, max(len(shown), 3) - 0.3)  # bars of one width for any sizes
         ax.set_ylabel("% (95 % Wilson interval)")
         ax.set_title(title)
         ax.legend(loc="lower left", fontsize=8)
