@@ -18,6 +18,12 @@ GAIN = 10.0
 """Command per metre of position error (1.0 = robosuite's 5 cm per step)."""
 ROT_GAIN = 2.0
 OPEN, CLOSE = -1.0, 1.0
+SETTLE = 0.005
+"""How close (m) a rise (the lift, the retreat) comes to its end: the hand then moves about
+2 mm per control step. Rises that stopped 2 cm short ended moving 6-12 mm per step, a
+learned rise passed its demonstrated end within a step or two, and the termination (which
+waits until the step stops closing in inside its ball) let the lift run to its step limit in
+38 % of the moves and the retreat in 74 % (Hanoi, development training, session 14)."""
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])
 """The gripper pointing down (quaternion x, y, z, w)."""
 Steps = Iterator[tuple[NDArray[Any], str]]
@@ -136,7 +142,7 @@ class PickPlace:
         # depends on where it started: the learned lift cannot see that).
         carry = max(grasp[2] + env.clearance(), self._safe_height())
         lift = np.array([*grasp[:2], carry])
-        yield from reach(env, lambda: lift, CLOSE, 0.02, 60, "reach-drop")
+        yield from reach(env, lambda: lift, CLOSE, SETTLE, 60, "reach-drop")
         return float(carry), offset
 
     def run(self, obs: dict[str, NDArray[Any]]) -> Steps:
@@ -161,4 +167,4 @@ class PickPlace:
         # pile and crosses at the height it starts at. After a 6 cm retreat it had to rise
         # first, to a height set by piles its learned policy cannot see (it kept rising).
         up = drop + np.array([0.0, 0.0, env.clearance()])
-        yield from reach(env, lambda: up, OPEN, 0.02, 60, "drop")
+        yield from reach(env, lambda: up, OPEN, SETTLE, 60, "drop")
