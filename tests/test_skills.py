@@ -231,6 +231,19 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     carry = View.of(move, binding, keys, focus=[2], anchor=0)
     assert carry.objects == ("peg2",) and carry.anchor == "disk1"
     assert np.allclose(carry(obs)[:3], [0.2, -0.2, 0.0], atol=1e-6)
+    # Between faces: peg2's top (2 cm above its centre) above disk1's bottom (3 cm below its
+    # centre); the boxes' sizes are geometry, not inputs of their own.
+    sized = keys + [(f"{o}_half", 3) for o in ("disk1", "disk2", "peg2")]
+    obs |= {"disk1_half": np.array([0.03, 0.03, 0.03]), "peg2_half": np.array([0.1, 0.1, 0.02])}
+    obs["disk2_half"] = np.array([0.04, 0.04, 0.04])
+    faces = View.of(move, binding, sized, focus=[2], anchor=0, faces=True)
+    assert faces.faces and faces.extras == () and faces.width == carry.width
+    assert np.allclose(faces(obs)[:3], [0.2, -0.2, 0.05], atol=1e-6)
+    assert np.allclose(faces(obs)[3:], carry(obs)[3:])
+    # Faces need a carried box: the hand's offsets stay between centres.
+    assert not View.of(move, binding, sized, faces=True).faces
+    with pytest.raises(KeyError):
+        faces({k: v for k, v in obs.items() if k != "peg2_half"})
     # Without orientations: the offsets and the fingers only.
     flat = View.of(move, binding, keys, turns=False)
     assert flat.pose == 3 and flat.width == 3 * 3 + 2

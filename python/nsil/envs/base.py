@@ -17,6 +17,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+HALF = "_half"
+"""Key suffix of an entity's box half extents (m) in an observation (``disk1_half``): what a
+perception system reports of each object's size. Constant over an episode; a carried
+box's view measures heights between faces with them (:class:`nsil.skills.oracle.View`)."""
+
 Atom = tuple[str, ...]
 """A ground fact of the detector, e.g. ``("on", "cube1", "peg2")``."""
 
@@ -74,6 +79,7 @@ class Env:
         self.step_seconds = 0.0
         self._last: dict[str, NDArray[Any]] = {}
         self._renderer: Any = None
+        self._halves: dict[str, NDArray[Any]] | None = None
 
     # --- to implement -------------------------------------------------------------------
     def scene_spec(self) -> Any:
@@ -121,11 +127,12 @@ class Env:
     @property
     def obs_keys(self) -> list[tuple[str, int]]:
         """The observation layout: (key, width) in a fixed order. Per entity its 6-D pose as
-        position (3) and quaternion x, y, z, w (4); then the end effector's position (3),
+        position (3) and quaternion x, y, z, w (4) and its box's half extents (3,
+        :data:`HALF`); then the end effector's position (3),
         quaternion (4) and the gripper's two finger joints (2)."""
         keys = []
         for e in self.entities:
-            keys += [(f"{e}_pos", 3), (f"{e}_quat", 4)]
+            keys += [(f"{e}_pos", 3), (f"{e}_quat", 4), (f"{e}{HALF}", 3)]
         keys += [(k, len(v)) for k, v in self.extra_obs().items()]
         return [*keys, ("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
 
@@ -158,11 +165,26 @@ class Env:
     def observation(self) -> dict[str, NDArray[Any]]:
         return dict(self._last)
 
+    def half_extents(self) -> dict[str, NDArray[Any]]:
+        """Each entity's box half extents (m), fixed for the scene (the table: its top, no
+        height, as :meth:`~nsil.envs.scene.BoxScene.pose` gives the top's centre)."""
+        if self._halves is None:
+            from nsil.envs.scene import TABLE_SIZE
+
+            boxes = {b.name: b for b in self.scene.spec.boxes}
+            table = np.array([TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2, 0.0])
+            self._halves = {
+                e: np.array(boxes[e].half, dtype=float) if e in boxes else table.copy()
+                for e in self.entities
+            }
+        return {e: h.copy() for e, h in self._halves.items()}
+
     def _observe(self, raw: Mapping[str, Any]) -> dict[str, NDArray[Any]]:
         obs: dict[str, NDArray[Any]] = {}
+        halves = self.half_extents()
         for e in self.entities:
             pos, quat = self.scene.pose(e)
-            obs[f"{e}_pos"], obs[f"{e}_quat"] = pos, quat
+            obs[f"{e}_pos"], obs[f"{e}_quat"], obs[f"{e}{HALF}"] = pos, quat, halves[e]
         obs.update(self.extra_obs())
         obs["eef_pos"] = np.array(raw["robot0_eef_pos"])
         obs["eef_quat"] = np.array(raw["robot0_eef_quat"])

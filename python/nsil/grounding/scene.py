@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.envs.base import HALF
+
 if TYPE_CHECKING:
     from nsil.envs.base import Env
 
@@ -74,7 +76,7 @@ def attributes(
     out: dict[tuple[str, str], float] = {}
     by_length = sorted(names, key=len, reverse=True)
     for key, value in obs.items():
-        if key.endswith(("_pos", "_quat")) or key.startswith(("eef_", "gripper_")):
+        if key.endswith(("_pos", "_quat", HALF)) or key.startswith(("eef_", "gripper_")):
             continue
         v = np.asarray(value, dtype=float).reshape(-1)
         owner = next((n for n in by_length if key.startswith(n + "_")), None)
@@ -85,16 +87,12 @@ def attributes(
 
 def layout_of(env: Env) -> Layout:
     """The layout of an environment's scene, read from its box specifications."""
-    from nsil.envs.scene import TABLE_SIZE
-
     boxes = {b.name: b for b in env.scene.spec.boxes}
-    kinds, halves = [], []
+    half = env.half_extents()
+    kinds = []
     for n in env.entities:
-        if n == "table":
-            kinds.append("fixed")
-            halves.append((TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2, 0.0))
-            continue
-        b = boxes[n]
-        kinds.append("button" if b.button else "movable" if b.free else "fixed")
-        halves.append(tuple(b.half))
-    return Layout(tuple(env.entities), tuple(kinds), np.array(halves))
+        b = boxes.get(n)
+        kinds.append(
+            "fixed" if b is None else "button" if b.button else "movable" if b.free else "fixed"
+        )
+    return Layout(tuple(env.entities), tuple(kinds), np.array([half[n] for n in env.entities]))

@@ -83,6 +83,14 @@ def finetune_skills(
                     f"{sd.focus}; the trained step drives {st.free} and sees {st.focus}",
                     path=where,
                 )
+            if sd.faces != st.faces:
+                raise DatasetError(
+                    f"{label} step {k} was trained on demonstrations "
+                    f"{'with' if st.faces else 'without'} the boxes' sizes; these are "
+                    f"{'with' if sd.faces else 'without'} them (record them again, or "
+                    "fine-tune on the demonstrations the skills were trained on)",
+                    path=where,
+                )
             if progress:
                 progress({"event": "step", "label": label, "step": k, "of": len(old.steps),
                           "free": st.free})

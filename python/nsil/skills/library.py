@@ -68,6 +68,9 @@ class TrainedStep:
     """The world axes of the offsets in the step's view."""
     attitude: Attitude | None = None
     """The hold of the hand's orientation (:mod:`nsil.skills.attitude`), or None."""
+    faces: bool = False
+    """Whether the step's view measures a carried box's heights between faces (see
+    :attr:`nsil.skills.oracle.View.faces`); false in libraries saved before it existed."""
 
     def view(self, schema: Schema, binding: Sequence[str], obs_keys: Any) -> View:
         """The step's own view of a grounded operator's objects."""
@@ -79,6 +82,7 @@ class TrainedStep:
             anchor=self.anchor,
             turns=self.turns,
             axes=self.axes,
+            faces=self.faces,
         )
 
 
@@ -123,6 +127,7 @@ class SkillLibrary:
                         "anchor": st.anchor,
                         "turns": st.turns,
                         "axes": list(st.axes),
+                        "faces": st.faces,
                         "attitude": st.attitude.to_dict() if st.attitude else None,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
@@ -259,7 +264,10 @@ def _read_step(st: Any, where: str, action_dim: int) -> tuple[TrainedStep, bool]
         shape.flag(st.get("turns", True), f"{where}.turns"),
         axes,
         attitude,
+        shape.flag(st.get("faces", False), f"{where}.faces"),
     )
+    if step.faces and anchor is None:
+        raise Shape(f"{where}.faces needs an anchor (a carried box to measure from)")
     return step, acts
 
 
@@ -464,6 +472,7 @@ def train_skills(
                     sd.turns,
                     sd.axes,
                     sd.attitude,
+                    sd.faces,
                 )
             )
         library.skills[label] = TrainedSkill(

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
+from nsil.envs.base import HALF
 from nsil.skills.quaternions import conj, mul
 
 
@@ -96,6 +97,14 @@ class View:
     """The world axes (0-2: x, y, z) of each offset the view keeps, in order. A step that
     moves the hand along some axes only sees its offsets along those (see
     :func:`nsil.skills.steps.offset_axes`)."""
+    faces: bool = False
+    """With an ``anchor``: heights are measured from the carried box's bottom face to each
+    object's top face (the observation's box sizes, :data:`nsil.envs.base.HALF`), not
+    between their centres. A carried box is lifted off a top and put down on one, so its
+    lift and its descent then end at one offset whatever the boxes' sizes: between centres
+    the end depends on both sizes, and skills learned on three Hanoi disks stopped a 3.6 cm
+    disk above a 4.7 cm one (4x3, whose disks are sized between 3x3's) where the
+    demonstrated ends were, or pressed on until their step limit (issue 18)."""
 
     @staticmethod
     def of(
@@ -106,22 +115,28 @@ class View:
         anchor: int | None = None,
         turns: bool = True,
         axes: Sequence[int] = AXES,
+        faces: bool = False,
     ) -> View:
         """gamma's objects for ``binding`` (only those at positions ``focus`` of gamma's
         order, when given: an action step's own objects, see :mod:`nsil.skills.focus`);
         ``anchor``: the position in gamma's order of an object the step carries, whose
         position replaces the hand's as the origin of the offsets (see
-        :func:`nsil.skills.focus.carried`)."""
+        :func:`nsil.skills.focus.carried`); ``faces``: see :attr:`faces` (ignored
+        without an anchor)."""
         every = gamma(schema, binding)
         objects = tuple(every[i] for i in focus) if focus is not None else every
         poses = {f"{o}_pos" for o in objects} | {f"{o}_quat" for o in objects}
         extras = tuple(
-            k for k, _ in obs_keys if k not in poses and any(k.startswith(f"{o}_") for o in objects)
+            k
+            for k, _ in obs_keys
+            if k not in poses
+            and not k.endswith(HALF)
+            and any(k.startswith(f"{o}_") for o in objects)
         )
         if not axes or sorted(set(axes)) != list(axes) or not set(axes) <= set(AXES):
             raise ValueError(f"offset axes must be increasing, from 0-2: {list(axes)}")
         carried = every[anchor] if anchor is not None else None
-        return View(objects, extras, carried, turns, tuple(axes))
+        return View(objects, extras, carried, turns, tuple(axes), faces and carried is not None)
 
     @property
     def pose(self) -> int:
@@ -136,14 +151,21 @@ class View:
         """The filtered, hand-relative observation: per object its offset from the hand
         (along the world ``axes``; from the carried object with an ``anchor``) and its
         orientation in the hand's frame (6: two rotation-matrix columns; left out unless
-        ``turns``); the kept extras; the two finger joints."""
+        ``turns``); the kept extras; the two finger joints. With :attr:`faces`, an
+        observation without the boxes' sizes raises ``KeyError``."""
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
         inv = conj(eef_q / np.linalg.norm(eef_q))
         parts: list[NDArray[Any]] = []
+        lift = np.zeros(3)
+        if self.faces:
+            lift[2] = float(np.asarray(obs[f"{self.anchor}{HALF}"], dtype=float)[2])
         for o in self.objects:
-            rel_p = (np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p)[list(self.axes)]
+            rel = np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p
+            if self.faces and o != self.anchor:  # its top above the carried box's bottom
+                rel = rel + lift + np.array([0.0, 0.0, np.asarray(obs[f"{o}{HALF}"])[2]])
+            rel_p = rel[list(self.axes)]
             rel_q = mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
             parts += [rel_p, _two_columns(rel_q)] if self.turns else [rel_p]
         parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
+from nsil.envs.base import HALF
 from nsil.skills import attitude as hold
 from nsil.skills.attitude import ROTATION, Attitude
 from nsil.skills.focus import carried, focus
@@ -53,6 +54,9 @@ class StepData:
     attitude: Attitude | None = None
     """How the step holds the hand's orientation when it does not turn it
     (:mod:`nsil.skills.attitude`), or None (the held constants)."""
+    faces: bool = False
+    """Whether a carrying step measures heights between faces (see
+    :attr:`nsil.skills.oracle.View.faces`): when its demonstrations recorded the boxes' sizes."""
 
     @property
     def pose(self) -> int:
@@ -247,10 +251,16 @@ def step_data(
         free, held, seen = _acting_axes(step, own, chosen, anchor, actions, cuts, used)
         eps, leads = [], []
         spin = turns(free)
+        faces = anchor is not None and all(
+            f"{o}{HALF}" in ep["obs"] for ep, b in zip(episodes, bindings, strict=True) for o in b
+        )
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
-            view = View.of(schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen)
+            view = View.of(
+                schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen,
+                faces=faces,
+            )
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
             )
@@ -264,5 +274,7 @@ def step_data(
             spans = [(i, slice(*cuts[i])) for i in used]
             quats = [np.asarray(episodes[i]["obs"]["eef_quat"])[t] for i, t in spans]
             steady = hold.fit(quats, [actions[i][t][:, list(ROTATION)] for i, t in spans])
-        out.append(StepData(k, free, held, chosen, eps, groups, leads, anchor, spin, seen, steady))
+        out.append(
+            StepData(k, free, held, chosen, eps, groups, leads, anchor, spin, seen, steady, faces)
+        )
     return seg, out
