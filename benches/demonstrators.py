@@ -79,21 +79,19 @@ def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
-    import matplotlib
+    from nsil._atomic import write_bytes
+    from nsil.plots import png
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    def draw(ax: Any) -> None:
+        names = [f"{r['setup']}\n{r['skill']}" for r in rows]
+        ax.bar(names, [100 * r["rate"] for r in rows], color="#4c72b0")
+        ax.axhline(95, color="#c44e52", linestyle="--", linewidth=1, label="target 95 %")
+        ax.set_ylim(0, 100)
+        ax.set_ylabel("success (%)")
+        ax.set_title(f"scripted skills, {rows[0]['trials']} trials each")
+        ax.legend(loc="lower right")
 
-    fig, ax = plt.subplots(figsize=(1.2 + 1.1 * len(rows), 3.2))
-    names = [f"{r['setup']}\n{r['skill']}" for r in rows]
-    ax.bar(names, [100 * r["rate"] for r in rows], color="#4c72b0")
-    ax.axhline(95, color="#c44e52", linestyle="--", linewidth=1, label="target 95 %")
-    ax.set_ylim(0, 100)
-    ax.set_ylabel("success (%)")
-    ax.set_title(f"scripted skills, {rows[0]['trials']} trials each")
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    write_bytes(path, png(draw, figsize=(1.2 + 1.1 * len(rows), 3.2), dpi=120))
 
 
 def main() -> None:

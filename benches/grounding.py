@@ -124,33 +124,25 @@ def main() -> None:
 
 
 def _plot(result: dict[str, Any], path: Path) -> None:
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from nsil._atomic import write_bytes
+    from nsil.plots import png
 
     names = list(result["instances"])
     rows = [result["instances"][n] for n in names]
     share = [r["exact"] / r["states"] for r in rows]
     err = [[s - r["exact_interval"][0] for s, r in zip(share, rows, strict=True)],
            [r["exact_interval"][1] - s for s, r in zip(share, rows, strict=True)]]
-    fig, ax = plt.subplots(figsize=(1.4 * len(names) + 2, 3.2))
-    ax.bar(names, share, yerr=err, capsize=4, color="#4c72b0")
-    for i, r in enumerate(rows):
-        ax.text(i, 0.02, f"{r['exact']}/{r['states']}", ha="center", color="white")
-    ax.set_ylim(0, 1.05)
-    ax.set_ylabel("states grounded exactly")
-    ax.set_title(f"grounding learned on Hanoi 3x3 (train seed {result['seeds']['train']}, "
-                 f"eval seed {result['seeds']['eval']})", fontsize=9)
-    buf = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buf, format="png", dpi=120)
-    plt.close(fig)
-    write_bytes(path, buf.getvalue())
+
+    def draw(ax: Any) -> None:
+        ax.bar(names, share, yerr=err, capsize=4, color="#4c72b0")
+        for i, r in enumerate(rows):
+            ax.text(i, 0.02, f"{r['exact']}/{r['states']}", ha="center", color="white")
+        ax.set_ylim(0, 1.05)
+        ax.set_ylabel("states grounded exactly")
+        ax.set_title(f"grounding learned on Hanoi 3x3 (train seed {result['seeds']['train']}, "
+                     f"eval seed {result['seeds']['eval']})", fontsize=9)
+
+    write_bytes(path, png(draw, figsize=(1.4 * len(names) + 2, 3.2), dpi=120))
 
 
 if __name__ == "__main__":

@@ -208,38 +208,37 @@ def train(episodes: list[dict[str, Any]], learned: Any, folder: Path, *, iterati
 def plot(summary: dict[str, Any], lib: Any, path: Path) -> None:
     """Two panels: how the tasks ended (successes and each kind of failure), and every
     action step's training loss (a running mean over 100 iterations)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from nsil._atomic import write_bytes
+    from nsil.plots import png
 
     kinds: dict[str, int] = {"solved": 0}
     for r in summary["episodes"]:
         kind = "solved" if r["success"] else (r["cause"].split(":")[0] or "other")
         kinds[kind] = kinds.get(kind, 0) + 1
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.6))
-    colours = ["#55a868"] + ["#c44e52"] * (len(kinds) - 1)
-    left.bar(list(kinds), list(kinds.values()), color=colours)
-    left.set_ylabel("tasks")
-    left.set_title(f"{summary['env']}: {len(summary['episodes'])} tasks, "
-                   f"{100 * summary['success_rate']:.0f} % solved")
-    left.tick_params(axis="x", labelrotation=20)
-    for label, skill in lib.skills.items():
-        for st in skill.steps:
-            if st.policy is None or not st.policy.losses:
-                continue
-            loss = np.asarray(st.policy.losses)
-            k = min(100, len(loss))
-            right.plot(np.convolve(loss, np.ones(k) / k, mode="valid"),
-                       label=f"{label} step {st.index + 1}", linewidth=1)
-    right.set_yscale("log")
-    right.set_xlabel("iteration")
-    right.set_ylabel("denoising loss")
-    right.set_title("policy training")
-    right.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+
+    def draw(axes: Any) -> None:
+        left, right = axes
+        colours = ["#55a868"] + ["#c44e52"] * (len(kinds) - 1)
+        left.bar(list(kinds), list(kinds.values()), color=colours)
+        left.set_ylabel("tasks")
+        left.set_title(f"{summary['env']}: {len(summary['episodes'])} tasks, "
+                       f"{100 * summary['success_rate']:.0f} % solved")
+        left.tick_params(axis="x", labelrotation=20)
+        for label, skill in lib.skills.items():
+            for st in skill.steps:
+                if st.policy is None or not st.policy.losses:
+                    continue
+                loss = np.asarray(st.policy.losses)
+                k = min(100, len(loss))
+                right.plot(np.convolve(loss, np.ones(k) / k, mode="valid"),
+                           label=f"{label} step {st.index + 1}", linewidth=1)
+        right.set_yscale("log")
+        right.set_xlabel("iteration")
+        right.set_ylabel("denoising loss")
+        right.set_title("policy training")
+        right.legend(fontsize=7)
+
+    write_bytes(path, png(draw, 1, 2, figsize=(11, 3.6), dpi=120))
 
 
 def cause(op: Any, patterns: list[dict[str, Any]]) -> str:

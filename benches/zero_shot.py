@@ -89,16 +89,11 @@ def table(rows: list[dict[str, Any]]) -> str:
 
 def plot(rows: list[dict[str, Any]], title: str) -> bytes:
     """Success (95 % interval) and mean advancement per size, all tasks pooled."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from nsil.plots import png
 
     shown = [r for r in rows if r["kind"] == "tasks"]
-    fig, ax = plt.subplots(figsize=(7, 3.8))
-    try:
+
+    def draw(ax: Any) -> None:
         x = np.arange(len(shown))
         rate = [100 * r["rate"] for r in shown]
         below = [100 * (r["rate"] - r["interval"][0]) for r in shown]
@@ -113,12 +108,8 @@ def plot(rows: list[dict[str, Any]], title: str) -> bytes:
         ax.set_ylabel("% (95 % Wilson interval)")
         ax.set_title(title)
         ax.legend(loc="lower left", fontsize=8)
-        fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-    finally:
-        plt.close(fig)
-    return buf.getvalue()
+
+    return png(draw, figsize=(7, 3.8))
 
 
 def save(out: Path, info: dict[str, Any], tasks: list[dict[str, Any]], sizes: list[str],

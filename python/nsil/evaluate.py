@@ -13,7 +13,6 @@ states (the goal reachable from the start) or, for Hanoi and Stack, the full tow
 
 from __future__ import annotations
 
-import io
 import math
 import os
 import time
@@ -365,14 +364,12 @@ def _save(
 def _plot(rows: Sequence[dict[str, Any]], causes: Counter[str], title: str) -> bytes:
     """Two panels as PNG: success with its 95 % interval per row (task kind and training),
     and the failure causes as bars."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from nsil.plots import png, pyplot
 
     shown = [r for r in rows if r["of"]]
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8))
-    try:
+
+    def draw(axes: Any) -> None:
+        left, right = axes
         names = [f"{r['training']} {r['what']}".strip() for r in shown]
         rates = [100 * r["rate"] for r in shown]
         below = [max(0.0, 100 * (r["rate"] - r["interval"][0])) for r in shown]
@@ -383,7 +380,7 @@ def _plot(rows: Sequence[dict[str, Any]], causes: Counter[str], title: str) -> b
         left.set_ylabel("success (%), 95 % Wilson interval")
         left.set_title(title)
         left.tick_params(axis="x", labelrotation=30, labelsize=7)
-        plt.setp(left.get_xticklabels(), ha="right", rotation_mode="anchor")
+        pyplot().setp(left.get_xticklabels(), ha="right", rotation_mode="anchor")
         if causes:
             labels, counts = zip(*causes.most_common(), strict=True)
             right.barh(list(labels)[::-1], list(counts)[::-1], color="#c44e52")
@@ -392,12 +389,8 @@ def _plot(rows: Sequence[dict[str, Any]], causes: Counter[str], title: str) -> b
             right.text(0.5, 0.5, "no failures", ha="center", va="center")
         right.set_xlabel("failed tasks")
         right.set_title("failure causes (operator, action step)")
-        fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-    finally:
-        plt.close(fig)
-    return buf.getvalue()
+
+    return png(draw, 1, 2, figsize=(11, 3.8))
 
 
 @dataclass

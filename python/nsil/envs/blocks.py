@@ -91,29 +91,32 @@ class BlocksEnv(Env):
         on three Hanoi disks lift high enough on seven (issue 18: a rise that grew with the
         scene made the 3-disk skills sweep 4-disk towers over)."""
         heights = sorted(self.pile_heights()) or [0.0]
-        tops = [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
+        tops = self._place_tops()
         return max(tops) - min(tops) + sum(heights[1:]) + heights[-1] / 2 + 0.06
+
+    def _place_tops(self) -> list[float]:
+        """The heights of the places' tops (the table's when there are none)."""
+        return [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
 
     def home_height(self) -> float:
         """The lowest height the hand starts an episode at: where it is after putting a box
         down on the lowest place and rising by :meth:`clearance`, as after every move. From
         there a move across clears every pile of every scene size, as the next move after
         a put-down does; the arm's reset pose (1.01 m) is below a 4-disk tower's top."""
-        tops = [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
-        return min(tops) + self.clearance()
+        return min(self._place_tops()) + self.clearance()
 
     def _settle(self, steps: int = 10) -> None:
         """Lets the placed objects come to rest, then raises the open hand straight up to
         :meth:`home_height` (at most 60 steps) if it is below it."""
         super()._settle(steps)
         home = self.home_height()
+        z = float(self.scene._get_observations(force_update=True)["robot0_eef_pos"][2])
         for _ in range(60):
-            z = float(self.scene._get_observations(force_update=True)["robot0_eef_pos"][2])
             if z >= home - 0.01:
                 break
             up = np.zeros(7)
             up[2], up[-1] = min(1.0, 10.0 * (home - z)), -1.0
-            self.scene.step(up)
+            z = float(self.scene.step(up)[0]["robot0_eef_pos"][2])
 
     def grasp_offset(self, name: str) -> NDArray[Any]:
         """Where the gripper holds a box, relative to its centre (a cube: the centre)."""
