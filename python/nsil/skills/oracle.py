@@ -158,13 +158,12 @@ class View:
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
         inv = conj(eef_q / np.linalg.norm(eef_q))
         parts: list[NDArray[Any]] = []
-        lift = np.zeros(3)
-        if self.faces:
-            lift[2] = float(np.asarray(obs[f"{self.anchor}{HALF}"], dtype=float)[2])
+        # The carried box's bottom lies its half height below its centre.
+        below = float(np.asarray(obs[f"{self.anchor}{HALF}"])[2]) if self.faces else 0.0
         for o in self.objects:
             rel = np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p
             if self.faces and o != self.anchor:  # its top above the carried box's bottom
-                rel = rel + lift + np.array([0.0, 0.0, np.asarray(obs[f"{o}{HALF}"])[2]])
+                rel[2] += below + float(np.asarray(obs[f"{o}{HALF}"])[2])
             rel_p = rel[list(self.axes)]
             rel_q = mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
             parts += [rel_p, _two_columns(rel_q)] if self.turns else [rel_p]
