@@ -104,6 +104,8 @@ def _step(meta: dict[str, Any], i: int = 0) -> dict[str, Any]:
         (lambda m: _step(m).update(policy="yes"), "policy must be true or false"),
         (lambda m: _step(m).update(policy=False), "has a policy exactly when"),
         (lambda m: _step(m).update(axes=[2, 0]), "axes must be increasing"),
+        (lambda m: _step(m, 3).update(faces="yes"), r"steps\[3\]\.faces must be true or false"),
+        (lambda m: _step(m).update(faces=True), "faces needs an anchor"),
         (lambda m: _step(m).update(attitude={"target": [1, 0, 0], "gain": 1}), "quaternion"),
         (lambda m: _step(m, 1).update(index=0), "two steps with one index"),
         (lambda m: m["skills"].update({"../up": m["skills"]["MOVE"]}), "not a folder name"),
@@ -118,6 +120,14 @@ def test_a_damaged_skills_json_is_a_checkpoint_error(
     with pytest.raises(CheckpointError, match=message) as e:
         SkillLibrary.load(skills, device="cpu")
     assert "\n" not in str(e.value)
+
+
+def test_a_step_measuring_between_faces_loads_as_such(skills: Path) -> None:
+    # The shipped library predates faces: every step reads as between centres.
+    assert not any(st.faces for st in SkillLibrary.load(skills, device="cpu").skills["MOVE"].steps)
+    _edit(skills, lambda m: _step(m, 3).update(faces=True))  # the lift, carrying disk1
+    steps = SkillLibrary.load(skills, device="cpu").skills["MOVE"].steps
+    assert [st.faces for st in steps] == [i == 3 for i in range(8)]
 
 
 def test_missing_or_broken_files_of_a_skills_folder_are_named(skills: Path) -> None:
