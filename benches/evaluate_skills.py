@@ -24,6 +24,11 @@ option's maximum (``peg_jitter`` 0.1 m) unless ``--set`` says otherwise. Writes 
 ``training-K/`` (``demos.zarr``, ``skills/``, ``evaluation/results.{json,png}``,
 ``training.json``: its seeds and timings), and the combined table in
 ``combined/results.json`` and ``results.png``.
+
+A training stopped midway (the machine, a session's end) goes on when the same command is
+run again: the recorded demonstrations are kept, the training resumes from its
+checkpoints, and the evaluation from the episodes in ``evaluation/partial.json``; the
+seconds each part took are summed over the runs (``spent.json`` until it is done).
 """
 
 from __future__ import annotations
@@ -49,6 +54,47 @@ def training_seeds(train_seed: int, trainings: int) -> list[tuple[int, int, int]
         demo, policy, stop = (int(x) for x in child.generate_state(3, np.uint32))
         out.append((demo, policy, stop))
     return out
+
+
+class Spent:
+    """The seconds each part of one training took (demonstrations, training, evaluation),
+    summed over the runs that worked on it: a run stopped midway leaves them in
+    ``spent.json``, which the finished training's ``training.json`` replaces."""
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / "spent.json"
+        self.parts: dict[str, float] = (
+            json.loads(self.path.read_text()) if self.path.is_file() else {}
+        )
+        self.last = time.monotonic()
+
+    def add(self, part: str, seconds: float) -> float:
+        """Adds ``seconds`` to ``part``, saves, and returns its total."""
+        from nsil._atomic import write_text
+
+        self.parts[part] = self.parts.get(part, 0.0) + seconds
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        write_text(self.path, json.dumps(self.parts) + "\n")
+        self.last = time.monotonic()
+        return self.parts[part]
+
+    def progress(self, ev: dict[str, Any]) -> None:
+        """The evaluation's progress: one line per episode, its time added as it ends."""
+        if ev["event"] == "start":
+            self.last = time.monotonic()
+            if ev["resumed"]:
+                print(f"  resuming the evaluation after {ev['resumed']}/{ev['of']} episodes",
+                      flush=True)
+            return
+        if ev["event"] != "episode":
+            return
+        self.add("evaluation_s", time.monotonic() - self.last)
+        e = ev["episode"]
+        rate = ev["seconds"] / (ev["done"] - ev["resumed"])
+        print(f"  episode {ev['done']}/{ev['of']} {e.kind} {e.start}->{e.goal}: "
+              f"{'ok' if e.success else 'FAIL (' + e.cause.key + ')'}; "
+              f"{ev['successes']} solved, {rate:.0f} s/episode, "
+              f"ETA {rate * (ev['of'] - ev['done']) / 60:.0f} min", flush=True)
 
 
 def main() -> None:
@@ -95,7 +141,7 @@ def main() -> None:
     from nsil.demos import Noise
     from nsil.envs import make
     from nsil.envs.options import OPTIONS
-    from nsil.evaluate import Evaluation, check_output, combine, evaluate
+    from nsil.evaluate import JOURNAL, Evaluation, check_output, combine, evaluate
     from nsil.explore import DetectorMatcher, explore, finish
     from nsil.skills.library import SkillLibrary
 
@@ -145,6 +191,7 @@ def main() -> None:
         folder, (demo_seed, policy_seed, stop_seed) = folders[k], seeds[k]
         print(f"training {k + 1}/{args.trainings}: demonstration seed {demo_seed}, policy "
               f"seed {policy_seed}, termination seed {stop_seed}", flush=True)
+        spent = Spent(folder)
         t0 = time.monotonic()
         data = Dataset(folder / "demos.zarr", env=env.name, env_config=options, mode="a")
         # The demonstrations' tasks and their layouts (the env's resets) from this
@@ -153,7 +200,7 @@ def main() -> None:
         env.rng = np.random.default_rng(layout_seq)
         record_demonstrations(env, data, args.demos, np.random.default_rng(task_seq),
                               prelude=args.prelude, noise=noise)
-        demos_s = time.monotonic() - t0
+        demos_s = spent.add("demonstrations_s", time.monotonic() - t0)
         shown = dict(sorted(Counter(
             f"{ep['label']} {ep['entities'][0]}" for ep in Dataset(data.path) if ep["success"]
         ).items()))
@@ -162,31 +209,22 @@ def main() -> None:
         train(list(Dataset(data.path)), learned, folder / "skills", iterations=args.iterations,
               seed=policy_seed, policy=args.policy, termination=args.termination,
               rotations=args.rotations, termination_seed=stop_seed)
-        train_s = time.monotonic() - t0
+        train_s = spent.add("training_s", time.monotonic() - t0)
         lib = SkillLibrary.load(folder / "skills")
-        t0 = time.monotonic()
-
-        def progress(ev: dict[str, Any]) -> None:
-            if ev["event"] != "episode":
-                return
-            e = ev["episode"]
-            rate = ev["seconds"] / ev["done"]
-            print(f"  episode {ev['done']}/{ev['of']} {e.kind} {e.start}->{e.goal}: "
-                  f"{'ok' if e.success else 'FAIL (' + e.cause.key + ')'}; "
-                  f"{ev['successes']} solved, {rate:.0f} s/episode, "
-                  f"ETA {rate * (ev['of'] - ev['done']) / 60:.0f} min", flush=True)
-
         ev = evaluate(args.env, learned, lib, graph, episodes=args.episodes, seed=args.eval_seed,
-                      tasks=tasks, env_options=options, progress=progress)
+                      tasks=tasks, env_options=options, progress=spent.progress,
+                      journal=folder / "evaluation" / JOURNAL)
         ev.save(folder / "evaluation")
+        (folder / "evaluation" / JOURNAL).unlink(missing_ok=True)
         timing = {"demonstration_seed": demo_seed, "policy_seed": policy_seed,
                   "termination_seed": stop_seed, "demonstrated": shown,
                   "demonstrations_s": demos_s, "training_s": train_s,
-                  "evaluation_s": time.monotonic() - t0,
+                  "evaluation_s": spent.add("evaluation_s", time.monotonic() - spent.last),
                   "policy_s": {f"{label} step {st.index + 1}": st.seconds
                                for label, sk in lib.skills.items() for st in sk.steps
                                if st.policy is not None}}
         write_text(folder / "training.json", json.dumps(timing, indent=1) + "\n")
+        spent.path.unlink()
         print(ev.table(), flush=True)
     if args.only is not None:
         env.close()

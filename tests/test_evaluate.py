@@ -20,7 +20,15 @@ from nsil.cli import main
 from nsil.envs import make
 from nsil.envs.base import Config
 from nsil.errors import CheckpointError, InputError, OutputError
-from nsil.evaluate import Evaluation, Seeds, combine, evaluate, recorded_seeds, wilson
+from nsil.evaluate import (
+    JOURNAL,
+    Evaluation,
+    Seeds,
+    combine,
+    evaluate,
+    recorded_seeds,
+    wilson,
+)
 from nsil.explore.symbolic import model_graph
 from nsil.graph import Graph
 from nsil.skills.library import SkillLibrary
@@ -253,7 +261,7 @@ def test_known_outcomes_are_counted(parts: Parts, monkeypatch: pytest.MonkeyPatc
     assert second.success and second.cause is None
     assert second.operators[-1]["reached"] == second.goal
     assert ev.solved() == (1, 2) and ev.moves() == (4, 5) and ev.causes() == {"MOVE step 1": 1}
-    assert heard[0] == {"event": "start", "of": 2}
+    assert heard[0] == {"event": "start", "of": 2, "resumed": 0}
     assert [(h["done"], h["of"], h["successes"]) for h in heard[1:]] == [(1, 2, 0), (2, 2, 1)]
     # Two trainings' evaluations in one table: per training and over all episodes.
     rows = {(r["training"], r["what"]): r for r in combine([ev, ev], ["a", "b"]).rows()}
@@ -262,6 +270,62 @@ def test_known_outcomes_are_counted(parts: Parts, monkeypatch: pytest.MonkeyPatc
     assert rows[("all", "moves")]["mean"] == 0.8 and rows[("a", "moves")]["solved"] == 4
     with pytest.raises(InputError):
         combine([ev, ev], ["a", "a"])
+
+
+def test_a_stopped_evaluation_goes_on_from_its_journal(
+    parts: Parts, files: dict[str, str], run: Evaluation, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The journal holds every finished episode; a run started again on a journal of its
+    first episodes keeps them and runs the rest as the uninterrupted run did them (each
+    episode's layout and noise from its index alone, in a fresh scene)."""
+    graph, learned, lib, _ = parts
+    journal = tmp_path / "j" / JOURNAL
+
+    def go(seed: int = SEED, episodes: int = 2) -> Evaluation:
+        return evaluate("hanoi", learned, lib, graph, episodes=episodes, seed=seed,
+                        tasks="both", env_options=OPTIONS, journal=journal, progress=heard.append)
+
+    heard: list[dict[str, Any]] = []
+    whole = json.loads(json.dumps(run.to_json()))
+    # A run stopped after two of its four episodes (the first marked to show it is kept).
+    doc = dict(whole, episodes=[dict(whole["episodes"][0], seconds=-1.0), whole["episodes"][1]])
+    journal.parent.mkdir()
+    journal.write_text(json.dumps(doc))
+    ev = go()
+    assert heard[0] == {"event": "start", "of": 4, "resumed": 2}
+    assert [h["done"] for h in heard[1:]] == [3, 4] and heard[1]["resumed"] == 2
+    assert ev.episodes[0].seconds == -1.0
+    same = ("kind", "start", "goal", "layout_seed", "noise_seed", "positions", "success",
+            "plans", "reason", "operators", "cause")
+    back = json.loads(json.dumps(ev.to_json()))["episodes"]
+    assert [{k: e[k] for k in same} for e in back[2:]] == [
+        {k: e[k] for k in same} for e in whole["episodes"][2:]
+    ]
+    assert json.loads(journal.read_text()) == json.loads(json.dumps(ev.to_json()))
+    # A journal of another evaluation, of a longer one, or a damaged one is refused.
+    for seed, episodes, needle in ((SEED + 3, 2, "its evaluation seeds differ"),
+                                   (SEED, 1, "holds 4 episodes, more than this run's 2")):
+        with pytest.raises(InputError, match=needle) as err:
+            go(seed, episodes)
+        assert err.value.path == str(journal)
+    other = dict(whole, episodes=[dict(whole["episodes"][0], goal="nowhere")])
+    journal.write_text(json.dumps(other))
+    with pytest.raises(InputError, match="episode 1 is not this run's episode 1"):
+        go()
+    journal.write_text('{"format": "nsil-evaluation", "version": 1')
+    with pytest.raises(InputError) as err:
+        go()
+    assert err.value.path == str(journal)
+    # The command line: a folder with a journal goes on from it, and drops it when done.
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / JOURNAL).write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert cli(files, out, "--seed", str(SEED), "--episodes", "2", "--tasks", "both") == 0
+    assert "resuming: 2 of 4 episodes done" in capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["results.json", "results.png"]
+    assert json.loads((out / "results.json").read_text())["episodes"][0]["seconds"] == -1.0
 
 
 # --- the command line -----------------------------------------------------------------------

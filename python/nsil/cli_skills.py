@@ -206,7 +206,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.cli_envs import _progress, env_options, key_values
-    from nsil.evaluate import TASKS, check_output, evaluate
+    from nsil.evaluate import JOURNAL, TASKS, check_output, evaluate
     from nsil.explore import matcher
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
@@ -223,13 +223,18 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     def progress(ev: dict[str, Any]) -> None:
         if ev["event"] == "start":  # the checks passed: no bar above a refusal's one line
+            if ev["resumed"]:
+                print(f"resuming: {ev['resumed']} of {ev['of']} episodes done, kept in "
+                      f"{folder / JOURNAL}")
+            bar.reset(task, completed=ev["resumed"])  # no rate from the kept episodes
             bar.start()
             started.append(True)
             return
+        ran = ev["done"] - ev["resumed"]
         bar.update(
             task,
             completed=ev["done"],
-            rate=f"{ev['done'] / max(1e-9, ev['seconds']) * 60:.1f} episodes/min",
+            rate=f"{ran / max(1e-9, ev['seconds']) * 60:.1f} episodes/min",
             info=f"{ev['successes']}/{ev['done']} solved",
         )
 
@@ -247,11 +252,13 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             pictures=Path(args.graph).parent,
             max_plans=args.max_plans,
             progress=progress,
+            journal=folder / JOURNAL,
         )
     finally:
         if started:
             bar.stop()
     result.save(folder)
+    (folder / JOURNAL).unlink(missing_ok=True)  # its episodes are in results.json now
     print(result.table())
     print(f"wrote {folder / 'results.json'} and {folder / 'results.png'}")
     return 0
@@ -329,7 +336,9 @@ def add_parsers(sub: Any) -> None:
                     help="plans per task (replanning after a missed operator)")
     add_env_options(ev, "peg_jitter=0.1 (the full range)")
     ev.add_argument("-o", "--output", required=True,
-                    help="folder for results.json and results.png")
+                    help="folder for results.json and results.png; the episodes done so far "
+                    "are kept in its partial.json, and a run stopped midway, started again "
+                    "the same, goes on from them")
     ev.set_defaults(func=_cmd_evaluate)
 
 

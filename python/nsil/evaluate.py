@@ -13,6 +13,7 @@ states (the goal reachable from the start) or, for Hanoi and Stack, the full tow
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -54,6 +55,9 @@ STREAMS = ("layout", "task", "noise")
 TASKS = {"random": ("random",), "tower": ("tower",), "both": ("tower", "random")}
 """``tasks=`` choices and the task kinds each runs (``both``: each kind ``episodes`` times)."""
 OUTPUTS = ("results.json", "results.png")
+JOURNAL = "partial.json"
+"""The episodes finished so far, beside the outputs while an evaluation runs (the CLI's and
+the bench's ``journal``): a run stopped midway continues from it."""
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -334,10 +338,12 @@ def check_output(folder: str | os.PathLike[str]) -> Path:
 
     def owned(p: Path) -> bool:
         names = {f.name for f in p.iterdir()}
-        return OUTPUTS[0] in names and names <= set(OUTPUTS)
+        return bool(names & {OUTPUTS[0], JOURNAL}) and names <= {*OUTPUTS, JOURNAL}
 
     return outputs.check_folder(
-        folder, owned, "results folder of `nsil evaluate` (results.json, results.png)"
+        folder,
+        owned,
+        f"results folder of `nsil evaluate` ({', '.join(OUTPUTS)}, {JOURNAL})",
     )
 
 
@@ -348,7 +354,6 @@ def _save(
     causes: Counter[str],
     title: str,
 ) -> list[Path]:
-    import json
 
     from nsil.outputs import Outputs
 
@@ -529,6 +534,49 @@ def _tasks(
     return out
 
 
+def _resumed(
+    journal: Path, result: Evaluation, plan: Sequence[tuple[str, str, str]]
+) -> list[EpisodeResult]:
+    """The episodes ``journal`` holds, checked to be the first ones of the evaluation
+    ``result`` begins (same scene, seeds and skills) with the tasks of ``plan``; none when
+    there is no journal yet."""
+    if not journal.exists():
+        return []
+    done = Evaluation.load(journal)
+
+    def plain(x: Any) -> Any:
+        return json.loads(json.dumps(x))
+
+    where = str(journal)
+    for what, theirs, ours in (
+        ("environment", done.env, result.env),
+        ("environment options", plain(done.env_options), plain(result.env_options)),
+        ("evaluation seeds", done.seeds, result.seeds),
+        ("skills (their training seeds)", plain(done.training_seeds), plain(result.training_seeds)),
+    ):
+        if theirs != ours:
+            raise InputError(
+                f"holds the episodes of another evaluation (its {what} differ from this "
+                "run's): finish that one, or move the file away to start afresh",
+                path=where,
+            )
+    if len(done.episodes) > len(plan):
+        raise InputError(
+            f"holds {len(done.episodes)} episodes, more than this run's {len(plan)}", path=where
+        )
+    s = result.seeds
+    for i, (e, (kind, start, goal)) in enumerate(zip(done.episodes, plan, strict=False)):
+        if (e.kind, e.start, e.goal, e.layout_seed, e.noise_seed) != (
+            kind, start, goal, s.episode("layout", i), s.episode("noise", i)
+        ):
+            raise InputError(
+                f"episode {i + 1} is not this run's episode {i + 1} ({kind} {start} -> {goal}): "
+                "the journal belongs to another evaluation",
+                path=where,
+            )
+    return done.episodes
+
+
 def _operator(op: Any) -> dict[str, Any]:
     return {
         "label": op.label,
@@ -566,6 +614,7 @@ def evaluate(
     pictures: str | os.PathLike[str] | None = None,
     max_plans: int = 4,
     progress: Progress | None = None,
+    journal: str | os.PathLike[str] | None = None,
 ) -> Evaluation:
     """Runs ``episodes`` tasks of each kind ``tasks`` names (:data:`TASKS`) with the
     executor in a fresh ``env_name`` scene (``env_options``: its options; for the full
@@ -576,7 +625,15 @@ def evaluate(
     configurations, tasks the graph has no states for raise :class:`~nsil.errors.InputError`.
     ``progress`` hears ``{"event": "start", "of"}`` once the checks have passed, then
     ``{"event": "episode", "done", "of", "successes", "seconds", "episode"}`` after each
-    episode."""
+    episode (``seconds`` since this call's first episode).
+
+    ``journal``: a file the finished episodes are written to (atomically) after each one. If
+    it is there when the call starts, it must hold the first episodes of this same
+    evaluation (environment, options, seeds, the skills' training seeds and tasks), else
+    :class:`~nsil.errors.InputError`; they are kept and the run goes on after them. Each
+    episode's layout and noise come from its index alone, so the resumed run's episodes are
+    the ones an uninterrupted run would have had. The "start" event then carries
+    ``resumed``: how many were kept."""
     from nsil.envs import make
     from nsil.envs.goals import tower_task
     from nsil.envs.options import scene_options, with_defaults
@@ -596,8 +653,12 @@ def evaluate(
     tower = tower_task(env_name, full) if "tower" in kinds else None
     plan = _tasks(kinds, episodes, graph, states, tower, np.random.default_rng(seeds.task))
     result = Evaluation(env_name, full, seeds, used)
+    log = Path(journal) if journal is not None else None
+    if log is not None:
+        result.episodes = _resumed(log, result, plan)
+    kept = len(result.episodes)
     if progress is not None:
-        progress({"event": "start", "of": len(plan)})
+        progress({"event": "start", "of": len(plan), "resumed": kept})
     env = make(env_name, seed=seeds.layout, **options)
     try:
         runner = Executor(
@@ -612,6 +673,8 @@ def evaluate(
         )
         t0 = time.monotonic()
         for i, (kind, start, goal) in enumerate(plan):
+            if i < kept:
+                continue
             layout, noise = seeds.episode("layout", i), seeds.episode("noise", i)
             env.rng = np.random.default_rng(layout)
             try:
@@ -642,6 +705,11 @@ def evaluate(
                     ep.seconds,
                 )
             )
+            if log is not None:
+                from nsil._atomic import write_text
+
+                log.parent.mkdir(parents=True, exist_ok=True)
+                write_text(log, json.dumps(result.to_json(), indent=1, allow_nan=False) + "\n")
             if progress is not None:
                 progress(
                     {
@@ -650,6 +718,7 @@ def evaluate(
                         "of": len(plan),
                         "successes": result.solved()[0],
                         "seconds": time.monotonic() - t0,
+                        "resumed": kept,
                         "episode": result.episodes[-1],
                     }
                 )
