@@ -136,16 +136,15 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     import nsil
     from nsil._atomic import write_text
-    from nsil.cli_envs import env_options, key_values
     from nsil.datasets import Dataset
     from nsil.demos import Noise
     from nsil.envs import make
-    from nsil.envs.options import OPTIONS
+    from nsil.envs.options import OPTIONS, from_pairs
     from nsil.evaluate import JOURNAL, Evaluation, check_output, combine, evaluate
     from nsil.explore import DetectorMatcher, explore, finish
     from nsil.skills.library import SkillLibrary
 
-    options = key_values(args.set, **env_options(args.env))
+    options = from_pairs(args.env, args.set)
     if args.env == "hanoi":
         options.setdefault("peg_jitter", OPTIONS["hanoi"]["peg_jitter"].high)
     tasks = args.tasks or ("both" if args.env in ("hanoi", "stack") else "random")

@@ -44,12 +44,12 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     import nsil
     from nsil._atomic import write_text
-    from nsil.demo import robot_data_path
     from nsil.envs import make
     from nsil.evaluate import wilson
     from nsil.explore.symbolic import model_graph
     from nsil.grounding import Grounding, arranged_scenes, truth
     from nsil.grounding.classifier import ClassifierConfig
+    from nsil.main_job import robot_data_path
 
     out = Path(args.out)
     graph_path = Path(args.graph) if args.graph else robot_data_path() / "graph.json"

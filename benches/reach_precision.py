@@ -54,10 +54,10 @@ def main() -> None:
     torch.set_num_threads(1)
     import nsil
     from nsil import reference
-    from nsil.cli_envs import key_values
     from nsil.demos import Noise, demonstrate
     from nsil.envs import make
     from nsil.executor import run_step
+    from nsil.options import key_values
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination
     from nsil.skills.augment import rotated
     from nsil.skills.library import TrainedStep

@@ -183,7 +183,7 @@ def train(episodes: list[dict[str, Any]], learned: Any, folder: Path, *, iterati
     """Trains every action step into ``folder`` (resumed if there), printing progress;
     ``policy`` and ``termination``: KEY=VALUE settings (``seed`` the policies' seed and
     ``termination_seed``, when given, the terminations' unless ``termination`` sets it)."""
-    from nsil.cli_envs import key_values
+    from nsil.options import key_values
     from nsil.policy import PolicyConfig, TerminationConfig
     from nsil.skills.library import train_skills
 

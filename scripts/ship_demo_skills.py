@@ -1,6 +1,6 @@
 """Ships the skills `nsil demo` runs: copies an explored graph and the skills trained on it,
 as acting-only checkpoints, with the task to solve, into a folder under
-``python/nsil/data/`` (the demo's is ``nsil.demo.ROBOT_DATA``).
+``python/nsil/data/`` (the demo's is ``nsil.main_job.ROBOT_DATA``).
 
     python benches/skills_end_to_end.py hanoi --demos 5 --episodes 30 --miss 0.015 \\
         --out bench-results/e2e
@@ -31,8 +31,8 @@ def main() -> None:
                     help='one atom of the goal, as the detector reads it ("on disk1 disk2")')
     args = ap.parse_args()
 
-    from nsil.demo import goal_node
     from nsil.graph import Graph
+    from nsil.main_job import goal_node
     from nsil.skills.library import SkillLibrary
 
     src, dst = Path(args.source), Path(args.to)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from nsil import Graph
-from nsil.examples import hanoi
+from nsil.examples import hanoi_graph
 
 TINY_POLICY = dict(horizon=8, n_obs=2, n_action=4, width=32, layers=1, heads=2)
 """Policy sizes small enough to train in seconds (tests add their own training settings)."""
@@ -14,7 +14,7 @@ TINY_POLICY = dict(horizon=8, n_obs=2, n_action=4, width=32, layers=1, heads=2)
 @pytest.fixture
 def hanoi33() -> Graph:
     """The Towers of Hanoi state graph, 3 disks on 3 pegs (27 nodes, 78 edges)."""
-    return hanoi(3, 3)
+    return hanoi_graph(3, 3)
 
 
 def naive_bisimulation(g: Graph, initial: dict[str, object] | None = None) -> dict[str, int]:

@@ -9,7 +9,7 @@ import nsil
 from conftest import naive_bisimulation
 from nsil import Graph, bisimilar, is_minimal, isomorphic, minimise
 from nsil.errors import GraphError
-from nsil.examples import hanoi, hanoi_sessions
+from nsil.examples import hanoi_graph, hanoi_sessions
 
 
 def same_partition(a: dict[str, object], b: dict[str, object]) -> bool:
@@ -29,7 +29,7 @@ def test_hanoi_sessions_minimise_to_the_state_graph() -> None:
     assert (g.num_nodes, g.num_edges) == (81, 234)
     m = minimise(g, initial="role")
     assert (m.num_classes, m.graph.num_edges) == (27, 78)
-    assert isomorphic(m.graph, hanoi(3, 3))
+    assert isomorphic(m.graph, hanoi_graph(3, 3))
     for members in m.members().values():
         assert len({n.split(":")[1] for n in members}) == 1
         assert len(members) == 3

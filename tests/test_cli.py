@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from nsil import Graph, isomorphic
-from nsil.examples import hanoi, hanoi_sessions
+from nsil.examples import hanoi_graph, hanoi_sessions
 
 NSIL = shutil.which("nsil")
 
@@ -39,15 +39,15 @@ def test_graph_minimise(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     assert "54 nodes, 156 edges" in r.stdout
     assert "27 classes, 78 edges (27 nodes merged)" in r.stdout
-    assert isomorphic(Graph.load(out), hanoi(3, 3))
+    assert isomorphic(Graph.load(out), hanoi_graph(3, 3))
     assert dot.read_text().count("->") == 78
     assert len(json.loads(classes.read_text())) == 54
 
 
 def test_graph_info_dot_and_iso(tmp_path: Path) -> None:
     a, b = tmp_path / "a.json", tmp_path / "b.json"
-    hanoi(3, 3).save(a)
-    hanoi(2, 3).save(b)
+    hanoi_graph(3, 3).save(a)
+    hanoi_graph(2, 3).save(b)
     r = run("graph", "info", str(a))
     assert r.returncode == 0 and "27 nodes, 78 edges" in r.stdout and "MOVE: 78 edges" in r.stdout
     r = run("graph", "dot", str(a))
@@ -82,7 +82,7 @@ def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     assert "27 classes, 78 edges" in r.stdout
     assert "isomorphic to the Hanoi 3x3 state graph: True" in r.stdout
     assert "start -> goal: 7 moves (optimal: 7), valid: True" in r.stdout
-    assert isomorphic(Graph.load(tmp_path / "out" / "hanoi-3x3-minimal.json"), hanoi(3, 3))
+    assert isomorphic(Graph.load(tmp_path / "out" / "hanoi-3x3-minimal.json"), hanoi_graph(3, 3))
     assert (tmp_path / "out" / "learned" / "domain.pddl").exists()
     plan_lines = (tmp_path / "out" / "plan.txt").read_text().splitlines()
     assert sum(line.startswith("(move disk") for line in plan_lines) == 7

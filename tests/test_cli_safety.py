@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from nsil import Graph, reference
-from nsil.examples import hanoi
+from nsil.examples import hanoi_graph
 
 NSIL = shutil.which("nsil")
 
@@ -72,7 +72,7 @@ def test_bad_arguments_are_one_line(args: list[str], needle: str, tmp_path: Path
 
 def test_a_failing_minimise_leaves_the_existing_output(tmp_path: Path) -> None:
     src = tmp_path / "g.json"
-    hanoi(3, 3).save(src)
+    hanoi_graph(3, 3).save(src)
     (tmp_path / "out.json").write_text("the user's old quotient")
     (tmp_path / "bad").write_text("a file, so bad/x.dot cannot be written")
     r = run("graph", "minimise", str(src), "-o", "out.json", "--dot", "bad/x.dot", cwd=tmp_path)
@@ -83,7 +83,7 @@ def test_a_failing_minimise_leaves_the_existing_output(tmp_path: Path) -> None:
 
 def test_minimise_by_an_attribute_no_node_has(tmp_path: Path) -> None:
     src = tmp_path / "g.json"
-    hanoi(3, 3).save(src)
+    hanoi_graph(3, 3).save(src)
     line = one_line_error(run("graph", "minimise", str(src), "-o", "m.json", "--initial", "nope",
                               cwd=tmp_path), 2)
     assert "'nope'" in line and not (tmp_path / "m.json").exists()
@@ -94,7 +94,7 @@ def test_outputs_never_go_through_links_fifos_or_devices(tmp_path: Path, target:
     import os
 
     src = tmp_path / "g.json"
-    hanoi(2, 3).save(src)
+    hanoi_graph(2, 3).save(src)
     real = tmp_path / "real.txt"
     real.write_text("keep")
     if target == "link":
@@ -182,12 +182,13 @@ def test_an_internal_bug_is_not_bad_input(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     from nsil import cli
+    from nsil.cli import graph  # noqa: F401  (cli.graph, patched below)
 
     def broken(args: object) -> int:
         raise ValueError("an internal slip")
 
-    monkeypatch.setattr(cli, "_cmd_graph_info", broken)
-    hanoi(2, 2).save(tmp_path / "g.json")
+    monkeypatch.setattr(cli.graph, "_cmd_graph_info", broken)
+    hanoi_graph(2, 2).save(tmp_path / "g.json")
     assert cli.main(["graph", "info", str(tmp_path / "g.json")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("nsil: error: internal error: ValueError")
@@ -230,6 +231,7 @@ def test_ctrl_c_wrapped_by_compiled_code_is_still_an_interrupt(
 ) -> None:
     """numba (robosuite's controller) hands a Ctrl-C back as the cause of a SystemError."""
     from nsil import cli
+    from nsil.cli import graph  # noqa: F401  (cli.graph, patched below)
 
     def interrupted_in_numba(args: object) -> int:
         try:
@@ -237,8 +239,8 @@ def test_ctrl_c_wrapped_by_compiled_code_is_still_an_interrupt(
         except KeyboardInterrupt as e:
             raise SystemError("CPUDispatcher(...) returned a result with an exception set") from e
 
-    monkeypatch.setattr(cli, "_cmd_graph_info", interrupted_in_numba)
-    hanoi(2, 2).save(tmp_path / "g.json")
+    monkeypatch.setattr(cli.graph, "_cmd_graph_info", interrupted_in_numba)
+    hanoi_graph(2, 2).save(tmp_path / "g.json")
     assert cli.main(["graph", "info", str(tmp_path / "g.json")]) == 130
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["nsil: error: interrupted; no output was written beyond what is complete"]

@@ -349,3 +349,15 @@ def test_training_after_rendering_does_not_crash() -> None:
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stderr[-2000:]
+
+
+def test_robosuite_start_up_notices_are_not_printed() -> None:
+    """Making a scene prints nothing of robosuite's import-time warnings (private macro
+    file, optional robot models and controllers), which every command used to show."""
+    import subprocess
+    import sys
+
+    code = "from nsil.envs import make\nmake('stack', seed=0).close()\nprint('ok')\n"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
+    assert "robosuite" not in run.stderr and "macro" not in run.stderr, run.stderr

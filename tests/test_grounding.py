@@ -14,19 +14,19 @@ import torch
 
 import nsil
 from nsil.asp.model import LearnedDomain
-from nsil.demo import robot_data_path
 from nsil.demos import NO_NOISE, demonstrate
 from nsil.envs import make
 from nsil.envs.base import Config, Skill
 from nsil.envs.goals import entities, named_configs, parse_config, tower_task
 from nsil.errors import CheckpointError, InputError
-from nsil.examples import hanoi as hanoi_graph
+from nsil.examples import hanoi_graph
 from nsil.executor import OperatorRun
 from nsil.explore.symbolic import model_graph
 from nsil.grounded_executor import GroundedExecutor
 from nsil.grounding import Grounding, arranged_scenes, layout_of, truth
 from nsil.grounding.classifier import ClassifierConfig
 from nsil.grounding.grounder import _better, patterns
+from nsil.main_job import robot_data_path
 from nsil.skills.library import SkillLibrary
 from nsil.solve import solve
 

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nsil import Graph, isomorphic, isomorphism
-from nsil.examples import hanoi
+from nsil.examples import hanoi_graph
 
 
 def relabelled(g: Graph, seed: int) -> tuple[Graph, dict[str, str]]:
@@ -34,11 +34,11 @@ def is_valid_mapping(a: Graph, b: Graph, m: dict[str, str]) -> bool:
 
 def test_hanoi_against_a_shuffled_copy() -> None:
     for disks, pegs in [(3, 3), (4, 3), (3, 4)]:
-        g = hanoi(disks, pegs)
+        g = hanoi_graph(disks, pegs)
         h, _ = relabelled(g, seed=disks * 10 + pegs)
         m = isomorphism(g, h)
         assert m is not None and is_valid_mapping(g, h, m)
-    assert not isomorphic(hanoi(3, 3), hanoi(2, 4))
+    assert not isomorphic(hanoi_graph(3, 3), hanoi_graph(2, 4))
 
 
 def test_labels_and_multiplicity_matter() -> None:

@@ -12,10 +12,10 @@ from typing import Any
 import pytest
 import torch
 
-from nsil.cli_envs import env_options, key_values
 from nsil.envs import ENVIRONMENTS, make
-from nsil.envs.options import OPTIONS
+from nsil.envs.options import OPTIONS, from_pairs
 from nsil.errors import InputTypeError, NsilError, OptionError, OptionTypeError
+from nsil.options import key_values
 from nsil.policy import PolicyConfig, TerminationConfig
 
 
@@ -112,21 +112,20 @@ def test_a_float_option_takes_an_integer() -> None:
 
 
 def test_key_values_reads_values_as_their_declared_type() -> None:
-    hanoi = env_options("hanoi")
-    got = key_values(["disks=4", "peg-jitter=0.02", "control_freq=25"], **hanoi)
+    got = from_pairs("hanoi", ["disks=4", "peg-jitter=0.02", "control_freq=25"])
     assert got == {"disks": 4, "peg_jitter": 0.02, "control_freq": 25}
     with pytest.raises(OptionTypeError, match="--set disks: must be an integer from 1 to 7, not '"):
-        key_values(["disks=four"], **hanoi)
+        from_pairs("hanoi", ["disks=four"])
     with pytest.raises(OptionError, match="--set disks: must be an integer from 1 to 7, not 9"):
-        key_values(["disks=9"], **hanoi)
+        from_pairs("hanoi", ["disks=9"])
     with pytest.raises(OptionError, match="hanoi has no option 'disc'; did you mean disks"):
-        key_values(["disc=4"], **hanoi)
+        from_pairs("hanoi", ["disc=4"])
     with pytest.raises(OptionError, match="set it with --seed"):
-        key_values(["seed=3"], **hanoi)
+        from_pairs("hanoi", ["seed=3"])
     with pytest.raises(OptionError, match="needs KEY=VALUE"):
-        key_values(["disks"], **hanoi)
+        from_pairs("hanoi", ["disks"])
     with pytest.raises(OptionError, match="needs KEY=VALUE"):
-        key_values(["=4"], **hanoi)
+        from_pairs("hanoi", ["=4"])
 
 
 def test_key_values_never_keeps_an_unparsable_value_as_a_string() -> None:

@@ -1,6 +1,6 @@
 """Example graphs: Towers of Hanoi state graphs and simulated demonstration sessions.
 
-These are small, exact graphs for demos, tests and benchmarks. Node ids of :func:`hanoi`
+These are small, exact graphs for demos, tests and benchmarks. Node ids of :func:`hanoi_graph`
 spell the peg of each disk, smallest disk first (``"aab"``: disks 1 and 2 on peg a, disk 3 on
 peg b).
 """
@@ -13,7 +13,7 @@ import string
 
 from nsil.graph import Graph
 
-__all__ = ["hanoi", "hanoi_moves", "hanoi_sessions", "move_entities"]
+__all__ = ["hanoi_graph", "hanoi_moves", "hanoi_sessions", "move_entities"]
 
 
 def hanoi_moves(disks: int, pegs: int) -> list[tuple[str, str]]:
@@ -48,7 +48,7 @@ def move_entities(state: str, successor: str) -> list[str]:
     return [f"disk{d + 1}", support(state[d], d + 1), support(successor[d], 0)]
 
 
-def hanoi(disks: int = 3, pegs: int = 3) -> Graph:
+def hanoi_graph(disks: int = 3, pegs: int = 3) -> Graph:
     """The state graph of Towers of Hanoi: ``pegs ** disks`` nodes, one ``MOVE`` edge per
     legal move (27 nodes and 78 edges for 3 disks on 3 pegs)."""
     g = Graph(attrs={"name": f"hanoi-{disks}x{pegs}"})

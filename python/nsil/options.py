@@ -3,7 +3,7 @@ meaning, and checks a value against them with a one-line, typed error.
 
 The environments declare their options with it (:mod:`nsil.envs.options`), the policy
 and termination settings through :func:`settings`, and the CLI reads ``KEY=VALUE`` text by
-an option's type (:func:`nsil.cli_envs.key_values`). It imports nothing heavy, so options
+an option's type (:func:`key_values`). It imports nothing heavy, so options
 are checked before robosuite, MuJoCo or torch load.
 """
 
@@ -22,7 +22,7 @@ from typing import Any, TypeVar
 
 from nsil.errors import OptionError, OptionTypeError
 
-__all__ = ["Option", "check_all", "json_text", "settings", "unknown"]
+__all__ = ["Option", "check_all", "json_text", "key_values", "settings", "unknown"]
 
 T = TypeVar("T")
 _KINDS = {int: "an integer", float: "a number", str: "a string", bool: "true or false"}
@@ -206,3 +206,40 @@ def settings(owner: str, **limits: dict[str, Any]) -> Callable[[type[T]], type[T
 
 
 _FIELD_KINDS = {"int": int, "float": float, "str": str, "bool": bool}
+
+
+def key_values(
+    pairs: list[str] | None,
+    flag: str = "--set",
+    *,
+    options: Mapping[str, Option] | None = None,
+    owner: str | None = None,
+    flags: Mapping[str, str] | None = None,
+) -> dict[str, Any]:
+    """Repeated ``KEY=VALUE`` options (``--set disks=4``, ``--policy width=64``) ->
+    keyword arguments. With ``options`` (those ``owner`` declares), each value is read as
+    its option's type and checked, and an unknown key names the known ones; without, a
+    value must be JSON. A value that does not parse is an error, never kept as a string
+    (unless its option is a string). ``flags``: keys set by their own flag instead
+    (``{"seed": "--seed"}``)."""
+    out: dict[str, Any] = {}
+    for pair in pairs or []:
+        key, sep, text = pair.partition("=")
+        name = key.strip().replace("-", "_")
+        if not sep or not name:
+            raise OptionError(f"{flag} needs KEY=VALUE, not {pair!r}")
+        if flags and name in flags:
+            raise OptionError(f"{flag} {key}: set it with {flags[name]}, not {flag}")
+        if options is not None:
+            if name not in options:
+                raise unknown(owner or flag, name, [n for n in options if n not in (flags or {})])
+            out[name] = options[name].parse(text, flag)
+            continue
+        try:
+            out[name] = json.loads(text)
+        except (json.JSONDecodeError, RecursionError):
+            raise OptionTypeError(
+                f"{flag} {key}: {text!r} is not a JSON value (a string goes in quotes: "
+                f"{key}='\"{text}\"')"
+            ) from None
+    return out

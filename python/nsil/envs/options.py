@@ -14,9 +14,9 @@ from collections.abc import Mapping
 from typing import Any
 
 from nsil.errors import OptionError
-from nsil.options import Option, check_all
+from nsil.options import Option, check_all, key_values
 
-__all__ = ["COMMON", "OPTIONS", "check"]
+__all__ = ["COMMON", "OPTIONS", "check", "from_pairs"]
 
 
 def _options(*options: Option) -> dict[str, Option]:
@@ -97,3 +97,10 @@ def scene_options(env: str, values: Mapping[str, Any] | None, seeds: str) -> dic
     if "seed" in given:
         raise InputError(f"env_options: the {seeds} sets the layouts' seeds, not 'seed'")
     return check(env, given)
+
+
+def from_pairs(env: str, pairs: list[str] | None, flag: str = "--set") -> dict[str, Any]:
+    """Environment ``env``'s options from repeated ``KEY=VALUE`` text (``--set disks=4``),
+    each read as its declared type and checked (:func:`nsil.options.key_values`); ``seed``
+    has its own flag."""
+    return key_values(pairs, flag, options=OPTIONS[env], owner=env, flags={"seed": "--seed"})

@@ -9,13 +9,21 @@ import os
 from typing import Any
 
 
+def _errors_only(record: logging.LogRecord) -> bool:
+    return record.levelno >= logging.ERROR
+
+
 def prepare() -> None:
     """EGL renders offscreen on the CPU through Mesa; it must be chosen before mujoco is
-    imported. robosuite's import-time warnings (no private macros, controller parts this
-    robot lacks) are not the user's concern."""
+    imported. robosuite's import-time warnings (no private macros, optional robot models
+    and controllers not installed) are not the user's concern: its logger keeps only
+    errors. A filter, because robosuite sets the logger's level itself while it imports,
+    just before it warns."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
-    logging.getLogger("robosuite_logs").setLevel(logging.ERROR)
+    quiet = logging.getLogger("robosuite_logs")
+    if _errors_only not in quiet.filters:
+        quiet.addFilter(_errors_only)
     import robosuite  # noqa: F401
 
     for name in ("robosuite_logs", "robosuite"):

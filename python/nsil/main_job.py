@@ -30,7 +30,7 @@ from typing import Any
 
 from nsil.asp import learn_domain
 from nsil.bisimulation import minimise
-from nsil.examples import hanoi
+from nsil.examples import hanoi_graph
 from nsil.graph import Graph
 from nsil.isomorphism import isomorphism
 from nsil.outputs import Outputs
@@ -156,7 +156,7 @@ def run_demo(out_dir: str | Path = "nsil-demo") -> dict[str, object]:
     t0 = time.perf_counter()
     m = minimise(graph, initial="role")
     seconds = time.perf_counter() - t0
-    reference = hanoi(3, 3)
+    reference = hanoi_graph(3, 3)
     mapping = isomorphism(m.graph, reference)
     # Node ids are "session:state": every class must hold the copies of exactly one state.
     pure = all(len({n.split(":", 1)[1] for n in ms}) == 1 for ms in m.members().values())

@@ -25,7 +25,7 @@ __all__ = [
 
 def add_env_options(parser: argparse.ArgumentParser, example: str = "disks=4 --set pegs=3") -> None:
     """The repeatable ``--set KEY=VALUE`` of every command that builds a scene (checked
-    against the environment's declared options by :func:`nsil.cli_envs.key_values`)."""
+    against the environment's declared options by :func:`nsil.options.key_values`)."""
     parser.add_argument(
         "--set",
         action="append",

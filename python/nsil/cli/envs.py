@@ -5,99 +5,25 @@ environment (or of a dataset). Both import robosuite only when they run."""
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections import Counter
-from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from nsil.options import Option
+from typing import Any
 
 __all__ = ["add_parsers"]
-
-
-def key_values(
-    pairs: list[str] | None,
-    flag: str = "--set",
-    *,
-    options: Mapping[str, Option] | None = None,
-    owner: str | None = None,
-    flags: Mapping[str, str] | None = None,
-) -> dict[str, Any]:
-    """Repeated ``KEY=VALUE`` options (``--set disks=4``, ``--policy width=64``) ->
-    keyword arguments. With ``options`` (those ``owner`` declares), each value is read as
-    its option's type and checked, and an unknown key names the known ones; without, a
-    value must be JSON. A value that does not parse is an error, never kept as a string
-    (unless its option is a string). ``flags``: keys set by their own flag instead
-    (``{"seed": "--seed"}``)."""
-    from nsil.errors import OptionError, OptionTypeError
-    from nsil.options import unknown
-
-    out: dict[str, Any] = {}
-    for pair in pairs or []:
-        key, sep, text = pair.partition("=")
-        name = key.strip().replace("-", "_")
-        if not sep or not name:
-            raise OptionError(f"{flag} needs KEY=VALUE, not {pair!r}")
-        if flags and name in flags:
-            raise OptionError(f"{flag} {key}: set it with {flags[name]}, not {flag}")
-        if options is not None:
-            if name not in options:
-                raise unknown(owner or flag, name, [n for n in options if n not in (flags or {})])
-            out[name] = options[name].parse(text, flag)
-            continue
-        try:
-            out[name] = json.loads(text)
-        except (json.JSONDecodeError, RecursionError):
-            raise OptionTypeError(
-                f"{flag} {key}: {text!r} is not a JSON value (a string goes in quotes: "
-                f"{key}='\"{text}\"')"
-            ) from None
-    return out
-
-
-def env_options(env: str) -> dict[str, Any]:
-    """How :func:`key_values` reads ``--set`` for environment ``env``: its declared options
-    (``seed`` has its own flag)."""
-    from nsil.envs.options import OPTIONS
-
-    return {"options": OPTIONS[env], "owner": env, "flags": {"seed": "--seed"}}
-
-
-def _progress(total: int | None, what: str) -> Any:
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    columns: list[Any] = [TextColumn("[bold]{task.description}")]
-    if total is not None:
-        columns += [BarColumn(), MofNCompleteColumn()]
-    columns += [
-        TextColumn("{task.fields[rate]}"),
-        TimeElapsedColumn(),
-    ]
-    if total is not None:
-        columns.append(TimeRemainingColumn())
-    columns.append(TextColumn("{task.fields[info]}"))
-    return Progress(*columns, transient=False)
 
 
 def _cmd_demos(args: argparse.Namespace) -> int:
     import numpy as np
 
     from nsil import envs
+    from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
     from nsil.demos import Noise, demonstrate, next_task
+    from nsil.envs.options import from_pairs
     from nsil.errors import InputError, NoResult
 
-    options = key_values(args.set, **env_options(args.env))
+    options = from_pairs(args.env, args.set)
     Dataset.check(args.output, args.env, options)  # made when the first one is kept
     data: Dataset | None = None
     env = envs.make(args.env, seed=args.seed, **options)
@@ -113,7 +39,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
         data = Dataset(args.output, env=args.env, mode="a")
         shown.update(ep["entities"][0] for ep in data if ep["label"] == args.skill)
     t0 = time.monotonic()
-    with _progress(args.n, f"{args.env} {args.skill}") as bar:
+    with progress_bar(args.n) as bar:
         task = bar.add_task(f"{args.env} {args.skill}", total=args.n, rate="", info="")
         attempt = 0
         while saved < args.n:
@@ -179,16 +105,18 @@ def _cmd_explore(args: argparse.Namespace) -> int:
 def _explore_env(args: argparse.Namespace, m: Any) -> Any:
     """``nsil explore ENV``: runs the explorer with a progress line."""
     from nsil import envs
+    from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
     from nsil.demos import Noise
+    from nsil.envs.options import from_pairs
     from nsil.explore import explore
 
-    options = key_values(args.set, **env_options(args.env))
+    options = from_pairs(args.env, args.set)
     data = None
     if args.dataset is not None:
         data = Dataset(args.dataset, env=args.env, env_config=options, mode="a")
     env = envs.make(args.env, seed=args.seed, **options)
-    with _progress(None, f"exploring {args.env}") as bar:
+    with progress_bar(None) as bar:
         task = bar.add_task(f"exploring {args.env}", total=None, rate="", info="")
         t0 = time.monotonic()
 
@@ -219,7 +147,7 @@ def _explore_env(args: argparse.Namespace, m: Any) -> Any:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import count
+    from nsil.cli.args import count
     from nsil.envs import ENVIRONMENTS
 
     de = sub.add_parser("demos", help="record scripted demonstrations into a zarr dataset")
@@ -255,7 +183,7 @@ def add_parsers(sub: Any) -> None:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    from nsil.cli_args import add_env_options, seed, share
+    from nsil.cli.args import add_env_options, seed, share
 
     add_env_options(p)
     p.add_argument("--seed", type=seed, default=0)

@@ -21,8 +21,8 @@ def _cmd_ground(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_args import set_threads
-    from nsil.cli_envs import env_options, key_values
+    from nsil.cli.args import set_threads
+    from nsil.envs.options import from_pairs
     from nsil.errors import InputError
     from nsil.graph import Graph
     from nsil.grounding import Grounding, arranged_scenes, truth
@@ -44,7 +44,7 @@ def _cmd_ground(args: argparse.Namespace) -> int:
             f"{args.graph} is not the graph the domain's instance {args.instance} was learned "
             f"from ({graph.num_nodes} nodes against {len(inst.valuations)} states)"
         )
-    options = key_values(args.set, **env_options(args.env))
+    options = from_pairs(args.env, args.set)
     env = envs.make(args.env, seed=args.seed, **options)
     try:
         print(f"arranging {args.per_node} scene(s) of each of {graph.num_nodes} states", flush=True)
@@ -76,10 +76,9 @@ def _cmd_ground(args: argparse.Namespace) -> int:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_args import set_threads
-    from nsil.cli_envs import env_options, key_values
+    from nsil.cli.args import set_threads
     from nsil.envs.goals import entities, named_configs, parse_config
-    from nsil.envs.options import with_defaults
+    from nsil.envs.options import from_pairs, with_defaults
     from nsil.errors import InputError
     from nsil.grounding import Grounding
     from nsil.outputs import check_file
@@ -88,7 +87,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
     report = check_file(args.json) if args.json is not None else None
     set_threads(args.threads)
-    options = key_values(args.set, **env_options(args.env))
+    options = from_pairs(args.env, args.set)
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
     grounding = Grounding.load(args.grounding or Path(args.domain) / GROUNDING_FILE)
@@ -172,7 +171,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import add_env_options, add_threads, count, seconds, seed
+    from nsil.cli.args import add_env_options, add_threads, count, seconds, seed
     from nsil.envs import ENVIRONMENTS
 
     gr = sub.add_parser(

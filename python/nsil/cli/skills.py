@@ -16,17 +16,11 @@ __all__ = ["add_parsers"]
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from rich.progress import (
-        BarColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_args import set_threads
+    from nsil.cli.args import set_threads
+    from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
+    from nsil.options import key_values
     from nsil.policy import PolicyConfig, TerminationConfig
     from nsil.policy.diffusion import resolve_device
     from nsil.skills.library import check_folder, train_skills, training_sets
@@ -35,8 +29,6 @@ def _cmd_train(args: argparse.Namespace) -> int:
     set_threads(args.threads)
     learned = LearnedDomain.load(args.domain)
     episodes = list(Dataset(args.dataset))
-    from nsil.cli_envs import key_values
-
     cfg = PolicyConfig(
         **{
             "iterations": args.iterations,
@@ -47,16 +39,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     )
     resolve_device(cfg.device)  # refused before the progress bar, not under it
     training_sets(episodes, learned, args.labels, source=args.dataset)
-    columns = [
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TextColumn("{task.fields[info]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    ]
-    with Progress(*columns) as bar:
-        task = bar.add_task("training", total=cfg.iterations, info="")
+    with progress_bar(cfg.iterations) as bar:
+        task = bar.add_task("training", total=cfg.iterations, rate="", info="")
 
         def progress(ev: dict[str, Any]) -> None:
             if ev["event"] == "step":
@@ -64,12 +48,16 @@ def _cmd_train(args: argparse.Namespace) -> int:
                     task,
                     total=cfg.iterations,
                     description=f"{ev['label']} step {ev['step']}/{ev['of']}",
+                    rate="",
                     info="",
                 )
             elif ev["event"] == "train":
                 rate = ev["iteration"] / max(1e-9, ev["seconds"])
                 bar.update(
-                    task, completed=ev["iteration"], info=f"loss {ev['loss']:.4f}, {rate:.0f} it/s"
+                    task,
+                    completed=ev["iteration"],
+                    rate=f"{rate:.0f} it/s",
+                    info=f"loss {ev['loss']:.4f}",
                 )
 
         lib = train_skills(
@@ -97,8 +85,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_finetune(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_args import set_threads
-    from nsil.cli_envs import _progress
+    from nsil.cli.args import set_threads
+    from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
     from nsil.errors import InputError, OutputError
     from nsil.skills.finetune import finetune_skills
@@ -121,7 +109,7 @@ def _cmd_finetune(args: argparse.Namespace) -> int:
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
     episodes = [ep for path in args.datasets for ep in Dataset(path)]
-    bar = _progress(args.iterations, "fine-tuning")
+    bar = progress_bar(args.iterations)
     task = bar.add_task("fine-tuning", total=args.iterations, rate="", info="")
 
     def progress(ev: dict[str, Any]) -> None:
@@ -157,7 +145,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_envs import env_options, key_values
+    from nsil.envs.options import from_pairs
     from nsil.errors import InputError
     from nsil.executor import Executor
     from nsil.explore import matcher
@@ -169,7 +157,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     graph = Graph.load(args.graph)
     if args.task not in graph:
         raise InputError(f"--task must be a node of {args.graph}, not {args.task!r}")
-    env = envs.make(args.env, seed=args.seed, **key_values(args.set, **env_options(args.env)))
+    env = envs.make(args.env, seed=args.seed, **from_pairs(args.env, args.set))
     runner = Executor(
         env,
         LearnedDomain.load(args.domain),
@@ -205,19 +193,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
-    from nsil.cli_envs import _progress, env_options, key_values
+    from nsil.cli.progress import progress_bar
+    from nsil.envs.options import from_pairs
     from nsil.evaluate import JOURNAL, TASKS, check_output, evaluate
     from nsil.explore import matcher
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
 
     folder = check_output(args.output)
-    options = key_values(args.set, **env_options(args.env))
+    options = from_pairs(args.env, args.set)
     graph = Graph.load(args.graph)
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
     total = args.episodes * len(TASKS[args.tasks])
-    bar = _progress(total, "evaluating")
+    bar = progress_bar(total)
     task = bar.add_task(f"{args.env} {args.tasks}", total=total, rate="", info="")
     started: list[bool] = []
 
@@ -265,7 +254,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli_args import add_env_options, add_threads, count, seed, share
+    from nsil.cli.args import add_env_options, add_threads, count, seed, share
     from nsil.envs import ENVIRONMENTS
 
     tr = sub.add_parser("train", help="train every action step's policy from a dataset")
