@@ -4,7 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-python -m pip install --quiet ".[test]"
+# The extension with its test-hooks feature (`_core._panic_for_test`, for the panic guard's
+# tests); a released wheel is built without it.
+MATURIN_PEP517_ARGS="--features test-hooks" python -m pip install --quiet ".[test]"
+python -c "from nsil import _core; assert hasattr(_core, '_panic_for_test'), 'no test hooks'"
 bash scripts/setup_rendering.sh  # snapshots: MuJoCo renders offscreen through EGL (Mesa)
 
 echo "== cargo clippy"

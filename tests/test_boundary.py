@@ -10,7 +10,14 @@ import pytest
 from nsil import _core
 from nsil.errors import InternalError, NsilError
 
+needs_hooks = pytest.mark.skipif(
+    not hasattr(_core, "_panic_for_test"),
+    reason="the extension was built without its test-hooks feature (scripts/test.sh builds "
+    "with it, and checks that it did)",
+)
 
+
+@needs_hooks
 def test_rust_panic_becomes_internal_error() -> None:
     with pytest.raises(InternalError, match="deliberate panic") as info:
         _core._panic_for_test()

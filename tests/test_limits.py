@@ -22,6 +22,7 @@ import nsil
 from nsil import _core, errors
 from nsil.graph import Graph
 from nsil.isomorphism import isomorphic, isomorphism
+from test_boundary import needs_hooks
 
 
 def nasty_task(params: int = 9, objects: int = 30, reject: bool = True) -> tuple[str, str]:
@@ -61,6 +62,7 @@ def run_python(code: str, timeout: float = 120) -> subprocess.CompletedProcess[s
 # Panics
 
 
+@needs_hooks
 @pytest.mark.parametrize("in_worker", [False, True])
 def test_a_panic_prints_nothing_and_names_its_place(in_worker: bool) -> None:
     out = run_python(
@@ -72,7 +74,7 @@ def test_a_panic_prints_nothing_and_names_its_place(in_worker: bool) -> None:
     )
     assert out.returncode == 0, out.stderr
     assert out.stderr == ""  # the default hook would print the message and a backtrace
-    assert "deliberate panic" in out.stdout and "lib.rs:" in out.stdout, out.stdout
+    assert "deliberate panic" in out.stdout and "test_hooks.rs:" in out.stdout, out.stdout
 
 
 # Timeout values

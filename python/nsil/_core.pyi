@@ -40,7 +40,21 @@ def random_graph(n: int, out_degree: int, labels: int, seed: int) -> Graph: ...
 def replicated_graph(
     core: int, copies: int, out_degree: int, labels: int, seed: int
 ) -> Graph: ...
+# Only in builds with the test-hooks feature (scripts/test.sh).
 def _panic_for_test(in_worker: bool = False) -> None: ...
+class PlanResult:
+    """What :func:`plan` found (read-only)."""
+
+    steps: list[tuple[str, list[str]]]
+    search: str
+    expanded: int
+    evaluated: int
+    generated: int
+    facts: int
+    operators: int
+    ground_seconds: float
+    search_seconds: float
+
 def plan(
     domain: str,
     problem: str,
@@ -49,7 +63,7 @@ def plan(
     search: str = "ff",
     heuristic: str | None = None,
     timeout: float | None = None,
-) -> tuple[list[tuple[str, list[str]]], str, int, int, int, int, int, float, float]: ...
+) -> PlanResult: ...
 def validate(
     domain: str,
     problem: str,

@@ -192,19 +192,17 @@ def plan(
             raise InputTypeError(f"{name} must be a str, not {type(value).__name__}")
     d_text, d_path = _read(domain)
     p_text, p_path = _read(problem)
-    steps, which, expanded, evaluated, generated, facts, ops, t_ground, t_search = _core.plan(
-        d_text, p_text, d_path, p_path, search, heuristic, timeout
-    )
+    r = _core.plan(d_text, p_text, d_path, p_path, search, heuristic, timeout)
     return Plan(
-        actions=tuple(Action(name, tuple(args)) for name, args in steps),
-        search=which,
-        expanded=expanded,
-        evaluated=evaluated,
-        generated=generated,
-        facts=facts,
-        operators=ops,
-        ground_seconds=t_ground,
-        search_seconds=t_search,
+        actions=tuple(Action(name, tuple(args)) for name, args in r.steps),
+        search=r.search,
+        expanded=r.expanded,
+        evaluated=r.evaluated,
+        generated=r.generated,
+        facts=r.facts,
+        operators=r.operators,
+        ground_seconds=r.ground_seconds,
+        search_seconds=r.search_seconds,
     )
 
 
