@@ -45,10 +45,6 @@ class StackEnv(BlocksEnv):
         """All cubes on the table (random places); the task is a random stacking."""
         return self.initial_config()
 
-    def random_task(self) -> Skill:
-        a, b = (str(x) for x in self.rng.permutation(self.movable)[:2])
-        return Skill("MOVE", (a, TABLE, b))
-
     def skills(self, config: Config) -> list[Skill]:
         return [
             Skill("MOVE", (a, self.below(config, a), b))
