@@ -14,9 +14,8 @@ Then the robot (:func:`run_robot`): the shipped explored graph of the simulated 
 domain the executor plans with, and the shipped skills (``data/hanoi-3x3-robot/skills/``,
 diffusion policies and termination conditions trained from five scripted MOVE
 demonstrations by ``benches/evaluate_skills.py``, shipped by
-``scripts/ship_demo_skills.py``; its held-out evaluation, 60 of 60 tasks, is
-``measured.json``) move the tower of three disks from the first peg to the third in
-robosuite (``task.json``).
+``scripts/ship_demo_skills.py``; its held-out evaluation is ``measured.json``) move the
+tower of three disks from the first peg to the third in robosuite (``task.json``).
 """
 
 from __future__ import annotations

@@ -84,10 +84,10 @@ def next_task(
 ) -> tuple[Config, Skill]:
     """A configuration and a skill of ``label`` in it for the next demonstration, spread
     over the objects: the skill moves an object demonstrated least so far (``shown``) when
-    some random configuration offers one. Drawn uniformly from the legal moves, five
-    demonstrations of Hanoi's MOVE were all of disk1 (the smallest disk can always move,
-    and to more places), so the policies never saw a wider disk grasped. Raises
-    ``ValueError`` when no configuration offers the skill."""
+    some random configuration offers one. Drawn uniformly from the legal moves, a few
+    demonstrations would mostly show the object with the most legal moves (Hanoi's
+    smallest disk can always move, and to more places), and the policies would never see
+    the others grasped. Raises ``ValueError`` when no configuration offers the skill."""
     best: tuple[int, Config, Skill] | None = None
     for _ in range(tries):
         config = env.random_config()

@@ -20,10 +20,9 @@ ROT_GAIN = 2.0
 OPEN, CLOSE = -1.0, 1.0
 SETTLE = 0.005
 """How close (m) a rise (the lift, the retreat) comes to its end: the hand then moves about
-2 mm per control step. Rises that stopped 2 cm short ended moving 6-12 mm per step, a
-learned rise passed its demonstrated end within a step or two, and the termination (which
-waits until the step stops closing in inside its ball) let the lift run to its step limit in
-38 % of the moves and the retreat in 74 % (Hanoi, development training, session 14)."""
+2 mm per control step. A rise that ends while still moving fast teaches a learned rise to
+pass its demonstrated end, and the termination (which waits until the step stops closing
+in inside its ball) then lets it run to its step limit."""
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])
 """The gripper pointing down (quaternion x, y, z, w)."""
 Steps = Iterator[tuple[NDArray[Any], str]]
@@ -98,7 +97,7 @@ class PickPlace:
     random point up to this far (metres) from where it should, and the descent that
     follows corrects the rest, as a person lines up roughly and corrects on the way down;
     the corrections teach a learned descent to close the gap a learned move across leaves
-    (without them it drifted sideways instead)."""
+    (without them it drifts sideways instead)."""
 
     def __init__(self, env: Any, obj: str, target: str, miss: float = 0.0) -> None:
         self.env, self.obj, self.target, self.miss = env, obj, target, miss
@@ -164,7 +163,7 @@ class PickPlace:
         drop = carried_to(release)
         yield from hold(env, lambda: drop, OPEN, 10, "drop")
         # Up by the same rise as the lift: the next move across then starts above every
-        # pile and crosses at the height it starts at. After a 6 cm retreat it had to rise
-        # first, to a height set by piles its learned policy cannot see (it kept rising).
+        # pile and crosses at the height it starts at. After a shorter retreat it would
+        # have to rise first, to a height set by piles its learned policy cannot see.
         up = drop + np.array([0.0, 0.0, env.clearance()])
         yield from reach(env, lambda: up, OPEN, SETTLE, 60, "drop")

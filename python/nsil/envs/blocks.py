@@ -88,8 +88,9 @@ class BlocksEnv(Env):
         (its old support's offset); a rise to a height that depends on what stands
         elsewhere, or on where the hand started, varies between demonstrations in a way
         the lift's view does not show. And one rise for every scene size, so skills learned
-        on three Hanoi disks lift high enough on seven (issue 18: a rise that grew with the
-        scene made the 3-disk skills sweep 4-disk towers over)."""
+        on three Hanoi disks lift high enough on seven: a rise that grew with the scene
+        would leave skills learned on a small scene too low to clear a bigger scene's
+        towers."""
         heights = sorted(self.pile_heights()) or [0.0]
         tops = self._place_tops()
         return max(tops) - min(tops) + sum(heights[1:]) + heights[-1] / 2 + 0.06

@@ -66,9 +66,9 @@ class DetectorMatcher(Matcher):
 class ImageMatcher(Matcher):
     """Same state when at most ``max_changed`` of the pixels differ by more than
     ``threshold`` (0-1, the largest channel difference). Snapshots leave the arm out, so
-    objects that did not move render alike; measured on Hanoi 2x3 at 128 x 128, snapshots
-    of one state differed in at most 0.13 % of their pixels and those of different states
-    in at least 0.52 %."""
+    objects that did not move render alike; the default ``max_changed`` (0.25 % of the
+    pixels) lies between how much pictures of one state and of different states differ
+    (measurements: docs/experiment-notes.md)."""
 
     def __init__(self, threshold: float = 0.1, max_changed: float = 0.0025) -> None:
         self.threshold, self.max_changed = threshold, max_changed

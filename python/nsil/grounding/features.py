@@ -15,8 +15,9 @@ classifier pools those: "something stands on it").
 What is left out is what does not carry over to bigger scenes. Sizes enter only as
 comparisons and proportions, never in metres: a Hanoi of 5 disks has disks of sizes no
 3-disk scene shows. Context has no sizes: with 3 disks the largest disk is never below a
-larger one, and a classifier that saw "nothing larger around" with every largest disk took
-it as part of what the predicate means, and misread disk 3 of 4.
+larger one, so a classifier that sees "nothing larger around" with every largest disk can
+take it as part of what the predicate means, and misread a disk that is not the largest
+in a bigger scene.
 """
 
 from __future__ import annotations

@@ -74,19 +74,18 @@ DEVICE = dict(
 )
 @dataclass
 class PolicyConfig:
-    """Sizes and training settings. The defaults train one policy in 6-7 minutes on one
-    CPU thread here (71-82 ms per iteration, the latter with a second training beside it;
-    width 128 with 4 layers took 330 ms). Each setting is declared in ``options`` and
-    checked when a config is made (:func:`nsil.envs.options.settings`)."""
+    """Sizes and training settings. The defaults are sized so that one policy trains in
+    minutes on one CPU thread (timings: docs/experiment-notes.md). Each setting is declared
+    in ``options`` and checked when a config is made (:func:`nsil.options.settings`)."""
 
     options: ClassVar[dict[str, Option]]
 
     horizon: int = 16
     n_obs: int = 4
     n_action: int = 4
-    """Actions executed per prediction: 0.2 s open loop at 20 Hz. With 8, Hanoi's learned
-    descent came down 3.7 cm in one chunk, past the grasp height with its sideways gap
-    still open, and took the disk underneath (issue 17)."""
+    """Actions executed per prediction: 0.2 s open loop at 20 Hz. Short, because a longer
+    chunk lets a descent travel far without feedback and pass the grasp height before its
+    sideways gap is closed."""
     diffusion_steps: int = 100
     sampling_steps: int = 10
     width: int = 64

@@ -13,11 +13,10 @@ the hand's few degrees of tilt also end alike in five demonstrations.
 A moving step ends inside the ball around its demonstrated ends (centred on their mean, as
 wide as the farthest of them, at least ``reach``) once it stops closing in on their mean
 (comes closer by less than ``closing`` per control step, ``patience`` times in a row): at
-the place the demonstrations ended, as close as its own policy gets. A classifier there
-carried over badly between trainings (issue 17, held out): the demonstrated moves across
-end anywhere within 3 cm of their disk, still moving (lining up roughly, the descent
-corrects the rest), its "done" region reached 3-5 cm out, and a learned across still
-heading for the disk ended there, farther off than any descent had corrected.
+the place the demonstrations ended, as close as its own policy gets. Moving steps get no
+classifier: demonstrated moves across end near their target rather than on it, still
+moving (the descent corrects the rest), so a learned "done" region is wide and can end a
+learned move still heading for its target farther off than the descent corrects.
 
 A still step whose demonstrations all last about as long (a grasp, a release) ends after
 that length; another (a wait on a cook timer, whose end no motion marks) by a small
@@ -27,9 +26,8 @@ extrapolates its "done" region linearly). Its inputs are centred on the mean end
 by their group's change, so "done" is round in metres. It ends when the classifier says
 done ``patience`` times in a row. Every step also ends at ``limit`` control steps (the
 longest demonstrated step times ``slack``), a moving step that is still closing in at
-``stretch`` times that: Hanoi's evaluation crosses from peg 3 to peg 1 with pegs displaced,
-farther than any of five demonstrated moves across, and one training's learned across ran
-to its limit in 76 of 333 moves (development seed)."""
+``stretch`` times that: an evaluation's moves may be longer than any of the few
+demonstrated ones (displaced pegs, a move from the last peg to the first)."""
 
 from __future__ import annotations
 
@@ -199,11 +197,10 @@ class Termination:
         ``still``: the step moves nothing (a grasp, a release, a wait). When its
         demonstrations all last about as long (``timed_spread``), it is a hold of that
         length and ends after their median length: what it waits for leaves no common mark
-        on one observation. Hanoi's fingers close to a different width on each disk, so a
-        grasp's classifier watched the disk's height in the hand (it moves 3 mm) and fired
-        on disk1 while the fingers were still closing (the disk slipped out) or ran to its
-        limit (107 of 130 moves). A wait whose length varies (a cook timer) keeps its
-        classifier; the classifier of a still step is trained either way. A moving step
+        on one observation (Hanoi's fingers close to a different width on each disk, so a
+        grasp's classifier has only weak cues such as the disk's small movement in the
+        hand, and fires too early or never). A wait whose length varies (a cook timer)
+        keeps its classifier; the classifier of a still step is trained either way. A moving step
         gets its done ball instead (:attr:`ball`, no classifier); its :attr:`accuracy` is
         how often being inside the ball agrees with the "done" labels."""
         c = self.cfg
@@ -227,7 +224,7 @@ class Termination:
         y = self._labels(runs).astype(np.float32)
         # Random points away from every demonstrated end, not done: half anywhere around
         # the data, half in a shell just outside the ends (without those the "done"
-        # region spread to several centimetres from any demonstrated end).
+        # region spreads far beyond the demonstrated ends).
         rng = np.random.default_rng(c.seed)
         ends = x[y > 0]
         radius = max(c.radius, float(np.linalg.norm(ends, axis=1).max()))

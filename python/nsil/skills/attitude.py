@@ -3,11 +3,10 @@ the held rotation dimensions, learned from the demonstrations.
 
 A step whose policy leaves the rotation dimensions (3-5) out would send their constant
 held values, and the OSC controller then keeps whatever orientation the hand has now: each
-contact and each carried box tilts it a little and nothing brings it back. Over a Hanoi
-task the hand's pitch grew by about 4 degrees a move, to 16 degrees by the sixth, where
-the widest disk (6.8 cm, in fingers that open to 8) no longer fits between tilted fingers
-(traced). The demonstrator corrected its orientation all along, in commands too small to
-count as motion; :func:`fit` reads that correction back: the orientation the hand held
+contact and each carried box tilts it a little and nothing brings it back, so over a long
+task the tilt adds up until a wide box no longer fits between the tilted fingers. The
+demonstrator corrected its orientation all along, in commands too small to count as
+motion; :func:`fit` reads that correction back: the orientation the hand held
 (the mean over the step's demonstrations) and the gain of the commands on the error from
 it, a least-squares fit of ``command = gain * error`` (axis-angle, the OSC delta's own
 parametrisation). At run time :meth:`Attitude.command` replaces the constants.

@@ -2,7 +2,7 @@
 
 A policy trained on five reaches learns five curves through offset space; from a new layout
 the cube lies in a direction no demonstration went, and a diffusion policy does not
-extrapolate (from five demonstrations the hand ended a median 4-8 cm from the cube). But
+extrapolate to it (the hand ends centimetres from the cube). But
 reaching is the same in every direction: the observation's offsets and the translation
 actions are along the world axes (see :mod:`nsil.skills.oracle`), so turning a
 demonstration about the vertical axis, offsets and horizontal actions together, gives

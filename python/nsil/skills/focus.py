@@ -14,10 +14,9 @@ those objects, the ones it ends at along all three axes are kept if there are an
 descent ends at the height of every cube on the table, but over only one of them; and of
 these, the nearest (within ``spread`` of the nearest's mean distance at the end): Hanoi's
 descent also ends alike over the disk under the one it grasps, but that offset depends on
-the two disks' sizes, and a descent that watched it stopped 2.3 cm above the smallest disk
-(on a peg, where the demonstrations mostly had a bigger disk; traced, issue 17), its
-fingers closing on the top edge. A step with no such object (a grasp, a wait) keeps all of
-gamma's objects.
+the two disks' sizes, so a descent that watched it would stop at the wrong height for a
+disk pair its demonstrations rarely showed. A step with no such object (a grasp, a wait)
+keeps all of gamma's objects.
 """
 
 from __future__ import annotations

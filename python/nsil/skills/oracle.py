@@ -102,9 +102,8 @@ class View:
     object's top face (the observation's box sizes, :data:`nsil.envs.base.HALF`), not
     between their centres. A carried box is lifted off a top and put down on one, so its
     lift and its descent then end at one offset whatever the boxes' sizes: between centres
-    the end depends on both sizes, and skills learned on three Hanoi disks stopped a 3.6 cm
-    disk above a 4.7 cm one (4x3, whose disks are sized between 3x3's) where the
-    demonstrated ends were, or pressed on until their step limit (issue 18)."""
+    the end depends on both sizes, so skills learned on one set of box sizes stop short,
+    or press on, with boxes of other sizes (a bigger scene's)."""
 
     @staticmethod
     def of(

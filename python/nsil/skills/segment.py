@@ -9,16 +9,17 @@ the gripper's open or closed). Everything is read from the actions themselves:
    *rate* dimension; rate dimensions whose typical size is small next to the largest one
    (orientation corrections) never count as motion. Motion dimensions whose sizes rise and
    fall together (correlation of their magnitudes above ``together``) form one *group*: a
-   move across the table drives x and y at once, a descent drives z alone. Measured on
-   stack and Hanoi MOVE datasets: x with y 0.30-0.54, either with z -0.47 to -0.07; at
-   0.3 Hanoi's across split in two (its pegs lie along y, and x moves little).
+   move across the table drives x and y at once, a descent drives z alone. The default
+   threshold sits below the x-y correlations of a move across and well above those of
+   either with z (values: docs/experiment-notes.md); too high a threshold splits a move
+   across that runs mostly along one axis in two.
 2. Each time step gets a pattern: still (the norm of the motion dimensions under a share of
    its typical size), else the groups that drive it (those within a factor ``dominance`` of
    the largest group's norm); and the sign of every level dimension. A reach is thereby
    two steps, across at a safe height and then down,
-   each a simple policy with its own end to detect: one policy for the whole reach had to
-   learn where crossing turns into descending, and from five demonstrations hovered above
-   the cube instead.
+   each a simple policy with its own end to detect: one policy for the whole reach would
+   have to learn where crossing turns into descending, which five demonstrations do not
+   teach reliably.
    Runs of one pattern shorter than ``min_steps`` are merged into a neighbour: the one
    with the same levels if there is one (a gripper switch is an event, a flicker between
    patterns of motion is not), else the one before.

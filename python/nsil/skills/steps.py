@@ -72,10 +72,9 @@ def turns(free: Sequence[int]) -> bool:
     """Whether a step's view keeps the objects' orientations: only when its policy turns
     the hand (outputs a rotation dimension, 3-5). A step that holds the hand's rotation
     cannot act on an orientation, and from five demonstrations it learns false cues from
-    one: stack's descent to the cube halved its speed near the cube when the hand was
-    tilted 0.6 degrees more than in the demonstrations (traced). The turned copies
-    (:mod:`nsil.skills.augment`) also leave orientations unturned, which only a view
-    without them makes exact."""
+    one (a slight tilt of the hand that no demonstration had changes what it does). The
+    turned copies (:mod:`nsil.skills.augment`) also leave orientations unturned, which only
+    a view without them makes exact."""
     return any(3 <= d < 6 for d in free)
 
 
@@ -93,11 +92,10 @@ def offset_axes(
     offsets there, to some of the step's ``objects``, end spread less than ``closes`` times
     their spread at the start (a descent's small corrections under the cube). An offset the
     step leaves as it found it only says where the step started, and from five
-    demonstrations a policy reads it as a cue: Hanoi's learned move across stood still
-    from the tasks' start 6 cm above the tower, where every demonstrated across ran 15-21
-    cm above its disk (traced: the height offset normalised to 3.9, against -1..1 in
-    training; its height commands only hold the hand up). A step that moves the hand along
-    no axis (a grasp, a release) keeps all three: it may end on any of them.
+    demonstrations a policy reads it as a cue: a start outside the demonstrated range of
+    such an offset (a move across starting lower than any demonstrated one) can stall the
+    step, though its commands along that axis only hold the hand. A step that moves the
+    hand along no axis (a grasp, a release) keeps all three: it may end on any of them.
 
     ``stretches``: the step's observations per demonstration in the full view (``pose``
     numbers per object of gamma, offsets from the hand); ``objects``: the step's focus;
@@ -131,10 +129,9 @@ def goal_groups(
     view keeps (those the step drives and those it closes, see :func:`offset_axes`), its
     orientation when the step drives rotation (3-5) and the view has it, then every other
     number (extras, fingers) alone. One group is one distance in metres: judged axis by
-    axis, each scaled by its own travel, Hanoi's move across (19 cm along y, 5 along x)
-    had a "done" region 3.5 times longer along y and ended 4-7 cm short of its disk
-    (traced, issue 17); its descent, which drives z only, watched the height and fired
-    with the disk still 2 cm to the side, so the fingers closed on its edge. A still step
+    axis, each scaled by its own travel, a move that travels farther along one axis gets a
+    "done" region stretched along it and can end short of its target, and a descent that
+    watches only the height can end with the target still off to the side. A still step
     (a grasp, a wait) may end on anything, each number alone."""
     if not driving:
         return [[d] for d in range(width)]
@@ -193,11 +190,10 @@ def _acting_axes(
     along the axes it drives or closes (:func:`offset_axes`, judged on all three) and acts
     along exactly those; x and y go together (a move across turns as one, see
     :mod:`nsil.skills.augment`). A translation dimension it does not see is held at the
-    demonstrations' median command: a policy that outputs it cannot tell what to send.
-    Stack's retreat output x and y blind (their spread in the demonstrations passed the
-    segmentation's threshold) and drifted sideways; its descent with the cube had x and y
-    held (their spread just under the threshold) and did not correct the across's error,
-    so cubes tipped off their targets. Still steps keep the segmentation's choice."""
+    demonstrations' median command: a policy that outputs it cannot tell what to send. Left
+    to the segmentation's spread threshold, whether x and y are free would depend on how
+    much the demonstrations happened to vary: a step could output them blind and drift, or
+    hold them where it must correct an error. Still steps keep the segmentation's choice."""
     if not step.pattern.moving:
         return list(step.free), dict(step.held), AXES
     seen = set(offset_axes(own, chosen, anchor, step.pattern.driving, AXES))
@@ -224,9 +220,9 @@ def step_data(
 
     With ``overlap``, a moving step's policy also learns from the last ``overlap`` time
     steps of the moving step before it (at the same gripper levels), meant to show it how
-    to close the gap a learned step before it may leave. Off by default: with 6, stack's
-    learned descent to the cube stopped 13 cm, in a second run 29 cm, above the grasp point
-    in 1 of 8 layouts, and corrected the gap no better."""
+    to close the gap a learned step before it may leave. Off by default: it did not close
+    the gap better, and it made a learned descent sometimes stop far above its grasp point
+    (docs/experiment-notes.md)."""
     if not episodes:
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
