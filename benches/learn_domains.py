@@ -14,7 +14,6 @@ problem is run through Fast Downward's translator when ``up-fast-downward`` is i
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import subprocess
 import sys
@@ -27,6 +26,7 @@ import nsil
 from nsil import reference
 from nsil.asp import fit_instance, learn_domain
 from nsil.errors import DomainNotFound
+from peers import fast_downward_driver
 
 TASKS = {
     "nut-assembly-2x2": lambda: reference.nut_assembly(2, 2),
@@ -51,10 +51,9 @@ def objects(task: tuple[str, str]) -> list[str]:
 
 
 def fd_translates(domain: str, problem: str) -> bool | None:
-    spec = importlib.util.find_spec("up_fast_downward")
-    if spec is None or not spec.submodule_search_locations:
+    driver = fast_downward_driver()
+    if driver is None:
         return None
-    driver = Path(next(iter(spec.submodule_search_locations))) / "downward" / "fast-downward.py"
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "d.pddl").write_text(domain)
         (Path(tmp) / "p.pddl").write_text(problem)

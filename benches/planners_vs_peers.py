@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.util
 import json
 import os
 import shutil
@@ -37,6 +36,7 @@ from pathlib import Path
 import nsil
 from nsil import _core
 from nsil.errors import NsilError, PlanningTimeout
+from peers import fast_downward_driver
 
 
 @dataclass
@@ -44,14 +44,6 @@ class Result:
     seconds: float | None  # None: failed or timed out
     length: int | None
     note: str = ""
-
-
-def fd_driver() -> Path | None:
-    spec = importlib.util.find_spec("up_fast_downward")
-    if spec is None or not spec.submodule_search_locations:
-        return None
-    path = Path(next(iter(spec.submodule_search_locations))) / "downward" / "fast-downward.py"
-    return path if path.exists() else None
 
 
 def run_subprocess(cmd: list[str], cwd: Path, limit: float) -> tuple[float | None, str]:
@@ -109,7 +101,7 @@ Planner = Callable[[Path, Path, Path, float], Result]
 
 
 def fd_planner(search_args: list[str]) -> Planner:
-    driver = fd_driver()
+    driver = fast_downward_driver()
 
     def run(domain: Path, problem: Path, work: Path, limit: float) -> Result:
         if driver is None:

@@ -20,13 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from nsil.actions import ACTION_DIM, ROTATION
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.envs.base import Config, Env
 from nsil.errors import InputError, Unsolvable
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
 from nsil.planning import Plan, shortest_plan
-from nsil.skills.attitude import ROTATION
 from nsil.skills.library import SkillLibrary, TrainedStep
 from nsil.skills.oracle import View
 from nsil.skills.steps import full_action
@@ -84,7 +84,7 @@ def _parse_config(value: Any) -> Config | None:
 
 
 def run_step(
-    env: Env, view: View, step: TrainedStep, *, seed: int = 0, action_dim: int = 7
+    env: Env, view: View, step: TrainedStep, *, seed: int = 0, action_dim: int = ACTION_DIM
 ) -> tuple[int, bool]:
     """Runs one learned action step from the scene as it is: the policy's action chunks
     (held dimensions at their values), observed through ``view``, until the step's

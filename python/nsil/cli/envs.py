@@ -19,7 +19,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
-    from nsil.demos import Noise, demonstrate, next_task
+    from nsil.demos import demonstrate, next_task
     from nsil.envs.options import from_pairs
     from nsil.errors import InputError, NoResult
 
@@ -31,7 +31,7 @@ def _cmd_demos(args: argparse.Namespace) -> int:
         raise InputError(
             f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}"
         )
-    noise = Noise(args.noise_mean, args.noise_std, args.noise_miss)
+    noise = _noise(args)
     rng = np.random.default_rng(args.seed)
     saved = failed = 0
     shown: Counter[str] = Counter()
@@ -107,7 +107,6 @@ def _explore_env(args: argparse.Namespace, m: Any) -> Any:
     from nsil import envs
     from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
-    from nsil.demos import Noise
     from nsil.envs.options import from_pairs
     from nsil.explore import explore
 
@@ -132,7 +131,7 @@ def _explore_env(args: argparse.Namespace, m: Any) -> Any:
         ex = explore(
             env,
             m,
-            noise=Noise(args.noise_mean, args.noise_std, args.noise_miss),
+            noise=_noise(args),
             seed=args.seed,
             dataset=data,
             progress=progress,
@@ -144,6 +143,14 @@ def _explore_env(args: argparse.Namespace, m: Any) -> Any:
     for f in ex.failures:
         print(f"failed every try: {f}")
     return ex
+
+
+def _noise(args: argparse.Namespace) -> Any:
+    """The demonstrator's noise: the flags given, Noise's defaults for the rest."""
+    from nsil.demos import Noise
+
+    given = {"mean": args.noise_mean, "std": args.noise_std, "miss": args.noise_miss}
+    return Noise(**{k: v for k, v in given.items() if v is not None})
 
 
 def add_parsers(sub: Any) -> None:
@@ -185,24 +192,23 @@ def add_parsers(sub: Any) -> None:
 def _common(p: argparse.ArgumentParser) -> None:
     from nsil.cli.args import add_env_options, seed, share
 
+    # No defaults here: nsil.demos.Noise holds them (the paper's noise, no lining-up error).
     add_env_options(p)
     p.add_argument("--seed", type=seed, default=0)
     p.add_argument(
         "--noise-mean",
         type=share,
-        default=0.5,
-        help="action noise mean, as a fraction of the command (paper: 0.5)",
+        help="action noise mean, as a fraction of the command (default: the paper's, 0.5)",
     )
     p.add_argument(
         "--noise-std",
         type=share,
-        default=0.3,
-        help="action noise standard deviation, fraction of the command (paper: 0.3)",
+        help="action noise standard deviation, fraction of the command (default: the "
+        "paper's, 0.3)",
     )
     p.add_argument(
         "--noise-miss",
         type=share,
-        default=0.0,
         help="lining-up error before a descent, metres at most, corrected on the way down "
-        "(default 0: none)",
+        "(default: none)",
     )

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.actions import ACTION_DIM
 from nsil.demos.noise import NO_NOISE, Noise
 from nsil.envs.base import Config, Env, Skill
 
@@ -147,7 +148,7 @@ def demonstrate(
         env=env.name,
         skill=skill,
         obs={k: np.stack(v) for k, v in rows.items()},
-        actions=np.array(actions, dtype=np.float32).reshape(-1, 7),
+        actions=np.array(actions, dtype=np.float32).reshape(-1, ACTION_DIM),
         phases=phases,
         start=config,
         end=env.detect(),

@@ -14,6 +14,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.actions import ACTION_DIM, GRIPPER, ROTATION, TRANSLATION
+from nsil.rotations import rotation_to
+
 GAIN = 10.0
 """Command per metre of position error (1.0 = robosuite's 5 cm per step)."""
 ROT_GAIN = 2.0
@@ -30,26 +33,15 @@ Steps = Iterator[tuple[NDArray[Any], str]]
 Goal = Callable[[], NDArray[Any]]
 
 
-def _rotation_error(ref_xyzw: NDArray[Any], cur_xyzw: NDArray[Any]) -> NDArray[Any]:
-    """The axis-angle rotation taking the current orientation to the reference one."""
-    from robosuite.utils import transform_utils as T
-
-    err = T.quat_multiply(ref_xyzw, T.quat_inverse(cur_xyzw))
-    if err[3] < 0:
-        err = -err
-    out: NDArray[Any] = np.asarray(T.quat2axisangle(err))
-    return out
-
-
 def command(
     obs: dict[str, NDArray[Any]], goal: NDArray[Any], grip: float, speed: float = 1.0
 ) -> NDArray[Any]:
     """The action moving the hand toward ``goal``, pointing down, with ``grip``; position
     commands are capped at ``speed`` (1.0: robosuite's full 5 cm per step)."""
-    a = np.zeros(7)
-    a[:3] = np.clip(GAIN * (goal - obs["eef_pos"]), -speed, speed)
-    a[3:6] = np.clip(ROT_GAIN * _rotation_error(DOWN, obs["eef_quat"]), -1.0, 1.0)
-    a[6] = grip
+    a = np.zeros(ACTION_DIM)
+    a[list(TRANSLATION)] = np.clip(GAIN * (goal - obs["eef_pos"]), -speed, speed)
+    a[list(ROTATION)] = np.clip(ROT_GAIN * rotation_to(DOWN, obs["eef_quat"]), -1.0, 1.0)
+    a[GRIPPER] = grip
     return a
 
 

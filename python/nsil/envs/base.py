@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.actions import ACTION_DIM, GRIPPER
+
 HALF = "_half"
 """Key suffix of an entity's box half extents (m) in an observation (``disk1_half``): what a
 perception system reports of each object's size. Constant over an episode; a carried
@@ -148,8 +150,8 @@ class Env:
 
     def _settle(self, steps: int = 10) -> None:
         """Lets the placed objects come to rest, the arm holding still with an open hand."""
-        hold = np.zeros(7)
-        hold[-1] = -1.0
+        hold = np.zeros(ACTION_DIM)
+        hold[GRIPPER] = -1.0
         for _ in range(steps):
             self.scene.step(hold)
 

@@ -13,8 +13,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.actions import ACTION_DIM, GRIPPER
 from nsil.envs.base import Atom, Config, Env, Skill
 from nsil.envs.scene import TABLE_OFFSET, Box
+from nsil.rotations import tilt
 
 TABLE = "table"
 TOUCH = 0.012
@@ -35,8 +37,7 @@ COLOURS = [
 def tilted(quat: NDArray[Any]) -> bool:
     """Whether a body's z axis leans more than :data:`TILT` from the world's (quaternion
     x, y, z, w): a box or a nut that fell over."""
-    x, y = quat[0], quat[1]
-    return bool(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)) > TILT)
+    return bool(tilt(quat) > TILT)
 
 
 class BlocksEnv(Env):
@@ -115,8 +116,8 @@ class BlocksEnv(Env):
         for _ in range(60):
             if z >= home - 0.01:
                 break
-            up = np.zeros(7)
-            up[2], up[-1] = min(1.0, 10.0 * (home - z)), -1.0
+            up = np.zeros(ACTION_DIM)
+            up[2], up[GRIPPER] = min(1.0, 10.0 * (home - z)), -1.0
             z = float(self.scene.step(up)[0]["robot0_eef_pos"][2])
 
     def grasp_offset(self, name: str) -> NDArray[Any]:

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.envs.robosuite_setup import prepare
+from nsil.rotations import UPRIGHT, about_z, from_matrix, from_mujoco, to_mujoco
 
 prepare()  # before robosuite and mujoco are imported: the rendering backend is chosen then
 
@@ -47,15 +48,7 @@ def _camera_quat() -> NDArray[Any]:
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     m = np.stack([x, y, z], axis=1)
-    w = np.sqrt(max(1e-12, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
-    return np.array(
-        [
-            w,
-            (m[2, 1] - m[1, 2]) / (4 * w),
-            (m[0, 2] - m[2, 0]) / (4 * w),
-            (m[1, 0] - m[0, 1]) / (4 * w),
-        ]
-    )
+    return to_mujoco(from_matrix(m))
 
 
 @dataclass(frozen=True)
@@ -197,7 +190,7 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
         """Moves a box: a movable one through its free joint, a fixed one through the model."""
         obj = self.objects[name]
         if self.box[name].free:
-            quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])  # w, x, y, z
+            quat = to_mujoco(about_z(yaw))
             self.sim.data.set_joint_qpos(obj.joints[0], np.concatenate([pos, quat]))
             self.sim.data.set_joint_qvel(obj.joints[0], np.zeros(6))
         else:
@@ -220,7 +213,6 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
         """World position and quaternion (x, y, z, w) of a box (``"table"``: the centre of
         the table top)."""
         if name == "table":
-            return TABLE_OFFSET.copy(), np.array([0.0, 0.0, 0.0, 1.0])
+            return TABLE_OFFSET.copy(), UPRIGHT.copy()
         bid = self.body_ids[name]
-        wxyz = self.sim.data.body_xquat[bid]
-        return np.array(self.sim.data.body_xpos[bid]), np.array([*wxyz[1:], wxyz[0]])
+        return np.array(self.sim.data.body_xpos[bid]), from_mujoco(self.sim.data.body_xquat[bid])

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.grounding.scene import KINDS, Scene
+from nsil.rotations import upright
 
 PAIR_WIDTH = 1 + 1 + 2 + 3 + len(KINDS)
 """Width of one ordered pair's features."""
@@ -59,8 +60,7 @@ def objects(scene: Scene, attr_names: tuple[str, ...]) -> NDArray[Any]:
     the training scenes' attributes; others are ignored)."""
     n = len(scene.names)
     kinds = _kinds(scene)
-    x, y = scene.quat[:, 0], scene.quat[:, 1]
-    upright = 1.0 - 2.0 * (x * x + y * y)
+    standing = upright(scene.quat)
     values, has = np.zeros((n, len(attr_names))), np.zeros((n, len(attr_names)))
     for j, name in enumerate(attr_names):
         if name in scene.attr_names:
@@ -68,7 +68,7 @@ def objects(scene: Scene, attr_names: tuple[str, ...]) -> NDArray[Any]:
             values[:, j], has[:, j] = scene.attrs[:, col], scene.has[:, col]
     width = np.maximum(scene.half[:, :1], 1e-6)
     shape = np.concatenate([scene.half[:, 1:2], scene.half[:, 2:3]], axis=1) / width
-    return np.concatenate([kinds, shape, upright[:, None], values, has], axis=1)
+    return np.concatenate([kinds, shape, standing[:, None], values, has], axis=1)
 
 
 def pairs(scene: Scene) -> NDArray[Any]:

@@ -21,33 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil.skills.quaternions import conj, mul
-
-ROTATION = (3, 4, 5)
-"""The action's rotation dimensions (axis-angle deltas)."""
-
-
-def error(target: NDArray[Any], quats: NDArray[Any]) -> NDArray[Any]:
-    """The axis-angle rotations (..., 3) taking orientations ``quats`` (..., 4; x, y, z, w)
-    to ``target`` (4,), each the short way round."""
-    q = np.asarray(quats, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    d = mul(np.broadcast_to(target, q.shape), conj(q))
-    d = np.where(d[..., 3:4] < 0, -d, d)  # the short way round
-    v = d[..., :3]
-    s = np.linalg.norm(v, axis=-1, keepdims=True)
-    angle = 2.0 * np.arctan2(s, d[..., 3:4])
-    out: NDArray[Any] = np.where(s > 1e-12, v / np.maximum(s, 1e-12) * angle, 2.0 * v)
-    return out
-
-
-def mean_orientation(quats: NDArray[Any]) -> NDArray[Any]:
-    """The average of nearby orientations (N, 4): signs aligned to the first, normalised."""
-    q = np.asarray(quats, dtype=float).reshape(-1, 4)
-    q = np.where((q @ q[0])[:, None] < 0, -q, q)
-    m = q.mean(axis=0)
-    out: NDArray[Any] = m / np.linalg.norm(m)
-    return out
+from nsil.rotations import average, rotation_to
 
 
 @dataclass(frozen=True)
@@ -59,7 +33,7 @@ class Attitude:
 
     def command(self, quat: NDArray[Any]) -> NDArray[Any]:
         """The rotation command (3,) for the hand's orientation ``quat`` now."""
-        e = error(np.asarray(self.target), np.asarray(quat, dtype=float))
+        e = rotation_to(np.asarray(self.target), np.asarray(quat, dtype=float))
         out: NDArray[Any] = np.clip(self.gain * e, -1.0, 1.0)
         return out
 
@@ -83,8 +57,8 @@ def fit(
         return None
     q = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 4) for x in quats])
     c = np.concatenate([np.asarray(x, dtype=float).reshape(-1, 3) for x in commands])
-    target = mean_orientation(q)
-    e = error(target, q)
+    target = average(q)
+    e = rotation_to(target, q)
     energy = float((e * e).sum())
     if energy < 1e-12:
         return None

@@ -24,6 +24,7 @@ import numpy as np
 from nsil import _json_shape as shape
 from nsil._atomic import write_text
 from nsil._json_shape import Shape
+from nsil.actions import ACTION_DIM
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.errors import CheckpointError, DatasetError, InputTypeError, OptionError
 from nsil.skills.attitude import Attitude
@@ -97,7 +98,7 @@ class TrainedSkill:
 @dataclass
 class SkillLibrary:
     skills: dict[str, TrainedSkill]
-    action_dim: int = 7
+    action_dim: int = ACTION_DIM
     training_seeds: dict[str, Any] | None = None
     """The seeds its training used (``policy``, ``termination``, and ``demonstrations``:
     the recorded demonstrations' seeds), so an evaluation can refuse to reuse them; None for
@@ -186,7 +187,9 @@ def _read_index(meta: Any) -> tuple[int, _Saved]:
     termination yet, and whether each has a policy), demonstration count and info; raises
     :class:`~nsil._json_shape.Shape` where the file does not have that shape."""
     action_dim = shape.integer(
-        meta.get("action_dim", 7) if isinstance(meta, dict) else 7, "action_dim", 1
+        meta.get("action_dim", ACTION_DIM) if isinstance(meta, dict) else ACTION_DIM,
+        "action_dim",
+        1,
     )
     out: _Saved = {}
     for label, s in shape.obj(shape.field(meta, "skills", "the file"), "skills").items():

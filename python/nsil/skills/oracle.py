@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
 from nsil.envs.base import HALF
-from nsil.skills.quaternions import conj, mul
+from nsil.rotations import compose, frame_columns, inverse
 
 
 def changed_parameters(schema: Schema) -> list[int]:
@@ -47,22 +47,6 @@ def gamma(schema: Schema, binding: Sequence[str]) -> tuple[str, ...]:
         if binding[p - 1] not in out:
             out.append(binding[p - 1])
     return tuple(out)
-
-
-def _rotate(q: NDArray[Any], v: NDArray[Any]) -> NDArray[Any]:
-    """``v`` rotated by the unit quaternion ``q`` (x, y, z, w)."""
-    out: NDArray[Any] = mul(mul(q, np.array([*v, 0.0])), conj(q))[:3]
-    return out
-
-
-def _two_columns(q: NDArray[Any]) -> NDArray[Any]:
-    """The first two columns of the rotation matrix of ``q`` (x, y, z, w): a continuous,
-    unique encoding of an orientation (the third column is their cross product)."""
-    q = q / np.linalg.norm(q)
-    out: NDArray[Any] = np.concatenate(
-        [_rotate(q, np.array([1.0, 0.0, 0.0])), _rotate(q, np.array([0.0, 1.0, 0.0]))]
-    )
-    return out
 
 
 POSE = 9
@@ -155,7 +139,7 @@ class View:
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
         eef_q = np.asarray(obs["eef_quat"], dtype=float)
-        inv = conj(eef_q / np.linalg.norm(eef_q))
+        inv = inverse(eef_q)
         parts: list[NDArray[Any]] = []
         # The carried box's bottom lies its half height below its centre.
         below = float(np.asarray(obs[f"{self.anchor}{HALF}"])[2]) if self.faces else 0.0
@@ -164,8 +148,11 @@ class View:
             if self.faces and o != self.anchor:  # its top above the carried box's bottom
                 rel[2] += below + float(np.asarray(obs[f"{o}{HALF}"])[2])
             rel_p = rel[list(self.axes)]
-            rel_q = mul(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
-            parts += [rel_p, _two_columns(rel_q)] if self.turns else [rel_p]
+            if self.turns:
+                rel_q = compose(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
+                parts += [rel_p, frame_columns(rel_q)]
+            else:
+                parts.append(rel_p)
         parts += [np.asarray(obs[k], dtype=float).reshape(-1) for k in self.extras]
         parts.append(np.asarray(obs["gripper_qpos"], dtype=float))
         out: NDArray[Any] = np.concatenate(parts).astype(np.float32)

@@ -17,10 +17,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.actions import ROTATION, TRANSLATION
 from nsil.asp.model import Schema
 from nsil.envs.base import HALF
 from nsil.skills import attitude as hold
-from nsil.skills.attitude import ROTATION, Attitude
+from nsil.skills.attitude import Attitude
 from nsil.skills.focus import carried, focus
 from nsil.skills.oracle import AXES, POSE, View, pose_numbers
 from nsil.skills.segment import Segmentation, Step, segment
@@ -75,7 +76,7 @@ def turns(free: Sequence[int]) -> bool:
     one (a slight tilt of the hand that no demonstration had changes what it does). The
     turned copies (:mod:`nsil.skills.augment`) also leave orientations unturned, which only
     a view without them makes exact."""
-    return any(3 <= d < 6 for d in free)
+    return any(d in ROTATION for d in free)
 
 
 def offset_axes(
@@ -100,9 +101,9 @@ def offset_axes(
     ``stretches``: the step's observations per demonstration in the full view (``pose``
     numbers per object of gamma, offsets from the hand); ``objects``: the step's focus;
     ``anchor``: the carried object, whose position is the origin instead."""
-    moved = {d for d in driving if d < 3}
+    moved = {d for d in driving if d in TRANSLATION}
     keep = set(moved)
-    for a in sorted({d for d in free if d < 3} - moved):
+    for a in sorted({d for d in free if d in TRANSLATION} - moved):
         for j in objects:
 
             def offset(s: NDArray[Any], t: int, j: int = j, a: int = a) -> float:
@@ -135,7 +136,7 @@ def goal_groups(
     (a grasp, a wait) may end on anything, each number alone."""
     if not driving:
         return [[d] for d in range(width)]
-    spin = any(3 <= d < 6 for d in driving) and pose > len(axes)
+    spin = any(d in ROTATION for d in driving) and pose > len(axes)
     out: list[list[int]] = []
     for j in range(objects):
         out.append(list(range(pose * j, pose * j + len(axes))))
@@ -237,8 +238,8 @@ def step_data(
         # Demonstrations that skipped the step (it had nothing to do there) teach it nothing.
         cuts = [bounds[k] for bounds in seg.bounds]
         used = [i for i, (lo, hi) in enumerate(cuts) if hi > lo]
-        # The offsets lie along the action's translation axes (0-2): those the step drives.
-        axes = [d for d in step.pattern.driving if d < 3] or [0, 1, 2]
+        # The offsets lie along the action's translation axes: those the step drives.
+        axes = [d for d in step.pattern.driving if d in TRANSLATION] or list(TRANSLATION)
         own = [obs[i][cuts[i][0] : cuts[i][1]] for i in used]
         chosen = focus(own, len(views[0].objects), axes=axes)
         anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
