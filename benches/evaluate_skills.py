@@ -213,8 +213,7 @@ def main() -> None:
         ev = evaluate(args.env, learned, lib, graph, episodes=args.episodes, seed=args.eval_seed,
                       tasks=tasks, env_options=options, progress=spent.progress,
                       journal=folder / "evaluation" / JOURNAL)
-        ev.save(folder / "evaluation")
-        (folder / "evaluation" / JOURNAL).unlink(missing_ok=True)
+        ev.save(folder / "evaluation")  # and drops the journal
         timing = {"demonstration_seed": demo_seed, "policy_seed": policy_seed,
                   "termination_seed": stop_seed, "demonstrated": shown,
                   "demonstrations_s": demos_s, "training_s": train_s,

@@ -326,6 +326,9 @@ def test_a_stopped_evaluation_goes_on_from_its_journal(
     assert "resuming: 2 of 4 episodes done" in capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == ["results.json", "results.png"]
     assert json.loads((out / "results.json").read_text())["episodes"][0]["seconds"] == -1.0
+    # Saving into the journal's folder drops it (its episodes are in results.json).
+    ev.save(journal.parent)
+    assert sorted(p.name for p in journal.parent.iterdir()) == ["results.json", "results.png"]
 
 
 # --- the command line -----------------------------------------------------------------------

@@ -242,8 +242,11 @@ class Evaluation:
 
     def save(self, folder: str | os.PathLike[str]) -> list[Path]:
         """Writes ``results.json`` and ``results.png`` into ``folder`` (see
-        :func:`check_output`), both or neither."""
-        return _save(folder, self.to_json(), self.rows(), self.causes(), self.env)
+        :func:`check_output`), both or neither; then drops the folder's journal
+        (:data:`JOURNAL`), whose episodes they now hold."""
+        written = _save(folder, self.to_json(), self.rows(), self.causes(), self.env)
+        (Path(folder) / JOURNAL).unlink(missing_ok=True)
+        return written
 
     @staticmethod
     def load(folder: str | os.PathLike[str]) -> Evaluation:
@@ -634,6 +637,7 @@ def evaluate(
     episode's layout and noise come from its index alone, so the resumed run's episodes are
     the ones an uninterrupted run would have had. The "start" event then carries
     ``resumed``: how many were kept."""
+    from nsil._atomic import write_text
     from nsil.envs import make
     from nsil.envs.goals import tower_task
     from nsil.envs.options import scene_options, with_defaults
@@ -706,8 +710,6 @@ def evaluate(
                 )
             )
             if log is not None:
-                from nsil._atomic import write_text
-
                 log.parent.mkdir(parents=True, exist_ok=True)
                 write_text(log, json.dumps(result.to_json(), indent=1, allow_nan=False) + "\n")
             if progress is not None:

@@ -246,8 +246,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     finally:
         if started:
             bar.stop()
-    result.save(folder)
-    (folder / JOURNAL).unlink(missing_ok=True)  # its episodes are in results.json now
+    result.save(folder)  # drops the journal: its episodes are in results.json now
     print(result.table())
     print(f"wrote {folder / 'results.json'} and {folder / 'results.png'}")
     return 0
