@@ -138,8 +138,8 @@ class View:
         observation without the boxes' sizes raises ``KeyError``."""
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
-        eef_q = np.asarray(obs["eef_quat"], dtype=float)
-        inv = inverse(eef_q)
+        # The hand's frame, only for a view that keeps orientations (each control step).
+        inv = inverse(np.asarray(obs["eef_quat"], dtype=float)) if self.turns else None
         parts: list[NDArray[Any]] = []
         # The carried box's bottom lies its half height below its centre.
         below = float(np.asarray(obs[f"{self.anchor}{HALF}"])[2]) if self.faces else 0.0
@@ -148,7 +148,7 @@ class View:
             if self.faces and o != self.anchor:  # its top above the carried box's bottom
                 rel[2] += below + float(np.asarray(obs[f"{o}{HALF}"])[2])
             rel_p = rel[list(self.axes)]
-            if self.turns:
+            if inv is not None:
                 rel_q = compose(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
                 parts += [rel_p, frame_columns(rel_q)]
             else:
