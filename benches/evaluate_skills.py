@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from nsil.demos.recording import PRELUDE
 from skills_end_to_end import record_demonstrations, train
 
 
@@ -115,7 +116,7 @@ def main() -> None:
                     help="environment option for demonstrations and evaluation")
     ap.add_argument("--out", default="bench-results/evaluate")
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--prelude", type=float, default=0.5,
+    ap.add_argument("--prelude", type=float, default=PRELUDE,
                     help="share of demonstrations recorded after an unrecorded scripted skill")
     ap.add_argument("--rotations", type=int, default=16)
     ap.add_argument("--miss", type=float, default=None,

@@ -2,16 +2,22 @@
 
 Planners (each instance under a wall-clock limit, 60 s by default):
 
-- nsil: ``nsil.plan`` in this process (FF strategy: enforced hill-climbing, then best-first).
+- nsil: the ``nsil plan`` command (FF strategy: enforced hill-climbing, then best-first),
+  twice: ``nsil-1core`` pinned to one core (``taskset -c 0``: its search then evaluates on
+  one thread, as the peers do) and ``nsil`` with every core (it evaluates large batches of
+  states on up to all of them).
 - Fast Downward (the driver shipped by PyPI's ``up-fast-downward``): ``--alias lama-first``,
   and enforced hill-climbing with h_FF, ``ehc(ff())`` (with preferred-operator pruning it has
   no fallback and gives up on Hanoi from 4 discs).
 - pyperplan: ``-H hff -s gbf``.
 
-Peers run as subprocesses and are timed from start to exit (their own start-up included);
-nsil is timed around ``nsil.plan`` (parsing, grounding, search). Every plan is checked with
+Every planner runs as a process, timed from start to exit, its interpreter's start-up and
+imports included, and all but ``nsil`` pinned to the one core ``nsil-1core`` has (the peers
+are single-threaded). Each runs ``--repeats`` times (3 by default) on each instance and the
+median counts; any failed repeat fails the instance. Every plan is checked with
 ``nsil.validate``. A planner stops on a family after its first failure. The script prints one
-table of time and plan length per planner and instance, then nsil's speed ratio to each peer.
+table of time and plan length per planner and instance, then nsil's speed ratios (both
+rows) to each peer.
 
     python benches/planners_vs_peers.py                     # hanoi 3..16, blocksworld, gripper
     python benches/planners_vs_peers.py --hanoi 10-13 --limit 60 --json out.json
@@ -25,6 +31,7 @@ import json
 import os
 import shutil
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -35,7 +42,7 @@ from pathlib import Path
 
 import nsil
 from nsil import _core
-from nsil.errors import NsilError, PlanningTimeout
+from nsil.errors import NsilError
 from peers import fast_downward_driver
 
 
@@ -46,10 +53,21 @@ class Result:
     note: str = ""
 
 
-def run_subprocess(cmd: list[str], cwd: Path, limit: float) -> tuple[float | None, str]:
-    """Runs ``cmd`` in its own process group and kills the whole group at the limit (Fast
-    Downward's driver starts the search as a child that would otherwise run on and steal the
-    CPU from the next measurement)."""
+ONE_CORE = "0"
+"""The core the single-threaded runs are pinned to."""
+
+
+def run_subprocess(
+    cmd: list[str], cwd: Path, limit: float, pin: bool = True
+) -> tuple[float | None, str]:
+    """Runs ``cmd`` in its own process group (pinned to :data:`ONE_CORE` unless ``pin`` is
+    off) and kills the whole group at the limit (Fast Downward's driver starts the search as
+    a child that would otherwise run on and steal the CPU from the next measurement)."""
+    if pin:
+        taskset = shutil.which("taskset")
+        if taskset is None:
+            raise SystemExit("taskset (util-linux) is needed to pin the single-core runs")
+        cmd = [taskset, "-c", ONE_CORE, *cmd]
     t = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
@@ -86,18 +104,35 @@ def checked(
     return Result(seconds, n)
 
 
-def nsil_planner(domain: Path, problem: Path, work: Path, limit: float) -> Result:
-    t = time.perf_counter()
-    try:
-        p = nsil.plan(domain, problem, timeout=limit)
-    except PlanningTimeout:
-        return Result(None, None, "timeout")
-    except NsilError as e:
-        return Result(None, None, type(e).__name__)
-    return checked(domain, problem, time.perf_counter() - t, [str(a) for a in p], "")
-
-
 Planner = Callable[[Path, Path, Path, float], Result]
+
+
+def nsil_planner(pin: bool) -> Planner:
+    def run(domain: Path, problem: Path, work: Path, limit: float) -> Result:
+        plan_file = work / "nsil_plan"
+        plan_file.unlink(missing_ok=True)
+        cmd = [sys.executable, "-m", "nsil", "plan", str(domain), str(problem), "-q",
+               "-o", str(plan_file), "--timeout", str(limit)]
+        dt, note = run_subprocess(cmd, work, limit, pin=pin)
+        return checked(domain, problem, dt, read_plan(plan_file), note)
+
+    return run
+
+
+def repeated(planner: Planner, repeats: int) -> Planner:
+    """``planner`` run ``repeats`` times: the median time, the first failure if any."""
+
+    def run(domain: Path, problem: Path, work: Path, limit: float) -> Result:
+        times, length = [], None
+        for _ in range(repeats):
+            res = planner(domain, problem, work, limit)
+            if res.seconds is None:
+                return res
+            times.append(res.seconds)
+            length = res.length
+        return Result(statistics.median(times), length, f"{min(times):.3f}-{max(times):.3f}")
+
+    return run
 
 
 def fd_planner(search_args: list[str]) -> Planner:
@@ -133,7 +168,8 @@ def pyperplan_planner(domain: Path, problem: Path, work: Path, limit: float) -> 
 
 
 PLANNERS = {
-    "nsil": nsil_planner,
+    "nsil-1core": nsil_planner(pin=True),
+    "nsil": nsil_planner(pin=False),
     "fd-lama-first": fd_planner(["--alias", "lama-first"]),
     "fd-ehc-ff": fd_planner(["--evaluator", "h=ff()", "--search", "ehc(h)"]),
     "pyperplan": pyperplan_planner,
@@ -154,6 +190,7 @@ def main() -> None:
     ap.add_argument("--gripper", default="10,20,50", help="ball counts")
     ap.add_argument("--limit", type=float, default=60.0, help="seconds per planner and task")
     ap.add_argument("--planners", default=",".join(PLANNERS), help="comma-separated subset")
+    ap.add_argument("--repeats", type=int, default=3, help="runs per planner and task (median)")
     ap.add_argument("--json", help="also write all results to this JSON file")
     args = ap.parse_args()
     planners = [p for p in args.planners.split(",") if p]
@@ -178,22 +215,26 @@ def main() -> None:
                 if (p, family) in failed:
                     res = Result(None, None, "skipped")
                 else:
-                    res = PLANNERS[p](domain, problem, work, args.limit)
+                    res = repeated(PLANNERS[p], args.repeats)(domain, problem, work, args.limit)
                     if res.seconds is None:
                         failed.add((p, family))
-                row[p] = {"seconds": res.seconds, "length": res.length, "note": res.note}
+                row[p] = {"seconds": res.seconds, "length": res.length, "note": res.note,
+                          "repeats": args.repeats}
                 cells.append(f"{res.seconds:>12.2f}s/{res.length:<8}" if res.seconds is not None
                              else f"{res.note:>22}")
             rows.append(row)
             print(f"{row['task']:<16}" + "".join(f"{c:>22}" for c in cells), flush=True)
-    print("\nnsil speed-up (peer time / nsil time), where both solved:")
-    for p in planners[1:]:
-        ratios = []
-        for row in rows:
-            a, b = row.get("nsil"), row.get(p)
-            if isinstance(a, dict) and isinstance(b, dict) and a["seconds"] and b["seconds"]:
-                ratios.append(f"{row['task']} {b['seconds'] / a['seconds']:.1f}x")
-        print(f"  vs {p}: " + (", ".join(ratios) or "no common solved task"))
+    print(f"\nmedian of {args.repeats} runs each, processes timed start to exit")
+    ours = [p for p in planners if p.startswith("nsil")]
+    for mine in ours:
+        print(f"\n{mine} speed-up (peer time / {mine} time), where both solved:")
+        for p in (p for p in planners if p not in ours):
+            ratios = []
+            for row in rows:
+                a, b = row.get(mine), row.get(p)
+                if isinstance(a, dict) and isinstance(b, dict) and a["seconds"] and b["seconds"]:
+                    ratios.append(f"{row['task']} {b['seconds'] / a['seconds']:.1f}x")
+            print(f"  vs {p}: " + (", ".join(ratios) or "no common solved task"))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
 

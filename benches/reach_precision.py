@@ -56,7 +56,7 @@ def main() -> None:
     from nsil import reference
     from nsil.demos import Noise, demonstrate
     from nsil.envs import make
-    from nsil.executor import run_step
+    from nsil.execution.operators import run_step
     from nsil.options import key_values
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination
     from nsil.skills.augment import rotated

@@ -15,11 +15,12 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from nsil.demos.recording import PRELUDE
 
 
 def main() -> None:
@@ -31,7 +32,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="bench-results/e2e")
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--prelude", type=float, default=0.5,
+    ap.add_argument("--prelude", type=float, default=PRELUDE,
                     help="share of demonstrations recorded after an unrecorded scripted skill "
                          "(the arm where a skill leaves it, not at home)")
     ap.add_argument("--rotations", type=int, default=16, help="turned copies per demonstration")
@@ -51,7 +52,7 @@ def main() -> None:
     from nsil.datasets import Dataset
     from nsil.demos import Noise
     from nsil.envs import make
-    from nsil.executor import Executor
+    from nsil.execution import Executor
     from nsil.explore import DetectorMatcher, explore, finish
     from nsil.skills.library import SkillLibrary
 
@@ -132,49 +133,21 @@ def main() -> None:
 
 def record_demonstrations(env: Any, data: Any, demos: int, rng: np.random.Generator, *,
                           prelude: float, noise: Any) -> None:
-    """Appends successful demonstrations to ``data`` until it holds ``demos`` per label of
-    ``env``, each of the least shown object; a share ``prelude`` of them recorded after an
-    unrecorded scripted skill (the arm where a skill leaves it, not at home)."""
-    from nsil.demos import demonstrate, least_shown, next_task
+    """Tops ``data`` up to ``demos`` successful demonstrations per label of ``env``
+    (:func:`nsil.demos.recording.record`: each of the least shown object, a share
+    ``prelude`` of them after an unrecorded scripted skill)."""
+    from nsil.demos.recording import record, shown_in
 
     for label in env.labels:
-        have = sum(1 for ep in data if ep["label"] == label and ep["success"])
-        shown = Counter(ep["entities"][0] for ep in data if ep["label"] == label and ep["success"])
-        while have < demos:
-            config, skill = next_task(env, label, shown, rng)
-            env.reset(config)
-            moved = None
-            obj = skill.entities[0]
-            if rng.random() < prelude:
-                # Start where another skill leaves the arm, as mid-task operators do; one
-                # that moves another object and leaves this one free to move (else the
-                # object demonstrated least is not the one demonstrated: one Hanoi
-                # training had one demonstration of disk1 and three of disk2).
-                first = [s for s in env.skills(config)
-                         if s.entities[0] != obj and _leaves_free(env, config, s, label, obj)]
-                if first:
-                    before = first[int(rng.integers(len(first)))]
-                    demonstrate(env, before, seed=int(rng.integers(2**31)), snapshots=False)
-                    moved = before.entities[0]
-            options = [s for s in env.skills(env.detect()) if s.label == label]
-            # The object chosen, else not the one the prelude just put down (the hand is
-            # still right above it, so there would be no move across to learn).
-            options = ([s for s in options if s.entities[0] == obj]
-                       or [s for s in options if s.entities[0] != moved] or options)
-            if not options:
-                continue
-            chosen = least_shown(options, shown, rng)
-            demo = demonstrate(env, chosen, seed=int(rng.integers(2**31)), noise=noise)
-            if demo.success:
-                data.append(demo)
-                shown[chosen.entities[0]] += 1
-                have += 1
-
-
-def _leaves_free(env: Any, config: Any, before: Any, label: str, obj: str) -> bool:
-    """Whether ``obj`` can still be moved by a ``label`` skill after ``before``."""
-    after = env.skills(env.expected(config, before))
-    return any(s.label == label and s.entities[0] == obj for s in after)
+        shown = shown_in(data, label)
+        missing = demos - sum(shown.values())
+        if missing <= 0:
+            continue
+        done = record(env, label, missing, rng, data.append, shown=shown, noise=noise,
+                      prelude=prelude, max_attempts=20 * missing + 20)
+        if done.kept < missing:
+            raise SystemExit(f"{label}: only {done.kept} of {missing} demonstrations "
+                             f"succeeded in {done.kept + done.failed} attempts")
 
 
 def train(episodes: list[dict[str, Any]], learned: Any, folder: Path, *, iterations: int,

@@ -1,6 +1,6 @@
 """Zero-shot (and fine-tuned) Hanoi on scenes bigger than any trained on (issue 18): a
 domain, skills and grounding learned on Hanoi 3x3 pose and solve tasks on 4x3 .. 7x5 with
-``nsil.solve``, pegs displaced up to 10 cm, no exploration of the big instances.
+``nsil.execution.solve``, pegs displaced up to 10 cm, no exploration of the big instances.
 
     python benches/zero_shot.py --domain D --skills S --eval-seed 2718 \\
         --sizes 4x3,5x3,4x4,7x5 --episodes 15 --out bench-results/zero-shot/training-1
@@ -161,9 +161,9 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     from nsil.asp.model import LearnedDomain
     from nsil.evaluate import recorded_seeds
+    from nsil.execution import solve
     from nsil.grounding import Grounding
     from nsil.skills.library import SkillLibrary
-    from nsil.solve import solve
 
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)

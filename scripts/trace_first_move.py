@@ -33,7 +33,7 @@ def main() -> None:
     torch.set_num_threads(1)
     from nsil.asp import learn_domain
     from nsil.envs import make
-    from nsil.executor import Executor
+    from nsil.execution import Executor
     from nsil.graph import Graph
     from nsil.main_job import goal_node, robot_data_path
     from nsil.planning import plan

@@ -16,6 +16,7 @@ import pytest
 import torch
 
 import nsil
+from nsil.actions import PANDA
 from nsil.asp.model import Instance, LearnedDomain, LearnStats, Predicate, Schema
 from nsil.errors import (
     CheckpointError,
@@ -110,6 +111,16 @@ def _step(meta: dict[str, Any], i: int = 0) -> dict[str, Any]:
         (lambda m: _step(m, 1).update(index=0), "two steps with one index"),
         (lambda m: m["skills"].update({"../up": m["skills"]["MOVE"]}), "not a folder name"),
         (lambda m: m.update(action_dim=0), "action_dim must be an integer of at least 1"),
+        (lambda m: m.update(action_dim=5), "action_dim is 5 but the file names no action layout"),
+        (lambda m: m.update(actions={"names": "dx"}), "actions: an action layout is an object"),
+        (
+            lambda m: m.update(actions={**PANDA.to_json(), "gripper": 9}),
+            "names each of its 7 dimensions once",
+        ),
+        (
+            lambda m: m.update(actions={"names": ["drive", "steer", "fork"]}),
+            "action_dim is 7 but the action layout has 3",
+        ),
         (lambda m: _step(m).update(free=[0, 1, 2]), r"step1/policy\.pt: outputs 2 action"),
     ],
 )
@@ -128,6 +139,19 @@ def test_a_step_measuring_between_faces_loads_as_such(skills: Path) -> None:
     _edit(skills, lambda m: _step(m, 3).update(faces=True))  # the lift, carrying disk1
     steps = SkillLibrary.load(skills, device="cpu").skills["MOVE"].steps
     assert [st.faces for st in steps] == [i == 3 for i in range(8)]
+
+
+def test_a_library_keeps_its_action_layout(skills: Path, tmp_path: Path) -> None:
+    from nsil.actions import ActionLayout
+
+    # The shipped library predates saved layouts: its 7 numbers are the Panda's.
+    library = SkillLibrary.load(skills, device="cpu")
+    assert library.actions == PANDA
+    other = ActionLayout(names=tuple("abcdefgh"), translation=(7, 6, 5), rotation=(4, 3, 2))
+    library.actions = other
+    library.save(tmp_path / "again", for_acting=True)
+    again = SkillLibrary.load(tmp_path / "again", device="cpu")
+    assert again.actions == other and again.action_dim == 8
 
 
 def test_missing_or_broken_files_of_a_skills_folder_are_named(skills: Path) -> None:

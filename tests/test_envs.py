@@ -4,6 +4,7 @@ robosuite (MuJoCo) at small sizes."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -161,6 +162,32 @@ def test_demonstrations_are_spread_over_the_objects(hanoi23) -> None:  # type: i
         least_shown([], shown, rng)
     with pytest.raises(ValueError, match="offers a TURNON skill"):
         next_task(hanoi23, "TURNON", shown, rng, tries=5)
+
+
+def test_recording_spreads_demonstrations_and_starts_a_share_mid_task(hanoi23) -> None:  # type: ignore[no-untyped-def]
+    from collections import Counter
+
+    from nsil.demos import NO_NOISE
+    from nsil.demos.recording import record
+
+    home = hanoi23.reset(hanoi23.initial_config())["eef_pos"]
+    starts: dict[float, list[float]] = {}
+    for prelude in (0.0, 1.0):
+        kept: list[Any] = []
+        shown: Counter[str] = Counter({"disk1": 1})
+        done = record(
+            hanoi23, "MOVE", 2, np.random.default_rng(3), kept.append, shown=shown,
+            noise=NO_NOISE, prelude=prelude,
+        )
+        assert done.kept == len(kept) == 2 and all(d.success for d in kept)
+        # The disk shown least goes first: disk2 (disk1 had a demonstration already).
+        assert kept[0].skill.entities[0] == "disk2" and shown["disk2"] >= 1
+        assert sum(shown.values()) == 3
+        starts[prelude] = [float(np.linalg.norm(d.obs["eef_pos"][0] - home)) for d in kept]
+    # From home without a prelude; after one, from above the disk just put down.
+    assert max(starts[0.0]) < 0.01 < min(starts[1.0])
+    with pytest.raises(ValueError, match="share between 0 and 1"):
+        record(hanoi23, "MOVE", 1, np.random.default_rng(0), kept.append, prelude=1.5)
 
 
 def test_noise_follows_the_paper_and_spares_zero_commands() -> None:

@@ -14,7 +14,7 @@ import pytest
 import torch
 
 import nsil
-import nsil.executor
+import nsil.execution.graph_executor
 from nsil.asp.model import LearnedDomain
 from nsil.cli import main
 from nsil.envs import make
@@ -130,7 +130,7 @@ def test_an_evaluation_seed_the_training_used_is_refused(
     parts: Parts, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     graph, learned, lib, _ = parts
-    recorded = SkillLibrary(lib.skills, lib.action_dim, {"policy": 3, "termination": 4,
+    recorded = SkillLibrary(lib.skills, lib.actions, {"policy": 3, "termination": 4,
                                                          "demonstrations": [99, 7]})
     recorded.save(tmp_path / "skills")
     back = SkillLibrary.load(tmp_path / "skills")
@@ -250,7 +250,7 @@ def test_known_outcomes_are_counted(parts: Parts, monkeypatch: pytest.MonkeyPatc
     def scripted(*args: Any, **kwargs: Any) -> Scripted:
         return Scripted(*args, misses=["scripted", "still"], **kwargs)
 
-    monkeypatch.setattr(nsil.executor, "Executor", scripted)
+    monkeypatch.setattr(nsil.execution.graph_executor, "Executor", scripted)
     heard: list[dict[str, Any]] = []
     ev = evaluate("hanoi", learned, lib, graph, episodes=2, seed=SEED + 1, tasks="tower",
                   env_options=OPTIONS, max_plans=1, progress=heard.append)

@@ -17,7 +17,7 @@ from conftest import TINY_POLICY
 from nsil.datasets import Dataset
 from nsil.envs import make
 from nsil.envs.base import Config
-from nsil.executor import Executor
+from nsil.execution import Executor
 from nsil.explore import DetectorMatcher, explore, finish
 from nsil.policy import PolicyConfig, TerminationConfig
 from nsil.skills.library import SkillLibrary, train_skills

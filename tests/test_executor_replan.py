@@ -23,7 +23,7 @@ from nsil.demos import NO_NOISE, demonstrate
 from nsil.envs import make
 from nsil.envs.base import Config, Env, Skill
 from nsil.errors import InputError
-from nsil.executor import Executor, OperatorRun
+from nsil.execution import Executor, OperatorRun
 from nsil.explore.symbolic import model_graph
 from nsil.graph import Graph
 from nsil.policy import Termination, TerminationConfig

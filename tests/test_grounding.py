@@ -20,15 +20,13 @@ from nsil.envs.base import Config, Skill
 from nsil.envs.goals import entities, named_configs, parse_config, tower_task
 from nsil.errors import CheckpointError, InputError
 from nsil.examples import hanoi_graph
-from nsil.executor import OperatorRun
+from nsil.execution import GroundedExecutor, OperatorRun, solve
 from nsil.explore.symbolic import model_graph
-from nsil.grounded_executor import GroundedExecutor
 from nsil.grounding import Grounding, arranged_scenes, layout_of, truth
 from nsil.grounding.classifier import ClassifierConfig
 from nsil.grounding.grounder import _better, patterns
 from nsil.main_job import robot_data_path
 from nsil.skills.library import SkillLibrary
-from nsil.solve import solve
 
 FAST = ClassifierConfig(iterations=600)
 
@@ -157,7 +155,7 @@ def test_an_expert_shows_a_missed_operator_again_from_the_state_before_it(
     trained: tuple[LearnedDomain, Grounding], tmp_path: Path
 ) -> None:
     from nsil.datasets import Dataset
-    from nsil.solve import SolveResult, _expert
+    from nsil.execution.solving import SolveResult, _expert
 
     learned, grounding = trained
     env = make("hanoi", disks=2, pegs=3, peg_jitter=0.1, seed=5)
@@ -173,11 +171,17 @@ def test_an_expert_shows_a_missed_operator_again_from_the_state_before_it(
             starts.append(env.reset(env.initial_config()))
             show = _expert(env, path, options, result, None, 0, 1)
             episodes.append(runner.solve(goal, on_miss=show))
+        # A binding that is no legal move (disk2 onto the smaller disk1) is not shown.
+        env.reset(env.initial_config())
+        show = _expert(env, path, options, SolveResult("hanoi", {"disks": 2}, 0), None, 0, 5)
+        illegal = show("MOVE", ("disk2", "disk1", "disk1"), env.state())
     finally:
         env.close()
     for episode in episodes:
         assert not episode.success and len(episode.operators) == 1
-        assert episode.reason.startswith("ended where an operator missed")
+    assert episodes[0].reason.endswith("missed (an expert showed it)")
+    assert episodes[1].reason.endswith("missed (no expert showing left of 1)")
+    assert illegal.endswith("could not show it: it is no legal move of the scene there")
     data = Dataset(path)
     assert len(data) == 1 and result.experts == data.names()
     shown = data.episode(0)

@@ -192,7 +192,7 @@ def test_termination_settings_are_checked() -> None:
 
 def test_an_absent_gpu_is_refused_before_training(monkeypatch: pytest.MonkeyPatch) -> None:
     from nsil.policy import DiffusionPolicy
-    from nsil.policy.diffusion import resolve_device
+    from nsil.policy.config import resolve_device
 
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
     assert resolve_device("auto") == torch.device("cpu")

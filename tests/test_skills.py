@@ -55,6 +55,43 @@ def test_moves_split_into_across_down_grasp_up_across_down_release(stack_demos) 
     assert all((0 in s.free) == (1 in s.free) for s in seg.steps)
 
 
+def test_the_steps_read_the_action_layout_not_fixed_dimensions(stack_demos) -> None:  # type: ignore[no-untyped-def]
+    from nsil.actions import PANDA, ActionLayout
+    from nsil.skills.steps import step_data
+
+    # The same demonstrations with their action numbers in reverse order, and a layout
+    # that says so: every step must come out the same, its dimensions renumbered.
+    flipped = ActionLayout(
+        names=PANDA.names[::-1], translation=(6, 5, 4), rotation=(3, 2, 1), gripper=0
+    )
+    learned = nsil.learn_domain(reference.anonymous_graph(reference.stack(3)))
+    move = learned.actions[0]
+    keys = [(k, int(np.shape(v)[-1])) for k, v in stack_demos[0].obs.items()]
+    runs = {}
+    for layout, order in ((PANDA, slice(None)), (flipped, slice(None, None, -1))):
+        episodes = [
+            {"obs": d.obs, "actions": d.actions[:, order], "entities": d.skill.entities}
+            for d in stack_demos
+        ]
+        runs[layout.names] = step_data(move, episodes, keys, layout=layout)[1]
+    before, after = runs[PANDA.names], runs[flipped.names]
+    assert len(before) == len(after) == 8
+    for old, new in zip(before, after, strict=True):
+        assert new.free == sorted(6 - d for d in old.free)
+        assert new.held == pytest.approx({6 - d: v for d, v in old.held.items()})
+        assert (new.focus, new.axes, new.turns, new.goal_groups) == (
+            old.focus, old.axes, old.turns, old.goal_groups
+        )
+        assert (old.attitude is None) == (new.attitude is None)
+        for (o1, a1), (o2, a2) in zip(old.episodes, new.episodes, strict=True):
+            assert np.array_equal(o1, o2) and np.array_equal(a1, a2[:, ::-1])
+    assert ActionLayout.from_json(flipped.to_json()) == flipped
+    assert flipped.axis(5) == 1 and flipped.axis(0) is None
+    assert list(flipped.still(grip=1.0)) == [1.0] + [0.0] * 6
+    with pytest.raises(ValueError, match="each of its 3 dimensions once"):
+        ActionLayout(names=("a", "b", "c"), translation=(0, 1), gripper=1)
+
+
 def test_a_demonstration_may_skip_a_step() -> None:
     def run(*parts: tuple[tuple[float, float, float, float], int]) -> np.ndarray:
         return np.concatenate([np.tile([*a[:3], 0, 0, 0, a[3]], (n, 1)) for a, n in parts])

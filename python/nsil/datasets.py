@@ -8,7 +8,7 @@ Layout of ``X.zarr``::
                                start/end/expected configurations (evaluation only), success,
                                all_chunks (every chunk file written: a missing one is damage)
         obs/<key>              (T + 1, width) float64: before each action and after the last
-        actions                (T, 7) float32
+        actions                (T, D) float32, D: the environment's action layout
         start_png, end_png     uint8: the snapshot PNG bytes
         start_state, end_state float64: the simulator state (to resume from a reached state)
 
@@ -44,8 +44,6 @@ __all__ = ["FORMAT", "VERSION", "Dataset", "DatasetError"]
 
 FORMAT = "nsil-demos"
 VERSION = 1
-ACTION_DIM = 7
-"""OSC_POSE delta actions: xyz, axis-angle, gripper."""
 EPISODE = re.compile(r"ep_\d{6,}")
 """An episode folder's name."""
 COMPLETE = "all_chunks"
@@ -299,7 +297,8 @@ class Dataset:
             yield self.episode(name)
 
     def episode(self, name: str | int) -> dict[str, Any]:
-        """One episode as plain data: ``obs`` (key -> array), ``actions``, the attributes,
+        """One episode as plain data: ``obs`` (key -> array), ``actions``, the attributes, its
+        ``name`` and the dataset's ``env``,
         and the snapshots as PNG bytes."""
         if isinstance(name, int):
             names = self.names()
@@ -317,11 +316,12 @@ class Dataset:
         except shape.Shape as e:
             raise DatasetError(str(e), path=str(folder / "zarr.json")) from None
         out["name"] = name
+        out["env"] = self.env  # whose action layout the actions follow
         complete = out.pop(COMPLETE, None) is True
         out["obs"] = self._observations(folder, complete)
         for k in ("actions", "start_png", "end_png", "start_state", "end_state"):
             out[k] = _read_array(folder / k, k, complete)
-        self._check_sizes(folder, out)
+        self._check_sizes(folder, out, self.env)
         for k in ("start_png", "end_png"):
             out[k] = out[k].tobytes()
         return out
@@ -342,17 +342,25 @@ class Dataset:
         return out
 
     @staticmethod
-    def _check_sizes(folder: Path, ep: dict[str, Any]) -> None:
-        """Observations ``(T + 1, width)`` (floats), actions ``(T, 7)``, ``steps`` T,
-        snapshots as bytes, simulator states as vectors."""
+    def _check_sizes(folder: Path, ep: dict[str, Any], env: str) -> None:
+        """Observations ``(T + 1, width)`` (floats), actions ``(T, D)`` with the
+        environment's ``D`` (:func:`nsil.envs.action_layout`; any for one nsil does not
+        know), ``steps`` T, snapshots as bytes, simulator states as vectors."""
+        from nsil.envs import ENVIRONMENTS, action_layout
 
         def fail(reason: str) -> DatasetError:
             return DatasetError(reason, path=str(folder))
 
         actions = ep["actions"]
-        if actions.ndim != 2 or actions.shape[1] != ACTION_DIM or actions.dtype.kind != "f":
+        width = action_layout(env).dim if env in ENVIRONMENTS else None
+        if (
+            actions.ndim != 2
+            or actions.dtype.kind != "f"
+            or (width is not None and actions.shape[1] != width)
+        ):
             raise fail(
-                f"actions must be (T, {ACTION_DIM}) numbers, not {actions.dtype} {actions.shape}"
+                f"actions must be (T, {width or 'D'}) numbers, not {actions.dtype} "
+                f"{actions.shape}"
             )
         if ep["steps"] != len(actions):
             raise fail(f"steps says {ep['steps']}, but there are {len(actions)} actions")

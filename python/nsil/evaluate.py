@@ -30,7 +30,7 @@ from nsil.errors import InputError, InputTypeError
 if TYPE_CHECKING:
     from nsil.asp.model import LearnedDomain
     from nsil.envs.base import Config
-    from nsil.executor import Episode
+    from nsil.execution.replanning import Episode
     from nsil.explore.matchers import Matcher
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
@@ -641,7 +641,7 @@ def evaluate(
     from nsil.envs import make
     from nsil.envs.goals import tower_task
     from nsil.envs.options import scene_options, with_defaults
-    from nsil.executor import Executor, _check_parts
+    from nsil.execution.graph_executor import Executor, check_parts
 
     if tasks not in TASKS:
         raise InputError(f"tasks must be one of {', '.join(TASKS)}, not {tasks!r}")
@@ -649,7 +649,7 @@ def evaluate(
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
     options = scene_options(env_name, env_options, "evaluation seed")
     full = with_defaults(env_name, options)
-    _check_parts(learned, library, graph, 0, max_plans)
+    check_parts(learned, library, graph, 0, max_plans)
     used = _check_seed(seed, library)
     seeds = Seeds.derive(seed)
     states = _states(graph)

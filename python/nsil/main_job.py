@@ -91,7 +91,7 @@ def run_robot(
     start and end pictures and ``robot.json`` under ``out_dir``."""
     from nsil.envs import make
     from nsil.errors import InputError
-    from nsil.executor import Executor
+    from nsil.execution import Executor
     from nsil.skills.library import SkillLibrary
 
     root = Path(data) if data is not None else robot_data_path()

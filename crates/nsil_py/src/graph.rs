@@ -9,7 +9,9 @@ use nsil_graph::{EdgeIndex, NodeIndex};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::errors::{format_error, graph_error, io_error, nsil_error, read_error, time_limit_error};
+use crate::errors::{
+    format_error, graph_error, io_error, nsil_error, read_error, time_limit_error,
+};
 use crate::guard::{guard, interruptible, limit_for};
 
 fn parse_attrs(json: Option<&str>) -> PyResult<Attrs> {
@@ -330,11 +332,7 @@ pub(crate) fn random_graph(
     labels: u32,
     seed: u64,
 ) -> PyResult<PyGraph> {
-    guard(|| {
-        Ok(PyGraph {
-            inner: py.detach(|| generate::random_graph(n, out_degree, labels, seed)),
-        })
-    })
+    generated(py, || generate::random_graph(n, out_degree, labels, seed))
 }
 
 /// A random `core`-node graph blown up into `core * copies` nodes with the same quotient.
@@ -347,9 +345,16 @@ pub(crate) fn replicated_graph(
     labels: u32,
     seed: u64,
 ) -> PyResult<PyGraph> {
+    generated(py, || {
+        generate::replicated_graph(core, copies, out_degree, labels, seed)
+    })
+}
+
+/// A generated graph, made without holding the GIL.
+fn generated(py: Python<'_>, make: impl FnOnce() -> LabelledGraph + Send) -> PyResult<PyGraph> {
     guard(|| {
         Ok(PyGraph {
-            inner: py.detach(|| generate::replicated_graph(core, copies, out_degree, labels, seed)),
+            inner: py.detach(make),
         })
     })
 }

@@ -21,6 +21,7 @@ from importlib import resources
 from typing import Any
 
 from nsil.asp.instance import GraphData, Problem, check_reachable, root_of
+from nsil.asp.limits import MAX_PREDICATES, MAX_THREADS
 from nsil.asp.model import Instance, LearnedDomain, LearnStats, Predicate, Schema, action_name
 from nsil.asp.signature import (
     Signature,
@@ -45,12 +46,6 @@ FEWEST_ATOMS = "#minimize { 1@0,N,P,T : val(N,P,T) ; 1@0,G,P,T : sval(G,P,T) }."
 """The objective, below every other, that makes valuations canonical (schemas pinned)."""
 
 
-MAX_PREDICATES = 16
-"""The most predicates a signature may have: beyond it the signatures alone do not fit in
-memory, and no reference domain needs more than four."""
-
-MAX_THREADS = 64
-"""clingo's limit on solving threads."""
 
 
 def _check_int(name: str, value: object, low: int, high: int | None) -> None:

@@ -89,6 +89,14 @@ def seconds(text: str) -> float:
     return value
 
 
+def fraction(text: str) -> float:
+    """A share from 0 to 1."""
+    value = share(text)
+    if value > 1:
+        raise argparse.ArgumentTypeError(f"must be a share from 0 to 1, not {text}")
+    return value
+
+
 def share(text: str) -> float:
     """A finite non-negative number (a noise fraction, a distance in metres)."""
     try:

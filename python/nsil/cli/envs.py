@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +18,8 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     from nsil import envs
     from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
-    from nsil.demos import demonstrate, next_task
+    from nsil.demos import Demo
+    from nsil.demos.recording import PRELUDE, Recorded, record, shown_in
     from nsil.envs.options import from_pairs
     from nsil.errors import InputError, NoResult
 
@@ -31,47 +31,50 @@ def _cmd_demos(args: argparse.Namespace) -> int:
         raise InputError(
             f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}"
         )
-    noise = _noise(args)
-    rng = np.random.default_rng(args.seed)
-    saved = failed = 0
-    shown: Counter[str] = Counter()
     if (Path(args.output) / "zarr.json").exists():
         data = Dataset(args.output, env=args.env, mode="a")
-        shown.update(ep["entities"][0] for ep in data if ep["label"] == args.skill)
+
+    def keep(demo: Demo) -> None:
+        nonlocal data
+        if data is None:
+            data = Dataset(args.output, env=args.env, env_config=options, mode="a")
+        data.append(demo)
+
     t0 = time.monotonic()
     with progress_bar(args.n) as bar:
         task = bar.add_task(f"{args.env} {args.skill}", total=args.n, rate="", info="")
-        attempt = 0
-        while saved < args.n:
-            attempt += 1
-            if attempt > 3 * args.n + 10:
-                kept = f"; the {saved} kept are in {args.output}" if saved else ""
-                raise NoResult(
-                    f"only {saved} of {args.n} demonstrations succeeded in {attempt - 1} "
-                    f"attempts{kept}"
-                )
-            config, skill = next_task(env, args.skill, shown, rng)
-            env.reset(config)
-            demo = demonstrate(env, skill, seed=int(rng.integers(2**31)), noise=noise)
-            if not demo.success:
-                failed += 1
-                continue
-            if data is None:
-                data = Dataset(args.output, env=args.env, env_config=options, mode="a")
-            data.append(demo)
-            shown[skill.entities[0]] += 1
-            saved += 1
-            rate = saved / (time.monotonic() - t0)
+
+        def kept(done: Recorded) -> None:
+            rate = done.kept / (time.monotonic() - t0)
             bar.update(
                 task,
                 advance=1,
                 rate=f"{rate:.2f} demos/s",
-                info=f"{env.steps_per_second():.0f} steps/s, {failed} failed",
+                info=f"{env.steps_per_second():.0f} steps/s, {done.failed} failed",
             )
+
+        done = record(
+            env,
+            args.skill,
+            args.n,
+            np.random.default_rng(args.seed),
+            keep,
+            shown=shown_in(data, args.skill) if data is not None else None,
+            noise=_noise(args),
+            prelude=PRELUDE if args.prelude is None else args.prelude,
+            on_kept=kept,
+        )
+    if done.kept < args.n:
+        attempts = done.kept + done.failed
+        where = f"; the {done.kept} kept are in {args.output}" if done.kept else ""
+        raise NoResult(
+            f"only {done.kept} of {args.n} demonstrations succeeded in {attempts} "
+            f"attempts{where}"
+        )
     assert data is not None  # n >= 1 were kept
     print(
-        f"wrote {saved} {args.skill} demonstrations to {args.output} "
-        f"({len(data)} in the dataset; {failed} failed attempts not kept)"
+        f"wrote {done.kept} {args.skill} demonstrations to {args.output} "
+        f"({len(data)} in the dataset; {done.failed} failed attempts not kept)"
     )
     return 0
 
@@ -154,7 +157,7 @@ def _noise(args: argparse.Namespace) -> Any:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.cli.args import count
+    from nsil.cli.args import count, fraction
     from nsil.envs import ENVIRONMENTS
 
     de = sub.add_parser("demos", help="record scripted demonstrations into a zarr dataset")
@@ -162,6 +165,12 @@ def add_parsers(sub: Any) -> None:
     de.add_argument("--skill", default="MOVE", help="skill label (default: %(default)s)")
     de.add_argument("-n", type=count(1), default=5, help="demonstrations (default: %(default)s)")
     de.add_argument("-o", "--output", required=True, help="dataset folder (X.zarr); appended to")
+    de.add_argument(
+        "--prelude",
+        type=fraction,
+        help="share of demonstrations started where another, unrecorded, scripted skill left "
+        "the arm, as mid-task operators start (default: nsil.demos.recording's, 0.5)",
+    )
     _common(de)
     de.set_defaults(func=_cmd_demos)
 

@@ -101,7 +101,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    from nsil.asp.learner import MAX_PREDICATES, MAX_THREADS
+    from nsil.asp.limits import MAX_PREDICATES, MAX_THREADS
     from nsil.cli.args import count, seconds
 
     le = sub.add_parser("learn", help="learn a PDDL domain from state graphs (clingo)")

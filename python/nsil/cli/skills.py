@@ -22,8 +22,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from nsil.datasets import Dataset
     from nsil.options import key_values
     from nsil.policy import PolicyConfig, TerminationConfig
-    from nsil.policy.diffusion import resolve_device
-    from nsil.skills.library import check_folder, train_skills, training_sets
+    from nsil.policy.config import resolve_device
+    from nsil.skills.library import actions_of, check_folder, train_skills, training_sets
 
     folder = check_folder(args.output)
     set_threads(args.threads)
@@ -38,7 +38,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
         }
     )
     resolve_device(cfg.device)  # refused before the progress bar, not under it
-    training_sets(episodes, learned, args.labels, source=args.dataset)
+    training_sets(
+        episodes, learned, args.labels, args.dataset, actions_of(episodes, source=args.dataset)
+    )
     with progress_bar(cfg.iterations) as bar:
         task = bar.add_task("training", total=cfg.iterations, rate="", info="")
 
@@ -147,7 +149,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.envs.options import from_pairs
     from nsil.errors import InputError
-    from nsil.executor import Executor
+    from nsil.execution import Executor
     from nsil.explore import matcher
     from nsil.graph import Graph
     from nsil.outputs import check_file

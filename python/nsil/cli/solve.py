@@ -1,7 +1,7 @@
 """The scene commands of the ``nsil`` CLI: ``nsil ground`` learns to read the learned
 predicates from scenes of an explored graph (:mod:`nsil.grounding`), ``nsil solve`` poses a
 task on a scene of any size and solves it with the learned domain, skills and grounding
-(:mod:`nsil.solve`). torch and robosuite are imported only when they run."""
+(:mod:`nsil.execution.solving`). torch and robosuite are imported only when they run."""
 
 from __future__ import annotations
 
@@ -80,10 +80,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil.envs.goals import entities, named_configs, parse_config
     from nsil.envs.options import from_pairs, with_defaults
     from nsil.errors import InputError
+    from nsil.execution.solving import KEYWORDS, solve
     from nsil.grounding import Grounding
     from nsil.outputs import check_file
     from nsil.skills.library import SkillLibrary
-    from nsil.solve import KEYWORDS, solve
 
     report = check_file(args.json) if args.json is not None else None
     set_threads(args.threads)

@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil.actions import ACTION_DIM
 from nsil.demos.noise import NO_NOISE, Noise
 from nsil.envs.base import Config, Env, Skill
 
@@ -148,7 +147,7 @@ def demonstrate(
         env=env.name,
         skill=skill,
         obs={k: np.stack(v) for k, v in rows.items()},
-        actions=np.array(actions, dtype=np.float32).reshape(-1, ACTION_DIM),
+        actions=np.array(actions, dtype=np.float32).reshape(-1, env.actions.dim),
         phases=phases,
         start=config,
         end=env.detect(),

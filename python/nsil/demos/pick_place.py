@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil.actions import ACTION_DIM, GRIPPER, ROTATION, TRANSLATION
+from nsil.actions import PANDA
 from nsil.rotations import rotation_to
 
 GAIN = 10.0
@@ -38,10 +38,9 @@ def command(
 ) -> NDArray[Any]:
     """The action moving the hand toward ``goal``, pointing down, with ``grip``; position
     commands are capped at ``speed`` (1.0: robosuite's full 5 cm per step)."""
-    a = np.zeros(ACTION_DIM)
-    a[list(TRANSLATION)] = np.clip(GAIN * (goal - obs["eef_pos"]), -speed, speed)
-    a[list(ROTATION)] = np.clip(ROT_GAIN * rotation_to(DOWN, obs["eef_quat"]), -1.0, 1.0)
-    a[GRIPPER] = grip
+    a = PANDA.still(grip)
+    a[list(PANDA.translation)] = np.clip(GAIN * (goal - obs["eef_pos"]), -speed, speed)
+    a[list(PANDA.rotation)] = np.clip(ROT_GAIN * rotation_to(DOWN, obs["eef_quat"]), -1.0, 1.0)
     return a
 
 

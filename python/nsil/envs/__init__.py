@@ -9,11 +9,33 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from nsil.actions import ActionLayout
     from nsil.envs.base import Config, Env, Skill
 
-__all__ = ["ENVIRONMENTS", "Config", "Env", "Skill", "make"]
+__all__ = ["ENVIRONMENTS", "Config", "Env", "Skill", "action_layout", "make"]
 
 ENVIRONMENTS = ("stack", "hanoi", "nut-assembly", "kitchen")
+
+
+_CLASSES = {
+    "stack": ("nsil.envs.stack", "StackEnv"),
+    "hanoi": ("nsil.envs.hanoi", "HanoiEnv"),
+    "nut-assembly": ("nsil.envs.nuts", "NutAssemblyEnv"),
+    "kitchen": ("nsil.envs.kitchen", "KitchenEnv"),
+}
+"""Each environment's class, by module (imported when asked for: robosuite only loads when
+a scene is built)."""
+
+
+def action_layout(name: str) -> ActionLayout:
+    """What the numbers of environment ``name``'s actions do, known without loading
+    robosuite (datasets and skills check their actions against it): every scene here has
+    the Panda arm (:data:`nsil.actions.PANDA`). ``KeyError`` for another name."""
+    from nsil.actions import PANDA
+
+    if name not in _CLASSES:
+        raise KeyError(name)
+    return PANDA
 
 
 def make(name: str, **cfg: Any) -> Env:
@@ -22,26 +44,14 @@ def make(name: str, **cfg: Any) -> Env:
     :data:`nsil.envs.options.OPTIONS` before robosuite loads: an unknown name or a value out
     of range raises :class:`~nsil.errors.OptionError`, one of the wrong type
     :class:`~nsil.errors.OptionTypeError`."""
+    import importlib
+
     from nsil.envs.options import check
 
     cfg = check(name, cfg)
-    if name == "hanoi":
-        from nsil.envs.hanoi import HanoiEnv
-
-        return HanoiEnv(**cfg)
-    if name == "stack":
-        from nsil.envs.stack import StackEnv
-
-        return StackEnv(**cfg)
-    if name == "nut-assembly":
-        from nsil.envs.nuts import NutAssemblyEnv
-
-        return NutAssemblyEnv(**cfg)
-    if name == "kitchen":
-        from nsil.envs.kitchen import KitchenEnv
-
-        return KitchenEnv(**cfg)
-    raise AssertionError(f"{name!r} has options but no class")  # check() knows every name
+    module, cls = _CLASSES[name]
+    env: Env = getattr(importlib.import_module(module), cls)(**cfg)
+    return env
 
 
 def __getattr__(name: str) -> Any:

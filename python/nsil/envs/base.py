@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil.actions import ACTION_DIM, GRIPPER
+from nsil.actions import ActionLayout
 
 HALF = "_half"
 """Key suffix of an entity's box half extents (m) in an observation (``disk1_half``): what a
@@ -150,13 +150,19 @@ class Env:
 
     def _settle(self, steps: int = 10) -> None:
         """Lets the placed objects come to rest, the arm holding still with an open hand."""
-        hold = np.zeros(ACTION_DIM)
-        hold[GRIPPER] = -1.0
+        hold = self.actions.still(grip=-1.0)
         for _ in range(steps):
             self.scene.step(hold)
 
+    @property
+    def actions(self) -> ActionLayout:
+        """What each number of an action does (:func:`nsil.envs.action_layout`)."""
+        from nsil.envs import action_layout
+
+        return action_layout(self.name)
+
     def step(self, action: NDArray[Any]) -> dict[str, NDArray[Any]]:
-        """One control step with a 7-d OSC_POSE delta action (xyz, axis-angle, gripper)."""
+        """One control step with an action laid out as :attr:`actions` says."""
         t0 = time.perf_counter()
         raw, _, _, _ = self.scene.step(np.asarray(action, dtype=float))
         self.after_step()

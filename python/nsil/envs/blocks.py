@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil.actions import ACTION_DIM, GRIPPER
 from nsil.envs.base import Atom, Config, Env, Skill
 from nsil.envs.scene import TABLE_OFFSET, Box
 from nsil.rotations import tilt
@@ -116,8 +115,8 @@ class BlocksEnv(Env):
         for _ in range(60):
             if z >= home - 0.01:
                 break
-            up = np.zeros(ACTION_DIM)
-            up[2], up[GRIPPER] = min(1.0, 10.0 * (home - z)), -1.0
+            up = self.actions.still(grip=-1.0)
+            up[self.actions.translation[2]] = min(1.0, 10.0 * (home - z))
             z = float(self.scene.step(up)[0]["robot0_eef_pos"][2])
 
     def grasp_offset(self, name: str) -> NDArray[Any]:

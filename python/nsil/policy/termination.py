@@ -45,7 +45,7 @@ from nsil._atomic import write_with
 from nsil.errors import CheckpointError
 from nsil.options import Option, settings
 from nsil.policy import checkpoint
-from nsil.policy.diffusion import SEED_MAX
+from nsil.policy.config import SEED_MAX
 
 
 @settings(
@@ -70,7 +70,10 @@ from nsil.policy.diffusion import SEED_MAX
 @dataclass
 class TerminationConfig:
     """Training and run-time settings of a termination classifier, each declared in
-    ``options`` and checked when a config is made."""
+    ``options`` and checked when a config is made. The defaults were set on development
+    trainings of Hanoi and stack (development seeds only); what each mechanism fixed, and
+    the runs behind ``reach``, ``closing``, ``stretch`` and the timed still steps, are in
+    docs/experiment-notes.md (``nsil.policy.termination``)."""
 
     options: ClassVar[dict[str, Option]]
     tail: int = 2
@@ -101,6 +104,20 @@ class TerminationConfig:
     """A moving step still closing in at its step limit goes on, up to this many times the
     limit (an evaluation's moves across may be longer than any demonstrated one)."""
     seed: int = 0
+
+
+BOX = 1.5
+"""The "not done" points drawn anywhere lie in the data's extent times this (plus the
+ends' radius): around the data, a little beyond it, where a step that goes astray can be."""
+SHELL = (2.0, 4.0)
+"""The shell of "not done" points just outside the demonstrated ends, from and to these
+multiples of their radius (plus 0.1 in the classifier's units at the far side). Set by hand
+with the shell itself: without it the "done" region spread to several centimetres from any
+demonstrated end (docs/experiment-notes.md); points within the inner radius of an end are
+never "not done"."""
+DONE = 0.5
+"""A classifier call says "done" above this probability (its training balances the two
+classes, so the even point)."""
 
 
 def _ends(steps: Sequence[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[Any]]:
@@ -228,16 +245,16 @@ class Termination:
         rng = np.random.default_rng(c.seed)
         ends = x[y > 0]
         radius = max(c.radius, float(np.linalg.norm(ends, axis=1).max()))
-        box = np.abs(x).max(axis=0) * 1.5 + radius
+        box = np.abs(x).max(axis=0) * BOX + radius
         n = c.negatives * len(x)
         anywhere = rng.uniform(-box, box, size=(n - n // 2, x.shape[1]))
         heading = rng.normal(size=(n // 2, x.shape[1]))
         heading /= np.linalg.norm(heading, axis=1, keepdims=True) + 1e-12
-        out = rng.uniform(2 * radius, 4 * radius + 0.1, size=(n // 2, 1))
+        out = rng.uniform(SHELL[0] * radius, SHELL[1] * radius + 0.1, size=(n // 2, 1))
         shell = ends[rng.integers(len(ends), size=n // 2)] + heading * out
         far = np.concatenate([anywhere, shell]).astype(np.float32)
         gap = np.linalg.norm(far[:, None, :] - ends[None], axis=2).min(axis=1)
-        far = far[gap > 2 * radius]
+        far = far[gap > SHELL[0] * radius]
         self._build(x.shape[1])
         xt = torch.from_numpy(np.concatenate([x, far]))
         yt = torch.from_numpy(np.concatenate([y, np.zeros(len(far), dtype=np.float32)]))
@@ -368,7 +385,7 @@ class Stopper:
             settled = d <= t.ball and not self.closing
             self.count = self.count + 1 if settled else 0
         else:
-            self.count = self.count + 1 if t.done_probability(obs) > 0.5 else 0
+            self.count = self.count + 1 if t.done_probability(obs) > DONE else 0
         return self.count >= t.cfg.patience or self.limited
 
     @property

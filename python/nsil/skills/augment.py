@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.actions import PANDA, ActionLayout
 from nsil.skills.oracle import POSE
 
 Episode = tuple[NDArray[Any], NDArray[Any]]
@@ -33,14 +34,16 @@ def rotated(
     copies: int,
     seed: int = 0,
     pose: int = POSE,
+    layout: ActionLayout = PANDA,
 ) -> list[Episode]:
     """``episodes`` and ``copies`` turned copies of each (random angles), for a step whose
     view has ``objects`` poses first (``pose`` numbers each, the offset first) and whose
-    policy outputs the action dimensions ``free``. Steps that do not move the hand
-    horizontally (x and y not both free) are returned unchanged."""
-    if copies <= 0 or not (0 in free and 1 in free):
+    policy outputs the action dimensions ``free`` (of ``layout``). Steps that do not move the
+    hand horizontally (its x and y dimensions not both free) are returned unchanged."""
+    xy = layout.translation[:2]
+    if copies <= 0 or len(xy) < 2 or not all(d in free for d in xy):
         return list(episodes)
-    ax, ay = list(free).index(0), list(free).index(1)
+    ax, ay = list(free).index(xy[0]), list(free).index(xy[1])
     rng = np.random.default_rng(seed)
     out = list(episodes)
     for obs, act in episodes:

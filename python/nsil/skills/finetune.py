@@ -61,13 +61,13 @@ def finetune_skills(
                 raise InputError(f"{label} has steps 1-{len(have)}, not {k}")
             if have[k - 1].policy is None:
                 raise InputError(f"{label} step {k} holds every dimension: it has no policy")
-    chosen = training_sets(episodes, learned, list(steps), source)
-    out = SkillLibrary(dict(library.skills), library.action_dim, library.training_seeds)
+    chosen = training_sets(episodes, learned, list(steps), source, library.actions)
+    out = SkillLibrary(dict(library.skills), library.actions, library.training_seeds)
     for label, wanted in steps.items():
         old = library.skills[label]
         eps = chosen[label]
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
-        _, data = step_data(schema_for(learned, label), eps, keys)
+        _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions)
         if len(data) != len(old.steps):
             raise DatasetError(
                 f"the {label} demonstrations segment into {len(data)} steps, the skills have "
@@ -96,7 +96,9 @@ def finetune_skills(
                           "free": st.free})
             t0 = time.monotonic()
             policy = copy.deepcopy(st.policy)
-            seen = rotated(sd.episodes, len(sd.focus), sd.free, rotations, seed, sd.pose)
+            seen = rotated(
+                sd.episodes, len(sd.focus), sd.free, rotations, seed, sd.pose, library.actions
+            )
             policy.finetune(seen, iterations, lr_scale=lr_scale, seed=seed,
                             progress=step_progress(progress, label, k - 1))
             new_steps[k - 1] = copy.copy(st)

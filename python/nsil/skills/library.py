@@ -24,7 +24,7 @@ import numpy as np
 from nsil import _json_shape as shape
 from nsil._atomic import write_text
 from nsil._json_shape import Shape
-from nsil.actions import ACTION_DIM
+from nsil.actions import PANDA, ActionLayout
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.errors import CheckpointError, DatasetError, InputTypeError, OptionError
 from nsil.skills.attitude import Attitude
@@ -98,18 +98,27 @@ class TrainedSkill:
 @dataclass
 class SkillLibrary:
     skills: dict[str, TrainedSkill]
-    action_dim: int = ACTION_DIM
+    actions: ActionLayout = PANDA
+    """The action layout the skills act in (their environment's)."""
     training_seeds: dict[str, Any] | None = None
     """The seeds its training used (``policy``, ``termination``, and ``demonstrations``:
     the recorded demonstrations' seeds), so an evaluation can refuse to reuse them; None for
     a library saved before they were recorded."""
+
+    @property
+    def action_dim(self) -> int:
+        return self.actions.dim
 
     def save(self, folder: str | os.PathLike[str], *, for_acting: bool = False) -> Path:
         """Writes the library into ``folder`` (``for_acting``: the policies' acting weights
         only, for shipping; they cannot resume training)."""
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
-        meta: dict[str, Any] = {"action_dim": self.action_dim, "skills": {}}
+        meta: dict[str, Any] = {
+            "action_dim": self.action_dim,
+            "actions": self.actions.to_json(),
+            "skills": {},
+        }
         if self.training_seeds is not None:
             meta["training_seeds"] = self.training_seeds
         for label, skill in self.skills.items():
@@ -143,7 +152,7 @@ class SkillLibrary:
         """The library saved in ``folder``; a missing, unreadable or inconsistent part
         raises :class:`~nsil.errors.CheckpointError` naming its file."""
         from nsil.policy import DiffusionPolicy, Termination
-        from nsil.policy.diffusion import resolve_device
+        from nsil.policy.config import resolve_device
 
         resolve_device(device)  # a device that is not here fails before anything loads
         root = Path(folder)
@@ -152,7 +161,7 @@ class SkillLibrary:
             raise CheckpointError("no skills.json here: not a skill library", path=str(root))
         meta = shape.load(index, CheckpointError)
         try:
-            action_dim, saved = _read_index(meta)
+            actions, saved = _read_index(meta)
             seeds = _read_seeds(meta)
         except shape.Shape as e:
             raise CheckpointError(str(e), path=str(index)) from None
@@ -176,21 +185,36 @@ class SkillLibrary:
                             path=str(d / "policy.pt"),
                         )
             skills[label] = TrainedSkill(label, [st for st, _ in steps], demos, info)
-        return SkillLibrary(skills, action_dim, seeds)
+        return SkillLibrary(skills, actions, seeds)
 
 
 _Saved = dict[str, tuple[list[tuple[TrainedStep, bool]], int, dict[str, Any]]]
 
 
-def _read_index(meta: Any) -> tuple[int, _Saved]:
-    """``skills.json``'s action size and, per label, its steps (without their policy and
+def _read_actions(meta: Any) -> ActionLayout:
+    """``skills.json``'s action layout; a file from before layouts were saved has only
+    ``action_dim``, which must then be the Panda's (every library of that time was)."""
+    meta = meta if isinstance(meta, dict) else {}
+    action_dim = shape.integer(meta.get("action_dim", PANDA.dim), "action_dim", 1)
+    if "actions" not in meta:
+        if action_dim != PANDA.dim:
+            raise Shape(f"action_dim is {action_dim} but the file names no action layout")
+        return PANDA
+    try:
+        actions = ActionLayout.from_json(meta["actions"])
+    except ValueError as e:
+        raise Shape(f"actions: {e}") from None
+    if actions.dim != action_dim:
+        raise Shape(f"action_dim is {action_dim} but the action layout has {actions.dim}")
+    return actions
+
+
+def _read_index(meta: Any) -> tuple[ActionLayout, _Saved]:
+    """``skills.json``'s action layout and, per label, its steps (without their policy and
     termination yet, and whether each has a policy), demonstration count and info; raises
     :class:`~nsil._json_shape.Shape` where the file does not have that shape."""
-    action_dim = shape.integer(
-        meta.get("action_dim", ACTION_DIM) if isinstance(meta, dict) else ACTION_DIM,
-        "action_dim",
-        1,
-    )
+    actions = _read_actions(meta)
+    action_dim = actions.dim
     out: _Saved = {}
     for label, s in shape.obj(shape.field(meta, "skills", "the file"), "skills").items():
         if not label or label in (".", "..") or any(c in label for c in "/\\\0"):
@@ -204,7 +228,7 @@ def _read_index(meta: Any) -> tuple[int, _Saved]:
         demos = shape.integer(s.get("demos", 0), f"{where}.demos", 0)
         info = shape.obj(s.get("info", {}), f"{where}.info")
         out[label] = (steps, demos, info)
-    return action_dim, out
+    return actions, out
 
 
 def _read_seeds(meta: Any) -> dict[str, Any] | None:
@@ -286,14 +310,46 @@ def step_progress(progress: Progress | None, label: str, index: int) -> Progress
     return relay
 
 
+def actions_of(
+    episodes: Sequence[Any],
+    given: ActionLayout | None = None,
+    source: str | os.PathLike[str] | None = None,
+) -> ActionLayout:
+    """The action layout ``episodes`` follow: ``given``, else that of the environment they
+    name (``env``: :meth:`nsil.datasets.Dataset.episode` says whose they are), else, for
+    episodes that name none, the Panda's. Episodes of several environments, or of one nsil
+    has no layout for (pass ``given``), are a :class:`~nsil.errors.DatasetError`."""
+    from nsil.envs import ENVIRONMENTS, action_layout
+
+    if given is not None:
+        return given
+    named = {ep["env"] for ep in episodes if isinstance(ep, dict) and "env" in ep}
+    where = str(source) if source is not None else None
+    if len(named) > 1:
+        raise DatasetError(f"demonstrations of one environment only, not of {sorted(named)}",
+                           path=where)
+    if not named:
+        return PANDA
+    env = named.pop()
+    if env not in ENVIRONMENTS:
+        raise DatasetError(
+            f"the demonstrations' environment {env!r} has no action layout nsil knows; "
+            "give the layout (actions=)",
+            path=where,
+        )
+    return action_layout(env)
+
+
 def training_sets(
     episodes: Sequence[dict[str, Any]],
     learned: LearnedDomain,
     labels: Sequence[str] | None = None,
     source: str | os.PathLike[str] | None = None,
+    actions: ActionLayout = PANDA,
 ) -> dict[str, list[dict[str, Any]]]:
     """The successful episodes of each label to train (``labels``, default: every label
-    with a successful episode), checked as :func:`train_skills` says."""
+    with a successful episode), checked as :func:`train_skills` says (``actions``: the
+    layout their actions must have)."""
     where = str(source) if source is not None else None
 
     def fail(reason: str) -> DatasetError:
@@ -305,7 +361,7 @@ def training_sets(
     if not eps:
         raise fail("holds no demonstrations" if where else "no demonstrations to train from")
     for i, ep in enumerate(eps):
-        _check_episode(ep, i, fail)
+        _check_episode(ep, i, fail, actions.dim)
     shown = Counter(str(ep["label"]) for ep in eps)
     good = [ep for ep in eps if ep.get("success", True)]
     if not good:
@@ -350,7 +406,7 @@ def _layout(ep: dict[str, Any]) -> list[tuple[str, tuple[int, ...]]]:
     return sorted((k, tuple(np.shape(v)[1:])) for k, v in ep["obs"].items())
 
 
-def _check_episode(ep: Any, i: int, fail: Callable[[str], DatasetError]) -> None:
+def _check_episode(ep: Any, i: int, fail: Callable[[str], DatasetError], width: int) -> None:
     """What training reads of an episode: a label, entities, observations, actions."""
     name = ep.get("name", i) if isinstance(ep, dict) else i
     if not isinstance(ep, dict):
@@ -364,15 +420,11 @@ def _check_episode(ep: Any, i: int, fail: Callable[[str], DatasetError]) -> None
         raise fail(f"episode {name}: entities must be a list of names")
     actions = np.shape(ep["actions"])
     steps = {np.shape(v)[0] if np.ndim(v) == 2 else -1 for v in ep["obs"].values()}
-    if len(actions) != 2 or actions[1] != ACTION_DIM or steps != {actions[0] + 1}:
+    if len(actions) != 2 or actions[1] != width or steps != {actions[0] + 1}:
         raise fail(
-            f"episode {name}: needs actions of shape (T, {ACTION_DIM}) and observations of "
+            f"episode {name}: needs actions of shape (T, {width}) and observations of "
             f"T + 1 rows, not actions {actions} and observations of {sorted(steps)} rows"
         )
-
-
-ACTION_DIM = 7
-"""The environments' actions: OSC_POSE deltas (xyz, axis-angle) and the gripper."""
 
 
 def schema_for(learned: LearnedDomain, label: str) -> Schema:
@@ -393,6 +445,7 @@ def train_skills(
     progress: Progress | None = None,
     rotations: int = 16,
     source: str | os.PathLike[str] | None = None,
+    actions: ActionLayout | None = None,
 ) -> SkillLibrary:
     """Trains every action step of every label (default: all labels with successful
     episodes) from successful dataset episodes. With ``folder``, each step is saved as soon
@@ -404,9 +457,10 @@ def train_skills(
     the errors): no episodes, none of a wanted label, a label the learned domain has no
     operator for, only failed demonstrations, episodes whose entities or observations do
     not fit are a :class:`~nsil.errors.DatasetError`; a device that is not here an
-    :class:`~nsil.errors.OptionError`."""
+    :class:`~nsil.errors.OptionError`. ``actions``: the layout of the episodes' actions
+    (default: :func:`actions_of` the episodes)."""
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination, TerminationConfig
-    from nsil.policy.diffusion import resolve_device
+    from nsil.policy.config import resolve_device
     from nsil.skills.augment import rotated
 
     pcfg = policy_config if policy_config is not None else PolicyConfig()
@@ -417,7 +471,8 @@ def train_skills(
     if isinstance(rotations, bool) or not isinstance(rotations, int) or rotations < 0:
         raise OptionError(f"rotations: must be an integer of at least 0, not {rotations!r}")
     resolve_device(pcfg.device)
-    chosen = training_sets(episodes, learned, labels, source)
+    layout = actions_of(list(episodes), actions, source)
+    chosen = training_sets(episodes, learned, labels, source, layout)
     shown = sorted(
         {
             ep["seed"]
@@ -427,11 +482,11 @@ def train_skills(
         }
     )
     seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown}
-    library = SkillLibrary({}, training_seeds=seeds)
+    library = SkillLibrary({}, layout, training_seeds=seeds)
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
-        seg, data = step_data(schema, eps, keys)
+        seg, data = step_data(schema, eps, keys, layout=layout)
         steps = []
         for sd in data:
             d = Path(folder) / label / f"step{sd.index + 1}" if folder is not None else None
@@ -451,7 +506,7 @@ def train_skills(
                 obs_dim = sd.episodes[0][0].shape[1]
                 policy = DiffusionPolicy(obs_dim, len(sd.free), pcfg)
                 seen = rotated(
-                    sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, sd.pose
+                    sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, sd.pose, layout
                 )
                 policy.fit(seen, folder=d, progress=step_progress(progress, label, sd.index))
             if d is not None and (d / "termination.pt").exists():

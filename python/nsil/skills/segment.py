@@ -231,6 +231,9 @@ def segment(
     held_spread: float = 0.05,
     together: float = 0.2,
     dominance: float = 2.0,
+    at_extreme: float = 0.8,
+    level_share: float = 0.6,
+    motion_share: float = 0.2,
 ) -> Segmentation:
     """Splits demonstrations (one ``(T, D)`` action array each) of one operator into steps.
 
@@ -238,6 +241,15 @@ def segment(
     their typical (95th percentile) norm. ``held_spread``: a dimension is held in a step when
     the spread (10th to 90th percentile) of its values there is below this share of its range
     over all data. ``together`` and ``dominance``: see the module's doc.
+
+    ``at_extreme``, ``level_share``: a dimension is a level dimension when at least
+    ``level_share`` of its values lie within ``at_extreme`` of its largest magnitude. In the
+    Hanoi MOVE demonstrations of two held-out trainings the gripper had 99 % of its values
+    there, z (whose rises and descents run at the capped command) 46-48 %, x and y at most
+    19 % and the rotation dimensions under 1 % (docs/experiment-notes.md).
+    ``motion_share``: a rate dimension moves the arm when its typical size is at least this
+    share of the largest one's; in the same demonstrations x had 0.33-0.65 of y's and z's,
+    the rotation dimensions (the orientation hold's corrections) 0.01-0.10.
     """
     if not actions:
         raise SegmentationError("no demonstrations to segment")
@@ -249,11 +261,11 @@ def segment(
         raise SegmentationError("demonstrations differ in action dimension")
     allv = np.concatenate(arrays)
     peak = np.max(np.abs(allv), axis=0) + 1e-12
-    saturated = np.mean(np.abs(allv) >= 0.8 * peak, axis=0)
-    level = [d for d in range(dims) if saturated[d] >= 0.6]
+    saturated = np.mean(np.abs(allv) >= at_extreme * peak, axis=0)
+    level = [d for d in range(dims) if saturated[d] >= level_share]
     rate = [d for d in range(dims) if d not in level]
     scale = np.percentile(np.abs(allv), 95, axis=0) if rate else np.zeros(dims)
-    motion = [d for d in rate if scale[d] >= 0.2 * max(scale[r] for r in rate)]
+    motion = [d for d in rate if scale[d] >= motion_share * max(scale[r] for r in rate)]
     norm_ref = np.percentile(np.linalg.norm(allv[:, motion], axis=1), 95) if motion else 1.0
     groups = _groups(allv, motion, together) if motion else []
 

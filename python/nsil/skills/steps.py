@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nsil.actions import ROTATION, TRANSLATION
+from nsil.actions import PANDA, ActionLayout
 from nsil.asp.model import Schema
 from nsil.envs.base import HALF
 from nsil.skills import attitude as hold
@@ -69,14 +69,14 @@ class StepData:
         return [o[lead:] for (o, _), lead in zip(self.episodes, self.leads, strict=True)]
 
 
-def turns(free: Sequence[int]) -> bool:
-    """Whether a step's view keeps the objects' orientations: only when its policy turns
-    the hand (outputs a rotation dimension, 3-5). A step that holds the hand's rotation
-    cannot act on an orientation, and from five demonstrations it learns false cues from
-    one (a slight tilt of the hand that no demonstration had changes what it does). The
+def turns(free: Sequence[int], layout: ActionLayout = PANDA) -> bool:
+    """Whether a step's view keeps the objects' orientations: only when its policy turns the
+    hand (outputs one of ``layout``'s rotation dimensions). A step that holds the hand's
+    rotation cannot act on an orientation, and from five demonstrations it learns false cues
+    from one (a slight tilt of the hand that no demonstration had changes what it does). The
     turned copies (:mod:`nsil.skills.augment`) also leave orientations unturned, which only
     a view without them makes exact."""
-    return any(d in ROTATION for d in free)
+    return any(d in layout.rotation for d in free)
 
 
 def offset_axes(
@@ -87,23 +87,25 @@ def offset_axes(
     free: Sequence[int],
     pose: int = POSE,
     closes: float = 0.5,
+    layout: ActionLayout = PANDA,
 ) -> tuple[int, ...]:
     """The world axes of the offsets a step's view keeps: those it drives, and those of its
-    other free translation dimensions along which it closes an offset: the demonstrations'
-    offsets there, to some of the step's ``objects``, end spread less than ``closes`` times
-    their spread at the start (a descent's small corrections under the cube). An offset the
-    step leaves as it found it only says where the step started, and from five
-    demonstrations a policy reads it as a cue: a start outside the demonstrated range of
-    such an offset (a move across starting lower than any demonstrated one) can stall the
-    step, though its commands along that axis only hold the hand. A step that moves the
-    hand along no axis (a grasp, a release) keeps all three: it may end on any of them.
+    other free translation dimensions (``layout``'s) along which it closes an offset: the
+    demonstrations' offsets there, to some of the step's ``objects``, end spread less than
+    ``closes`` times their spread at the start (a descent's small corrections under the
+    cube). An offset the step leaves as it found it only says where the step started, and
+    from five demonstrations a policy reads it as a cue: a start outside the demonstrated
+    range of such an offset (a move across starting lower than any demonstrated one) can
+    stall the step, though its commands along that axis only hold the hand. A step that
+    moves the hand along no axis (a grasp, a release) keeps all three: it may end on any of
+    them.
 
     ``stretches``: the step's observations per demonstration in the full view (``pose``
     numbers per object of gamma, offsets from the hand); ``objects``: the step's focus;
     ``anchor``: the carried object, whose position is the origin instead."""
-    moved = {d for d in driving if d in TRANSLATION}
+    moved = {a for a in map(layout.axis, driving) if a is not None}
     keep = set(moved)
-    for a in sorted({d for d in free if d in TRANSLATION} - moved):
+    for a in sorted({a for a in map(layout.axis, free) if a is not None} - moved):
         for j in objects:
 
             def offset(s: NDArray[Any], t: int, j: int = j, a: int = a) -> float:
@@ -123,12 +125,13 @@ def goal_groups(
     width: int,
     pose: int = POSE,
     axes: Sequence[int] = AXES,
+    layout: ActionLayout = PANDA,
 ) -> list[list[int]]:
     """The dimensions of a step's view (``pose`` numbers per object, first its offset along
     the world ``axes``, then any orientation) that can say where the step is going, in
     groups that the termination judges as one: each object's offset along every axis the
     view keeps (those the step drives and those it closes, see :func:`offset_axes`), its
-    orientation when the step drives rotation (3-5) and the view has it, then every other
+    orientation when the step drives rotation (``layout``'s) and the view has it, then every other
     number (extras, fingers) alone. One group is one distance in metres: judged axis by
     axis, each scaled by its own travel, a move that travels farther along one axis gets a
     "done" region stretched along it and can end short of its target, and a descent that
@@ -136,7 +139,7 @@ def goal_groups(
     (a grasp, a wait) may end on anything, each number alone."""
     if not driving:
         return [[d] for d in range(width)]
-    spin = any(d in ROTATION for d in driving) and pose > len(axes)
+    spin = any(d in layout.rotation for d in driving) and pose > len(axes)
     out: list[list[int]] = []
     for j in range(objects):
         out.append(list(range(pose * j, pose * j + len(axes))))
@@ -146,7 +149,7 @@ def goal_groups(
 
 
 def full_action(
-    held: Mapping[int, float], free: Sequence[int], values: NDArray[Any], dims: int = 7
+    held: Mapping[int, float], free: Sequence[int], values: NDArray[Any], dims: int
 ) -> NDArray[Any]:
     """The whole action of one control step: the held dimensions at their values, the
     policy's output ``values`` in the ``free`` ones."""
@@ -186,6 +189,7 @@ def _acting_axes(
     actions: Sequence[NDArray[Any]],
     cuts: Sequence[tuple[int, int]],
     used: Sequence[int],
+    layout: ActionLayout,
 ) -> tuple[list[int], dict[int, float], tuple[int, ...]]:
     """A moving step's free dimensions, held values and view axes: it sees the offsets
     along the axes it drives or closes (:func:`offset_axes`, judged on all three) and acts
@@ -197,13 +201,15 @@ def _acting_axes(
     hold them where it must correct an error. Still steps keep the segmentation's choice."""
     if not step.pattern.moving:
         return list(step.free), dict(step.held), AXES
-    seen = set(offset_axes(own, chosen, anchor, step.pattern.driving, AXES))
+    moves = layout.translation
+    seen = set(offset_axes(own, chosen, anchor, step.pattern.driving, moves, layout=layout))
     if seen & {0, 1}:
         seen |= {0, 1}
-    free = sorted(seen | {d for d in step.free if d >= 3})
+    acting = {moves[a] for a in seen if a < len(moves)}
+    free = sorted(acting | {d for d in step.free if d not in moves})
     commands = np.concatenate([actions[i][cuts[i][0] : cuts[i][1]] for i in used])
     held = {d: v for d, v in step.held.items() if d not in free}
-    for d in AXES:
+    for d in moves:
         if d not in free and d not in held:
             held[d] = float(np.median(commands[:, d]))
     return free, dict(sorted(held.items())), tuple(sorted(seen))
@@ -214,10 +220,12 @@ def step_data(
     episodes: Sequence[Mapping[str, Any]],
     obs_keys: Sequence[tuple[str, int]],
     overlap: int = 0,
+    layout: ActionLayout = PANDA,
     **segment_options: Any,
 ) -> tuple[Segmentation, list[StepData]]:
     """``episodes``: dataset episodes of ``schema``'s label (``obs``, ``actions``,
-    ``entities``). Returns the segmentation and the data of every step.
+    ``entities``), their actions laid out as ``layout`` says. Returns the segmentation and
+    the data of every step.
 
     With ``overlap``, a moving step's policy also learns from the last ``overlap`` time
     steps of the moving step before it (at the same gripper levels), meant to show it how
@@ -238,16 +246,17 @@ def step_data(
         # Demonstrations that skipped the step (it had nothing to do there) teach it nothing.
         cuts = [bounds[k] for bounds in seg.bounds]
         used = [i for i, (lo, hi) in enumerate(cuts) if hi > lo]
-        # The offsets lie along the action's translation axes: those the step drives.
-        axes = [d for d in step.pattern.driving if d in TRANSLATION] or list(TRANSLATION)
+        # The offsets lie along the world axes the step's translation dimensions drive.
+        driven = [a for a in map(layout.axis, step.pattern.driving) if a is not None]
+        axes = driven or list(AXES)
         own = [obs[i][cuts[i][0] : cuts[i][1]] for i in used]
         chosen = focus(own, len(views[0].objects), axes=axes)
         anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
         if anchor is not None and len(chosen) > 1 and anchor in chosen:
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
-        free, held, seen = _acting_axes(step, own, chosen, anchor, actions, cuts, used)
+        free, held, seen = _acting_axes(step, own, chosen, anchor, actions, cuts, used, layout)
         eps, leads = [], []
-        spin = turns(free)
+        spin = turns(free, layout)
         faces = anchor is not None and all(
             f"{o}{HALF}" in ep["obs"] for ep, b in zip(episodes, bindings, strict=True) for o in b
         )
@@ -265,12 +274,17 @@ def step_data(
             leads.append(lo - start)
         width = eps[0][0].shape[1]
         pose = pose_numbers(spin, len(seen))
-        groups = goal_groups(step.pattern.driving, len(chosen), width, pose, seen)
+        groups = goal_groups(step.pattern.driving, len(chosen), width, pose, seen, layout)
         steady = None
-        if all(d in held for d in ROTATION) and all("eef_quat" in e["obs"] for e in episodes):
+        turn = list(layout.rotation)
+        if (
+            turn
+            and all(d in held for d in turn)
+            and all("eef_quat" in e["obs"] for e in episodes)
+        ):
             spans = [(i, slice(*cuts[i])) for i in used]
             quats = [np.asarray(episodes[i]["obs"]["eef_quat"])[t] for i, t in spans]
-            steady = hold.fit(quats, [actions[i][t][:, list(ROTATION)] for i, t in spans])
+            steady = hold.fit(quats, [actions[i][t][:, turn] for i, t in spans])
         out.append(
             StepData(k, free, held, chosen, eps, groups, leads, anchor, spin, seen, steady, faces)
         )

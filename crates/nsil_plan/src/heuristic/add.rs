@@ -5,7 +5,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{state_facts, Index, Value};
+use super::{seed_sweep, settle, Index, Value};
 use crate::task::{FactId, Task};
 
 /// Evaluator of h_add on one task; reuse it for every state.
@@ -38,12 +38,7 @@ impl AddHeuristic {
         self.done.fill(false);
         self.op_counter.copy_from_slice(&index.pre_count);
         self.op_cost.fill(1);
-        self.heap.clear();
-        state_facts(state, &mut self.facts);
-        for &f in &self.facts {
-            self.cost[f as usize] = 0;
-            self.heap.push(Reverse((0, f)));
-        }
+        seed_sweep(state, &mut self.facts, &mut self.cost, &mut self.heap);
         for &o in &index.no_pre {
             for &a in index.add.row(o as usize) {
                 if self.cost[a as usize] > 1 {
@@ -52,11 +47,7 @@ impl AddHeuristic {
                 }
             }
         }
-        while let Some(Reverse((c, f))) = self.heap.pop() {
-            if self.done[f as usize] || c > self.cost[f as usize] {
-                continue;
-            }
-            self.done[f as usize] = true;
+        while let Some((c, f)) = settle(&mut self.heap, &mut self.done, &self.cost) {
             for &o in index.pre_of.row(f as usize) {
                 let ou = o as usize;
                 self.op_cost[ou] = self.op_cost[ou].saturating_add(c);

@@ -7,7 +7,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{state_facts, Index, Value};
+use super::{seed_sweep, settle, Index, Value};
 use crate::task::{FactId, Task};
 
 /// An operator's precondition choice when it has no preconditions (or was never reached).
@@ -56,21 +56,12 @@ impl MaxSweep {
         self.reached.fill(false);
         self.choice.fill(NO_FACT);
         self.counter.copy_from_slice(&index.pre_count);
-        self.heap.clear();
-        state_facts(state, &mut self.facts);
-        for &f in &self.facts {
-            self.cost[f as usize] = 0;
-            self.heap.push(Reverse((0, f)));
-        }
+        seed_sweep(state, &mut self.facts, &mut self.cost, &mut self.heap);
         for &o in &index.no_pre {
             self.reached[o as usize] = true;
             self.relax(index, o as usize, 0, op_cost);
         }
-        while let Some(Reverse((c, f))) = self.heap.pop() {
-            if self.done[f as usize] || c > self.cost[f as usize] {
-                continue;
-            }
-            self.done[f as usize] = true;
+        while let Some((c, f)) = settle(&mut self.heap, &mut self.done, &self.cost) {
             for &o in index.pre_of.row(f as usize) {
                 let ou = o as usize;
                 self.counter[ou] -= 1;

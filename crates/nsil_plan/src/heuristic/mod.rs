@@ -128,6 +128,39 @@ impl Index {
 /// The value of a heuristic: a finite estimate or a dead end.
 pub type Value = Option<u32>;
 
+/// Starts a relaxed exploration from a packed state: its facts (into `facts`) at cost 0,
+/// each queued on `heap` (h_add and h_max then run Dijkstra-like sweeps from them).
+pub(crate) fn seed_sweep(
+    state: &[u64],
+    facts: &mut Vec<FactId>,
+    cost: &mut [u64],
+    heap: &mut std::collections::BinaryHeap<std::cmp::Reverse<(u64, FactId)>>,
+) {
+    heap.clear();
+    state_facts(state, facts);
+    for &f in facts.iter() {
+        cost[f as usize] = 0;
+        heap.push(std::cmp::Reverse((0, f)));
+    }
+}
+
+/// The next fact a sweep settles: the cheapest queued one not settled yet (entries left
+/// stale by a cheaper one skipped), marked done.
+pub(crate) fn settle(
+    heap: &mut std::collections::BinaryHeap<std::cmp::Reverse<(u64, FactId)>>,
+    done: &mut [bool],
+    cost: &[u64],
+) -> Option<(u64, FactId)> {
+    while let Some(std::cmp::Reverse((c, f))) = heap.pop() {
+        if done[f as usize] || c > cost[f as usize] {
+            continue;
+        }
+        done[f as usize] = true;
+        return Some((c, f));
+    }
+    None
+}
+
 /// Facts set in a packed state.
 pub(crate) fn state_facts(state: &[u64], out: &mut Vec<FactId>) {
     out.clear();

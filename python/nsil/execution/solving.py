@@ -3,7 +3,7 @@
 No explored graph of the task's instance is needed. The scene is set up with as many objects
 as the environment is given (``disks=5, pegs=4``), the start and the goal are grounded from
 scenes (:mod:`nsil.grounding`) or the goal given as learned atoms, and the
-:class:`~nsil.grounded_executor.GroundedExecutor` plans over every object, acts the skills
+:class:`~nsil.execution.GroundedExecutor` plans over every object, acts the skills
 and checks each operator's effects by grounding again. A domain, skills and grounding
 learned on Hanoi 3x3 can so be tried zero-shot on Hanoi 5x4.
 """
@@ -23,8 +23,8 @@ if TYPE_CHECKING:
     from nsil.asp.model import LearnedDomain
     from nsil.demos import Noise
     from nsil.envs.base import Config, Env
-    from nsil.executor import OperatorRun
-    from nsil.grounded_executor import SceneEpisode
+    from nsil.execution.operators import OperatorRun
+    from nsil.execution.replanning import Episode, OnMiss
     from nsil.grounding import Grounding
     from nsil.skills.library import SkillLibrary
 
@@ -40,7 +40,7 @@ class Solved:
 
     start: str
     goal: str
-    episode: SceneEpisode
+    episode: Episode
 
     def to_json(self) -> dict[str, Any]:
         ep = self.episode
@@ -181,7 +181,8 @@ def solve(
     from nsil.envs import make
     from nsil.envs.goals import named_configs
     from nsil.envs.options import scene_options, with_defaults
-    from nsil.grounded_executor import GroundedExecutor
+    from nsil.execution.grounded_executor import GroundedExecutor
+    from nsil.execution.replanning import check_skills
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
@@ -193,9 +194,7 @@ def solve(
     _check_where("start", start, named, atoms_ok=False)
     _check_where("goal", goal, named, atoms_ok=True)
     grounding.check(learned)
-    missing = sorted({a.label for a in learned.actions} - set(library.skills))
-    if missing:
-        raise InputError(f"the skills have no {missing[0]!r}")
+    check_skills(learned, library)
     if experts is not None:
         from nsil.datasets import Dataset
 
@@ -248,27 +247,33 @@ def _expert(
     noise: Noise | None,
     seed: int,
     most: int,
-) -> Callable[[str, tuple[str, ...], Any], bool]:
+) -> OnMiss:
     """The ``on_miss`` that has the scripted demonstrator show a missed operator again
     from the state before it, keeping the showing in the dataset at ``path`` (its episode
     name in ``result.experts``) when it reaches its configuration, up to ``most`` in all.
-    An operator the environment has no such skill for (the learned binding names no legal
-    move there) ends the task unshown."""
+    The task ends at the miss either way, and its reason says whether the expert showed
+    the operator, could not (the learned binding names no legal move of the scene there, or
+    the showing missed its configuration) or had no showings left."""
     from nsil.datasets import Dataset
     from nsil.demos import demonstrate
     from nsil.envs.base import Skill
 
-    def show(label: str, args: tuple[str, ...], before: Any) -> bool:
+    def show(label: str, args: tuple[str, ...], before: Any) -> str:
+        missed = f"{label}({', '.join(args)})"
         if len(result.experts) >= most:
-            return True
+            return f"ended where {missed} missed (no expert showing left of {most})"
         env.restore(before)
         skill = Skill(label, args)
         if skill not in env.skills(env.detect()):
-            return True
+            return (
+                f"ended where {missed} missed; the expert could not show it: it is no legal "
+                "move of the scene there"
+            )
         demo = demonstrate(env, skill, seed=seed + len(result.experts), noise=noise, state=before)
-        if demo.success:
-            data = Dataset(path, env=env.name, env_config=options, mode="a")
-            result.experts.append(data.append(demo))
-        return True
+        if not demo.success:
+            return f"ended where {missed} missed; the expert's showing missed its configuration"
+        data = Dataset(path, env=env.name, env_config=options, mode="a")
+        result.experts.append(data.append(demo))
+        return f"ended where {missed} missed (an expert showed it)"
 
     return show
