@@ -13,6 +13,15 @@ The source folder is what the end-to-end bench writes for one environment (``gra
 (``training-K/`` with ``skills/`` and ``evaluation/results.json``, the graph one folder up:
 a held-out evaluation); the results are copied as ``measured.json``, so the shipped skills
 carry the success rate they were measured at, and name the environment.
+
+``--grounding`` ships a grounding of the domain learned from that graph too (``nsil demo
+--zero-shot`` reads it); the one shipped was made with
+
+    nsil learn python/nsil/data/hanoi-3x3-robot/graph.json -o dom
+    nsil ground hanoi --graph python/nsil/data/hanoi-3x3-robot/graph.json --domain dom \
+        --set peg_jitter=0.1 --per-node 6 --seed 3 -o grounding.pt --json grounding-check.json
+
+and is checked here against the domain learned from the graph, as the demo learns it.
 """
 
 from __future__ import annotations
@@ -29,10 +38,11 @@ def main() -> None:
     ap.add_argument("--to", required=True, help="the folder to ship into (replaced)")
     ap.add_argument("--goal", action="append", required=True, metavar="ATOM",
                     help='one atom of the goal, as the detector reads it ("on disk1 disk2")')
+    ap.add_argument("--grounding", help="a grounding (nsil ground) to ship beside the skills")
     args = ap.parse_args()
 
     from nsil.graph import Graph
-    from nsil.main_job import goal_node
+    from nsil.main_job import GROUNDING, goal_node
     from nsil.skills.library import SkillLibrary
 
     src, dst = Path(args.source), Path(args.to)
@@ -49,11 +59,20 @@ def main() -> None:
     if goal_node(graph, goal) is None:
         raise SystemExit(f"no explored state of {graph_path} is the goal {args.goal}")
     library = SkillLibrary.load(src / "skills", device="cpu")
+    grounding = None
+    if args.grounding:
+        from nsil.asp import learn_domain
+        from nsil.grounding import Grounding
+
+        grounding = Grounding.load(args.grounding)
+        grounding.check(learn_domain(graph, timeout=300))  # the domain the demo learns
     if dst.exists():
         shutil.rmtree(dst)
     dst.mkdir(parents=True)
     graph.save(dst / "graph.json")
     library.save(dst / "skills", for_acting=True)
+    if grounding is not None:
+        grounding.save(dst / GROUNDING)
     (dst / "measured.json").write_text(json.dumps(measured, indent=1) + "\n")
     (dst / "task.json").write_text(json.dumps({"env": measured["env"], "goal": goal}, indent=1))
     size = sum(f.stat().st_size for f in dst.rglob("*") if f.is_file())

@@ -111,7 +111,10 @@ def _step(meta: dict[str, Any], i: int = 0) -> dict[str, Any]:
         (lambda m: _step(m, 1).update(index=0), "two steps with one index"),
         (lambda m: m["skills"].update({"../up": m["skills"]["MOVE"]}), "not a folder name"),
         (lambda m: m.update(action_dim=0), "action_dim must be an integer of at least 1"),
-        (lambda m: m.update(action_dim=5), "action_dim is 5 but the file names no action layout"),
+        (
+            lambda m: (m.pop("actions", None), m.update(action_dim=5)),
+            "action_dim is 5 but the file names no action layout",
+        ),
         (lambda m: m.update(actions={"names": "dx"}), "actions: an action layout is an object"),
         (
             lambda m: m.update(actions={**PANDA.to_json(), "gripper": 9}),
@@ -134,17 +137,20 @@ def test_a_damaged_skills_json_is_a_checkpoint_error(
 
 
 def test_a_step_measuring_between_faces_loads_as_such(skills: Path) -> None:
-    # The shipped library predates faces: every step reads as between centres.
-    assert not any(st.faces for st in SkillLibrary.load(skills, device="cpu").skills["MOVE"].steps)
-    _edit(skills, lambda m: _step(m, 3).update(faces=True))  # the lift, carrying disk1
+    # The shipped library (issue 17's training 1) measures its carrying steps between faces.
     steps = SkillLibrary.load(skills, device="cpu").skills["MOVE"].steps
-    assert [st.faces for st in steps] == [i == 3 for i in range(8)]
+    assert [st.faces for st in steps] == [st.anchor is not None for st in steps]
+    assert sum(st.faces for st in steps) == 3  # the lift, the move across, the descent
+    # A library from before faces were saved reads as between centres throughout.
+    _edit(skills, lambda m: [st.pop("faces") for st in m["skills"]["MOVE"]["steps"]])
+    assert not any(st.faces for st in SkillLibrary.load(skills, device="cpu").skills["MOVE"].steps)
 
 
 def test_a_library_keeps_its_action_layout(skills: Path, tmp_path: Path) -> None:
     from nsil.actions import ActionLayout
 
-    # The shipped library predates saved layouts: its 7 numbers are the Panda's.
+    # A skills.json from before layouts were saved has 7 numbers: the Panda's.
+    _edit(skills, lambda m: m.pop("actions", None))
     library = SkillLibrary.load(skills, device="cpu")
     assert library.actions == PANDA
     other = ActionLayout(names=tuple("abcdefgh"), translation=(7, 6, 5), rotation=(4, 3, 2))

@@ -117,6 +117,23 @@ def test_demo_runs_the_main_job(tmp_path: Path) -> None:
     assert not (tmp_path / "plan-only" / "robot.json").exists()
 
 
+def test_demo_zero_shot_stage_poses_its_tower_from_scenes(tmp_path: Path) -> None:
+    from nsil.main_job import run_zero_shot
+
+    for size, why in (("9x3", "disks"), ("4x9", "pegs"), ("four", "DISKSxPEGS")):
+        r = run("demo", "-o", str(tmp_path / "bad"), "--zero-shot", size)
+        assert r.returncode == 2 and why in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "bad").exists()
+    # The stage's own function on a scene the shipped graph never had (2 disks): the
+    # shipped grounding fits the domain learned at run time, start and goal are grounded,
+    # and the optimal plan of 3 moves is acted.
+    r2 = run_zero_shot(tmp_path / "out", disks=2, pegs=3, seed=0)
+    saved = json.loads((tmp_path / "out" / "robot-2x3.json").read_text())
+    assert saved == json.loads(json.dumps(r2))
+    assert saved["options"]["disks"] == 2 and saved["plan_lengths"][0] == 3
+    assert saved["success"], saved["reason"]
+
+
 def test_plan_and_validate_commands(tmp_path: Path) -> None:
     from nsil import _core
 

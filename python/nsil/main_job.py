@@ -16,6 +16,10 @@ diffusion policies and termination conditions trained from five scripted MOVE
 demonstrations by ``benches/evaluate_skills.py``, shipped by
 ``scripts/ship_demo_skills.py``; its held-out evaluation is ``measured.json``) move the
 tower of three disks from the first peg to the third in robosuite (``task.json``).
+
+And, asked for (:func:`run_zero_shot`, ``nsil demo --zero-shot``), a bigger tower (4x3 by
+default) with the same 3x3 parts and the shipped grounding (``grounding.pt``): no state of
+the bigger scene was explored or demonstrated.
 """
 
 from __future__ import annotations
@@ -35,10 +39,12 @@ from nsil.isomorphism import isomorphism
 from nsil.outputs import Outputs
 from nsil.planning import plan, validate
 
-__all__ = ["DEFAULT_GRAPH", "ROBOT_DATA", "run_demo", "run_robot"]
+__all__ = ["DEFAULT_GRAPH", "ROBOT_DATA", "run_demo", "run_robot", "run_zero_shot"]
 
 DEFAULT_GRAPH = "hanoi-3x3-sessions.json"
 ROBOT_DATA = "hanoi-3x3-robot"
+GROUNDING = "grounding.pt"
+"""In a shipped robot folder: the grounding of the domain learned from its graph."""
 TASK = "task.json"
 """In a shipped robot folder: the environment and the goal, as the detector reads it
 (``{"env": "stack", "goal": [["on", "cube1", "cube2"], ...]}``)."""
@@ -142,6 +148,62 @@ def run_robot(
     }  # fmt: skip
     with files:
         files.put(out / "robot.json", json.dumps(summary, indent=1) + "\n")
+        files.commit()
+    return summary
+
+
+def run_zero_shot(
+    out_dir: str | Path,
+    disks: int = 4,
+    pegs: int = 3,
+    seed: int = 0,
+    data: str | Path | None = None,
+    on_operator: Callable[[Any], None] | None = None,
+) -> dict[str, object]:
+    """Moves a tower of ``disks`` disks over ``pegs`` pegs from the first peg to the last
+    with what was learned on Hanoi 3x3 only: the domain learned from the shipped explored
+    graph, the shipped skills and the shipped grounding (``grounding.pt``, fitted on scenes
+    of that graph's states by ``nsil ground``). No state of the bigger scene was explored:
+    start and goal are grounded from scenes, the plan covers every disk and peg, and each
+    operator's effect is checked by grounding again (:func:`nsil.execution.solve`). Writes
+    ``robot-DxP.json`` under ``out_dir``."""
+    from nsil.execution import solve
+    from nsil.grounding import Grounding
+    from nsil.skills.library import SkillLibrary
+
+    root = Path(data) if data is not None else robot_data_path()
+    out = check_folder(out_dir)
+    task = json.loads((root / TASK).read_text())
+    graph = Graph.load(root / "graph.json")
+    learned = learn_domain(graph, timeout=300)
+    library = SkillLibrary.load(root / "skills", device="cpu")
+    grounding = Grounding.load(root / GROUNDING)
+    options = {"disks": disks, "pegs": pegs}
+    result = solve(
+        task["env"], learned, library, grounding, goal=f"tower:peg{pegs}", start="initial",
+        env_options=options, seed=seed, on_operator=None if on_operator is None else (
+            lambda _i, op: on_operator(op)),
+    )  # fmt: skip
+    solved = result.tasks[0]
+    ep = solved.episode
+    summary: dict[str, object] = {
+        "env": task["env"],
+        "options": result.options,
+        "seed": seed,
+        "start": solved.start,
+        "goal": solved.goal,
+        "success": ep.success,
+        "moves": len(ep.operators),
+        "moves_missed": sum(not op.success for op in ep.operators),
+        "plans": ep.plans,
+        "plan_lengths": ep.lengths,
+        "control_steps": sum(sum(op.steps) for op in ep.operators),
+        "seconds": ep.seconds,
+        "reason": ep.reason,
+        "misses": ep.misses,
+    }
+    with Outputs() as files:
+        files.put(out / f"robot-{disks}x{pegs}.json", json.dumps(summary, indent=1) + "\n")
         files.commit()
     return summary
 

@@ -42,7 +42,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     )
     if args.no_robot:
         return 0 if ok else 1
-    return _demo_robot(args.output, args.seed) if ok else 1
+    if not ok:
+        return 1
+    code = _demo_robot(args.output, args.seed)
+    if args.zero_shot is None:
+        return code
+    return _demo_zero_shot(args.output, args.seed, *args.zero_shot) or code
 
 
 def _demo_robot(out: str, seed: int = 0) -> int:
@@ -51,6 +56,22 @@ def _demo_robot(out: str, seed: int = 0) -> int:
     from nsil.main_job import run_robot
 
     print("nsil demo: the robot (robosuite, shipped skills trained from 5 MOVE demonstrations)")
+    r = run_robot(out, seed=seed, on_operator=_moves())
+    print(
+        f"  domain     learned from the explored graph ({r['graph_nodes']} states, "
+        f"{r['graph_edges']} moves) in {float(str(r['learn_seconds'])):.1f} s"
+    )
+    print(
+        f"  solved     {r['success']}: {r['moves']} moves ({r['moves_missed']} missed), "
+        f"{r['plans']} plan(s), {r['control_steps']} control steps in "
+        f"{float(str(r['seconds'])):.0f} s" + ("" if r["success"] else f" [{r['reason']}]")
+    )
+    print(f"  wrote      {out}/robot-start.png, robot-end.png, robot.json")
+    return 0 if r["success"] else 1
+
+
+def _moves() -> Any:
+    """A progress line per operator, counted."""
     count = [0]
 
     def moved(op: Any) -> None:
@@ -62,17 +83,26 @@ def _demo_robot(out: str, seed: int = 0) -> int:
             flush=True,
         )
 
-    r = run_robot(out, seed=seed, on_operator=moved)
+    return moved
+
+
+def _demo_zero_shot(out: str, seed: int, disks: int, pegs: int) -> int:
+    """The optional third stage: the 3x3 skills, domain and grounding move a bigger tower,
+    a scene nothing was explored or demonstrated on."""
+    from nsil.main_job import run_zero_shot
+
     print(
-        f"  domain     learned from the explored graph ({r['graph_nodes']} states, "
-        f"{r['graph_edges']} moves) in {float(str(r['learn_seconds'])):.1f} s"
+        f"nsil demo: zero-shot on Hanoi {disks}x{pegs} (the 3x3 domain, skills and grounding; "
+        "start and goal grounded from scenes)"
     )
+    r = run_zero_shot(out, disks, pegs, seed=seed, on_operator=_moves())
     print(
         f"  solved     {r['success']}: {r['moves']} moves ({r['moves_missed']} missed), "
-        f"{r['plans']} plan(s), {r['control_steps']} control steps in "
-        f"{float(str(r['seconds'])):.0f} s" + ("" if r["success"] else f" [{r['reason']}]")
+        f"{r['plans']} plan(s) of {r['plan_lengths']} moves (optimal: {2**disks - 1}), "
+        f"{r['control_steps']} control steps in {float(str(r['seconds'])):.0f} s"
+        + ("" if r["success"] else f" [{r['reason']}]")
     )
-    print(f"  wrote      {out}/robot-start.png, robot-end.png, robot.json")
+    print(f"  wrote      {out}/robot-{disks}x{pegs}.json")
     return 0 if r["success"] else 1
 
 
@@ -95,4 +125,27 @@ def add_parsers(sub: Any) -> None:
         help="seed of the robot half's scene layout and the policies' sampling noise "
         "(default: %(default)s)",
     )
+    d.add_argument(
+        "--zero-shot",
+        nargs="?",
+        const=(4, 3),
+        type=_size,
+        metavar="DISKSxPEGS",
+        help="then move a bigger tower (default 4x3) with the 3x3 skills, zero-shot",
+    )
     d.set_defaults(func=_cmd_demo)
+
+
+def _size(text: str) -> tuple[int, int]:
+    """``DISKSxPEGS``, e.g. 4x3, within the Hanoi scene's ranges."""
+    from nsil.envs.options import check
+    from nsil.errors import OptionError
+
+    disks, _, pegs = text.lower().partition("x")
+    if not (disks.isdigit() and pegs.isdigit()):
+        raise argparse.ArgumentTypeError(f"expected DISKSxPEGS such as 4x3, not {text!r}")
+    try:
+        check("hanoi", {"disks": int(disks), "pegs": int(pegs)})
+    except OptionError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return int(disks), int(pegs)
