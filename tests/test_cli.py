@@ -130,7 +130,7 @@ def test_demo_zero_shot_stage_poses_its_tower_from_scenes(tmp_path: Path) -> Non
     r2 = run_zero_shot(tmp_path / "out", disks=2, pegs=3, seed=0)
     saved = json.loads((tmp_path / "out" / "robot-2x3.json").read_text())
     assert saved == json.loads(json.dumps(r2))
-    assert saved["options"]["disks"] == 2 and saved["plan_lengths"][0] == 3
+    assert saved["options"]["disks"] == 2 and saved["lengths"][0] == 3
     assert saved["success"], saved["reason"]
 
 

@@ -56,6 +56,8 @@ def nuts(tmp_path: Path) -> Path:
         (["plan", "d", "p", "--timeout", "-1"], "non-negative"),
         (["demos", "hanoi", "-n", "-3", "-o", "x.zarr"], "-n: must be at least 1"),
         (["demos", "hanoi", "-o", "x.zarr", "--seed", "junk"], "--seed: expected a whole number"),
+        (["demos", "hanoi", "-o", "x.zarr", "--prelude", "1.5"], "--prelude: must be a share"),
+        (["demos", "hanoi", "-o", "x.zarr", "--prelude", "-0.1"], "--prelude: must be a finite"),
         (["train", "x.zarr", "--domain", "d", "-o", "s", "--iterations", "-5"], "--iterations"),
         (["train", "x.zarr", "--domain", "d", "-o", "s", "--threads", "-1"], "--threads"),
         (["run", "hanoi", "--domain", "d", "--graph", "g", "--skills", "s", "--task", "t",

@@ -185,22 +185,15 @@ def run_zero_shot(
             lambda _i, op: on_operator(op)),
     )  # fmt: skip
     solved = result.tasks[0]
-    ep = solved.episode
+    ops = solved.episode.operators
     summary: dict[str, object] = {
         "env": task["env"],
         "options": result.options,
         "seed": seed,
-        "start": solved.start,
-        "goal": solved.goal,
-        "success": ep.success,
-        "moves": len(ep.operators),
-        "moves_missed": sum(not op.success for op in ep.operators),
-        "plans": ep.plans,
-        "plan_lengths": ep.lengths,
-        "control_steps": sum(sum(op.steps) for op in ep.operators),
-        "seconds": ep.seconds,
-        "reason": ep.reason,
-        "misses": ep.misses,
+        **solved.to_json(),
+        "moves": len(ops),
+        "moves_missed": sum(not op.success for op in ops),
+        "control_steps": sum(sum(op.steps) for op in ops),
     }
     with Outputs() as files:
         files.put(out / f"robot-{disks}x{pegs}.json", json.dumps(summary, indent=1) + "\n")

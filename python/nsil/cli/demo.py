@@ -98,7 +98,7 @@ def _demo_zero_shot(out: str, seed: int, disks: int, pegs: int) -> int:
     r = run_zero_shot(out, disks, pegs, seed=seed, on_operator=_moves())
     print(
         f"  solved     {r['success']}: {r['moves']} moves ({r['moves_missed']} missed), "
-        f"{r['plans']} plan(s) of {r['plan_lengths']} moves (optimal: {2**disks - 1}), "
+        f"{r['plans']} plan(s) of {r['lengths']} moves (optimal: {2**disks - 1}), "
         f"{r['control_steps']} control steps in {float(str(r['seconds'])):.0f} s"
         + ("" if r["success"] else f" [{r['reason']}]")
     )

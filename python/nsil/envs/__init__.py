@@ -14,9 +14,6 @@ if TYPE_CHECKING:
 
 __all__ = ["ENVIRONMENTS", "Config", "Env", "Skill", "action_layout", "make"]
 
-ENVIRONMENTS = ("stack", "hanoi", "nut-assembly", "kitchen")
-
-
 _CLASSES = {
     "stack": ("nsil.envs.stack", "StackEnv"),
     "hanoi": ("nsil.envs.hanoi", "HanoiEnv"),
@@ -25,6 +22,9 @@ _CLASSES = {
 }
 """Each environment's class, by module (imported when asked for: robosuite only loads when
 a scene is built)."""
+
+ENVIRONMENTS = tuple(_CLASSES)
+"""The environments' names."""
 
 
 def action_layout(name: str) -> ActionLayout:

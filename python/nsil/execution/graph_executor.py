@@ -19,7 +19,13 @@ from nsil.asp.model import LearnedDomain, Schema
 from nsil.envs.base import Config, Env
 from nsil.errors import InputError
 from nsil.execution.operators import OperatorRun
-from nsil.execution.replanning import Episode, OnMiss, Replanner, check_skills
+from nsil.execution.replanning import (
+    Episode,
+    OnMiss,
+    Replanner,
+    check_settings,
+    check_skills,
+)
 from nsil.explore.matchers import DetectorMatcher, Matcher, Snapshot
 from nsil.graph import Graph
 from nsil.planning import Plan, shortest_plan
@@ -57,8 +63,7 @@ def check_parts(
     if unknown:
         raise InputError(f"the graph's label {unknown[0]!r} has no action in the domain")
     check_skills(learned, library)
-    if max_plans < 1:
-        raise InputError(f"max_plans must be at least 1, not {max_plans}")
+    check_settings(max_plans)
 
 
 class Executor(Replanner[str, str]):

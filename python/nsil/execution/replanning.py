@@ -25,7 +25,7 @@ from nsil.execution.operators import OperatorRun, run_operator
 from nsil.planning import Plan
 from nsil.skills.library import SkillLibrary
 
-__all__ = ["Episode", "OnMiss", "Replanner", "check_skills"]
+__all__ = ["Episode", "OnMiss", "Replanner", "check_settings", "check_skills"]
 
 S = TypeVar("S")
 """How an executor knows a state (a graph node's name, a set of grounded atoms)."""
@@ -70,6 +70,15 @@ def _missed(op: OperatorRun) -> str:
     )
 
 
+def check_settings(max_plans: int, optimal_seconds: float = 0.0) -> None:
+    """Raises :class:`~nsil.errors.InputError` for a plan budget or an optimal-search time
+    an executor cannot use (the default time, 0, is always valid)."""
+    if max_plans < 1:
+        raise InputError(f"max_plans must be at least 1, not {max_plans}")
+    if not optimal_seconds >= 0:
+        raise InputError(f"optimal_seconds must be 0 or more, not {optimal_seconds}")
+
+
 def check_skills(learned: LearnedDomain, library: SkillLibrary) -> None:
     """Raises :class:`~nsil.errors.InputError` unless every operator has its skill."""
     missing = sorted({a.label for a in learned.actions} - set(library.skills))
@@ -100,10 +109,7 @@ class Replanner(ABC, Generic[S, G]):
         ``optimal_seconds``: how long each plan may take to be a shortest one (A*), since
         every extra operator is another chance for a skill to miss; past it, or with 0, the
         FF search plans (fast, not always shortest)."""
-        if max_plans < 1:
-            raise InputError(f"max_plans must be at least 1, not {max_plans}")
-        if not optimal_seconds >= 0:
-            raise InputError(f"optimal_seconds must be 0 or more, not {optimal_seconds}")
+        check_settings(max_plans, optimal_seconds)
         self.env, self.learned, self.library = env, learned, library
         self.max_plans, self.seed, self.probe = max_plans, seed, probe
         self.optimal_seconds = optimal_seconds
