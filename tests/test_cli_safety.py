@@ -139,9 +139,29 @@ def test_learn_replaces_its_own_folder_whole(tmp_path: Path, nuts: Path) -> None
     assert len(json.loads((out / "learned.json").read_text())["instances"]) == 1
 
 
+def _wait_until_loaded(p: subprocess.Popen[str], library: str, limit: float = 120) -> None:
+    """Wait until the child has ``library`` mapped (Linux's /proc; elsewhere a fixed 2 s),
+    so that a loaded machine's slow start-up does not decide what the test sees."""
+    maps = Path(f"/proc/{p.pid}/maps")
+    if not maps.exists():
+        time.sleep(2)
+        return
+    end = time.monotonic() + limit
+    while True:
+        try:
+            if library in maps.read_text(errors="replace"):
+                break
+        except OSError:
+            pass
+        assert p.poll() is None, "the command ended before it began its work"
+        assert time.monotonic() < end, f"{library} was not loaded within {limit} s"
+        time.sleep(0.1)
+    time.sleep(0.5)
+
+
 def test_learn_time_limit_and_interrupt(tmp_path: Path) -> None:
     """The kitchen graph takes about 50 s to learn: a 2 s limit ends it with "no domain",
-    and Ctrl-C after 2 s ends it at once, with no output folder."""
+    and Ctrl-C during the search ends it at once, with no output folder."""
     assert NSIL is not None
     reference.anonymous_graph(reference.kitchen()).save(tmp_path / "kitchen.json")
     t0 = time.monotonic()
@@ -150,7 +170,7 @@ def test_learn_time_limit_and_interrupt(tmp_path: Path) -> None:
     assert "no domain" in one_line_error(r, 1) and not (tmp_path / "k").exists()
     p = subprocess.Popen([NSIL, "learn", "kitchen.json", "-o", "k"], cwd=tmp_path,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2)
+    _wait_until_loaded(p, "clingo")  # the search runs: not a signal during start-up
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=30)
     assert p.returncode == 130, err
