@@ -105,6 +105,28 @@ def test_a_demonstration_may_skip_a_step() -> None:
     assert seg.bounds[0] == [(0, 8), (8, 18), (18, 24)]
 
 
+def test_a_step_few_demonstrations_show_is_dropped() -> None:
+    def run(*parts: tuple[tuple[float, float, float, float], int]) -> np.ndarray:
+        return np.concatenate([np.tile([*a[:3], 0, 0, 0, a[3]], (n, 1)) for a, n in parts])
+
+    across, down, grasp = (0.6, 0.6, 0.0, -1.0), (0.0, 0.0, -0.8, -1.0), (0.0, 0.0, 0.0, 1.0)
+    diagonal, lift = (0.6, 0.6, -0.8, -1.0), (0.0, 0.0, 0.8, 1.0)
+    # Two share a diagonal flicker; the other three differ from each other, so the two's
+    # sequence is the most common one, but most demonstrations show no diagonal step.
+    shared = [run((across, 8), (diagonal, 6), (down, 10), (grasp, 6)) for _ in range(2)]
+    others = [run((across, 8), (down, 10), (grasp, 6)), run((down, 12), (grasp, 6)),
+              run((across, 8), (down, 10), (grasp, 6), (lift, 5))]
+    seg = segment([*shared, *others])
+    assert [s.pattern.driving for s in seg.steps] == [(0, 1), (2,), ()]
+    assert seg.info["dropped"] == 1
+    assert seg.bounds[2] == [(0, 8), (8, 18), (18, 24)]
+    assert all(seg.bounds[i][-1][1] == len(d) for i, d in enumerate([*shared, *others]))
+    # Shown by at least half, a step stays.
+    seg = segment([*shared, shared[0], *others[:2]])
+    assert [s.pattern.driving for s in seg.steps] == [(0, 1), (0, 1, 2), (2,), ()]
+    assert seg.info["dropped"] == 0
+
+
 def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> None:  # type: ignore[no-untyped-def]
     from nsil.skills.steps import step_data
 

@@ -27,7 +27,8 @@ the gripper's open or closed). Everything is read from the actions themselves:
    steps; a demonstration with a different sequence is aligned to it by dynamic programming
    (each run goes to one step, in order, mismatching as few time steps as possible; a step
    may be missing from a demonstration, such as the move across when the hand starts right
-   above the cube).
+   above the cube). A step that fewer than half of the demonstrations show is dropped and
+   the demonstrations aligned again: it would be learned from a few of them only.
 
 Within each step, a dimension whose values barely vary (for a motion dimension: all of its
 group's) is *held*: removed from the step's policy output and set to its median by a simple
@@ -197,6 +198,29 @@ def _align(
     return out
 
 
+def _shown_by_most(
+    runs: list[list[tuple[Pattern, int, int]]],
+    common: list[Pattern],
+    bounds: list[list[tuple[int, int]]],
+    skip: float,
+) -> tuple[list[Pattern], list[list[tuple[int, int]]], int]:
+    """``common`` without the steps that fewer than half of the demonstrations show (empty
+    in their alignment), re-aligned; also how many were dropped. When the demonstrations'
+    own sequences all differ, the most common one can be the sequence of two that share a
+    flicker (noise read as a short diagonal motion between a move across and a descent),
+    and its step would be learned from those two alone (a held-out Hanoi training, 2 of 5
+    demonstrations)."""
+    shown = [sum(1 for b in bounds if b[k][1] > b[k][0]) for k in range(len(common))]
+    keep = [k for k, n in enumerate(shown) if 2 * n >= len(runs)] or [int(np.argmax(shown))]
+    if len(keep) == len(common):
+        return common, bounds, 0
+    pruned: list[Pattern] = []
+    for k in keep:
+        if not pruned or pruned[-1] != common[k]:
+            pruned.append(common[k])
+    return pruned, [_align(rs, pruned, skip) for rs in runs], len(common) - len(pruned)
+
+
 def _groups(values: NDArray[Any], motion: list[int], together: float) -> list[list[int]]:
     """Motion dimensions joined when their magnitudes correlate above ``together`` over the
     moving time steps (connected components)."""
@@ -294,6 +318,7 @@ def segment(
     sequences = Counter(tuple(r[0] for r in rs) for rs in runs)
     common = list(max(sequences.items(), key=lambda kv: (kv[1], -len(kv[0])))[0])
     bounds = [_align(rs, common, float(min_steps)) for rs in runs]
+    common, bounds, dropped = _shown_by_most(runs, common, bounds, float(min_steps))
     consistent = sum(1 for rs in runs if [r[0] for r in rs] == common) / len(runs)
     spread_ref = np.ptp(allv, axis=0) + 1e-12
     steps = []
@@ -316,5 +341,6 @@ def segment(
         free = [d for d in range(dims) if d not in held]
         steps.append(Step(k, p, free, held, name=f"step{k + 1}"))
     return Segmentation(
-        steps, bounds, level, rate, motion, groups, consistent, info={"sequences": len(sequences)}
+        steps, bounds, level, rate, motion, groups, consistent,
+        info={"sequences": len(sequences), "dropped": dropped},
     )
