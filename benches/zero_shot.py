@@ -17,6 +17,11 @@ share of the first plan's operators achieved before the first miss (1 when solve
 Writes ``--out``/``results.json`` (per size and kind: tasks solved with a 95 % Wilson
 interval, operators, mean advancement; every task) and ``results.png``. ``--combine`` pools
 such folders (one per training) into one table and plot.
+
+A run journals every finished task in ``--out``/``partial.json``; the same command started
+again goes on after them (each task's seeds come from its size, kind and index alone), and
+one whose ``results.json`` is there already only prints its table. Another run's folder is
+refused, not overwritten.
 """
 
 from __future__ import annotations
@@ -30,6 +35,10 @@ from typing import Any
 import numpy as np
 
 KINDS = ("tower", "random")
+JOURNAL = "partial.json"
+SETTINGS = ("label", "skills", "domain", "grounding", "eval_seed", "sizes", "episodes_per_kind",
+            "jitter", "optimal_seconds", "max_plans")
+"""What makes two runs the same run (a journal or results of another are not taken up)."""
 
 
 def size_seed(eval_seed: int, disks: int, pegs: int, kind: int) -> int:
@@ -124,6 +133,37 @@ def save(out: Path, info: dict[str, Any], tasks: list[dict[str, Any]], sizes: li
     print(table(rows), flush=True)
 
 
+def resumed(ap: argparse.ArgumentParser, out: Path,
+            settings: dict[str, Any]) -> tuple[list[dict[str, Any]], float]:
+    """The tasks (and seconds) a stopped run of these ``settings`` journaled in ``out``;
+    exits after printing the table when the run is complete, and refuses a folder of
+    another run."""
+    done, log = out / "results.json", out / JOURNAL
+    for path in (done, log):
+        if not path.exists():
+            continue
+        try:
+            body = json.loads(path.read_text())
+            theirs = {k: body.get("settings", body).get(k) for k in SETTINGS}
+        except (OSError, ValueError, AttributeError) as e:
+            ap.error(f"{path}: not a zero-shot run's file ({e}); move it away")
+        if theirs != settings:
+            differ = ", ".join(k for k in SETTINGS if theirs[k] != settings[k])
+            ap.error(f"{path} is another run's ({differ} differ); choose another --out")
+        if path == done:
+            print(table(body["rows"]))
+            raise SystemExit(0)
+        tasks = body["tasks"]
+        for size in settings["sizes"]:
+            for kind in KINDS:
+                mine = [t["index"] for t in tasks if (t["size"], t["kind"]) == (size, kind)]
+                if mine != list(range(len(mine))):
+                    ap.error(f"{path}: {size} {kind} tasks {mine} are not the first ones")
+        print(f"going on after {len(tasks)} journaled task(s)", flush=True)
+        return tasks, float(body["seconds"])
+    return [], 0.0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--domain", help="folder written by `nsil learn` (on Hanoi 3x3)")
@@ -172,10 +212,24 @@ def main() -> None:
     if args.eval_seed in used:
         ap.error(f"--eval-seed {args.eval_seed} is a seed the skills were trained with")
     sizes = [s for s in args.sizes.split(",") if s]
-    tasks: list[dict[str, Any]] = []
+    settings = {"label": args.label, "skills": str(args.skills), "domain": str(args.domain),
+                "grounding": str(args.grounding or Path(args.domain) / "grounding.pt"),
+                "eval_seed": args.eval_seed, "sizes": sizes,
+                "episodes_per_kind": args.episodes, "jitter": args.jitter,
+                "optimal_seconds": args.optimal_seconds, "max_plans": args.max_plans}
+    tasks, spent = resumed(ap, out, settings)
+    kept = len(tasks)
     seeds: dict[str, int] = {}
     total = 2 * args.episodes * len(sizes)
     t0 = time.monotonic()
+
+    def journal() -> None:
+        from nsil._atomic import write_text
+
+        out.mkdir(parents=True, exist_ok=True)
+        body = {"settings": settings, "seconds": spent + time.monotonic() - t0, "tasks": tasks}
+        write_text(out / JOURNAL, json.dumps(body, indent=1) + "\n")
+
     for size in sizes:
         disks, pegs = (int(x) for x in size.split("x"))
         options = {"disks": disks, "pegs": pegs, "peg_jitter": args.jitter}
@@ -183,28 +237,31 @@ def main() -> None:
             seed = size_seed(args.eval_seed, disks, pegs, k)
             seeds[f"{size} {kind}"] = seed
             start, goal = ("initial", f"tower:peg{pegs}") if kind == "tower" else ("random",) * 2
+            first = sum(1 for t in tasks if (t["size"], t["kind"]) == (size, kind))
+            if first == args.episodes:
+                continue
 
             def heard(i: int, solved: Any, size: str = size, kind: str = kind) -> None:
-                done = len(tasks) + 1
+                task = solved.to_json() | {"size": size, "kind": kind, "index": i}
+                task["advancement"] = advancement(task)
+                tasks.append(task)
+                journal()
+                done = len(tasks) - kept
                 rate = (time.monotonic() - t0) / done
                 ep = solved.episode
                 print(f"{size} {kind} {i + 1}/{args.episodes}: "
                       f"{'solved' if ep.success else 'FAILED (' + (ep.reason or 'missed') + ')'}"
                       f", {len(ep.operators)} operators, {ep.seconds:.0f} s; "
-                      f"{rate:.0f} s/task, ETA {rate * (total - done) / 60:.0f} min", flush=True)
-                task = solved.to_json() | {"size": size, "kind": kind, "index": i}
-                task["advancement"] = advancement(task)
-                tasks.append(task)
+                      f"{rate:.0f} s/task, ETA {rate * (total - len(tasks)) / 60:.0f} min",
+                      flush=True)
 
             solve("hanoi", learned, library, grounding, goal=goal, start=start,
-                  episodes=args.episodes, seed=seed, env_options=options,
+                  episodes=args.episodes, seed=seed, first=first, env_options=options,
                   max_plans=args.max_plans, optimal_seconds=args.optimal_seconds,
                   on_task=heard)
-    info = {"label": args.label, "skills": str(args.skills), "domain": str(args.domain),
-            "eval_seed": args.eval_seed, "seeds": seeds, "sizes": sizes,
-            "episodes_per_kind": args.episodes, "jitter": args.jitter,
-            "seconds": round(time.monotonic() - t0, 1)}
+    info = {**settings, "seeds": seeds, "seconds": round(spent + time.monotonic() - t0, 1)}
     save(out, info, tasks, sizes, f"Hanoi zero-shot {args.label}".strip())
+    (out / JOURNAL).unlink(missing_ok=True)
 
 
 if __name__ == "__main__":

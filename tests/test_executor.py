@@ -207,6 +207,10 @@ def _check_finetune(
     for old, new in zip(lib.skills["MOVE"].steps[1:], tuned.skills["MOVE"].steps[1:], strict=True):
         assert new.policy is old.policy
     assert tuned.skills["MOVE"].info["finetuned"]["steps"] == [1]
+    # The demonstrations it was tuned on join the seeds no evaluation may draw from.
+    recorded = set((tuned.training_seeds or {})["demonstrations"])
+    assert recorded >= {ep["seed"] for ep in Dataset(data)} | set(
+        (lib.training_seeds or {}).get("demonstrations") or [])
     with pytest.raises(InputError, match="holds every dimension"):
         finetune_skills(lib, list(Dataset(data)), learned, {"MOVE": [2]})
     with pytest.raises(InputError, match="MOVE has steps 1-7, not 9"):

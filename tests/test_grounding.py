@@ -226,6 +226,11 @@ def test_solve_refuses_a_task_it_cannot_pose_before_the_scene_loads(
         solve("hanoi", other, library, grounding, goal="tower:peg3")
     with pytest.raises(InputError, match="the skills have no 'MOVE'"):
         solve("hanoi", learned, SkillLibrary({}), grounding, goal="tower:peg3")
+    with pytest.raises(InputError, match=r"first must be an integer from 0 to episodes \(2\)"):
+        solve("hanoi", learned, library, grounding, goal="tower:peg3", episodes=2, first=3)
+    with pytest.raises(InputError, match="first and experts do not go together"):
+        solve("hanoi", learned, library, grounding, goal="tower:peg3", episodes=2, first=1,
+              experts="x.zarr")
 
 
 @pytest.mark.slow

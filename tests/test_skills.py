@@ -127,6 +127,19 @@ def test_a_step_few_demonstrations_show_is_dropped() -> None:
     assert seg.info["dropped"] == 0
 
 
+def test_scenes_of_one_setting_may_differ_in_their_objects() -> None:
+    """A showing recorded on a bigger scene (disk4) trains beside 3-disk demonstrations;
+    another key or size is another setting."""
+    from nsil.skills.library import _same_setting
+
+    three = [("disk1_pos", (3,)), ("disk1_half", (3,)), ("eef_pos", (3,)), ("gripper_qpos", (2,))]
+    four = [*three, ("disk4_pos", (3,)), ("disk4_half", (3,)), ("disk4_quat", (4,))]
+    assert _same_setting(three, four) and _same_setting(four, three)
+    assert not _same_setting(three, [*three[:3], ("gripper_qpos", (1,))])
+    assert not _same_setting(three, three[:3])  # no gripper reading: not an object's key
+    assert not _same_setting(three, [*three, ("disk4_half", (3,))])  # no disk4_pos
+
+
 def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> None:  # type: ignore[no-untyped-def]
     from nsil.skills.steps import step_data
 

@@ -52,7 +52,8 @@ class Solved:
             "lengths": ep.lengths,
             "searches": ep.searches,
             "operators": [
-                {"label": o.label, "args": list(o.args), "success": o.success, "steps": o.steps}
+                {"label": o.label, "args": list(o.args), "success": o.success, "steps": o.steps,
+                 "limited": o.limited}
                 for o in ep.operators
             ],
             "misses": ep.misses,
@@ -148,6 +149,7 @@ def solve(
     start: str | Config = "initial",
     episodes: int = 1,
     seed: int = 0,
+    first: int = 0,
     env_options: Mapping[str, Any] | None = None,
     max_plans: int = 4,
     optimal_seconds: float = 5.0,
@@ -165,7 +167,8 @@ def solve(
     exploration starts) or a :class:`~nsil.envs.base.Config` to set up; the goal may also
     be learned atoms (``frozenset({"(p1 disk1 disk2)", ...})``), taken as they are.
     Episode ``i`` draws its layout (and random configurations) and the policies' sampling
-    noise from ``seed`` and ``i``.
+    noise from ``seed`` and ``i``. Episodes before ``first`` are not run: a stopped run goes
+    on where it ended, each later episode the one an uninterrupted run would have had.
 
     Checked before the scene loads (:class:`~nsil.errors.InputError`): names the scene has
     no configuration for, a grounding trained for another domain, skills missing an
@@ -186,6 +189,13 @@ def solve(
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
+    if isinstance(first, bool) or not isinstance(first, int) or not 0 <= first <= episodes:
+        raise InputError(f"first must be an integer from 0 to episodes ({episodes}), not {first!r}")
+    if first and experts is not None:
+        raise InputError(
+            "first and experts do not go together: a run that goes on would not know how many "
+            "showings the stopped one kept"
+        )
     if isinstance(max_experts, bool) or not isinstance(max_experts, int) or max_experts < 0:
         raise InputError(f"max_experts must be an integer of 0 or more, not {max_experts!r}")
     options = scene_options(env_name, env_options, "seed argument")
@@ -212,6 +222,8 @@ def solve(
             optimal_seconds=optimal_seconds,
         )
         for i, child in enumerate(children):
+            if i < first:
+                continue
             layout, noise = child.spawn(2)
             env.rng = np.random.default_rng(layout)
             runner.seed = int(noise.generate_state(1)[0])

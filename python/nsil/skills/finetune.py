@@ -21,6 +21,7 @@ from nsil.skills.library import (
     SkillLibrary,
     TrainedSkill,
     schema_for,
+    shown_seeds,
     step_progress,
     training_sets,
 )
@@ -62,7 +63,11 @@ def finetune_skills(
             if have[k - 1].policy is None:
                 raise InputError(f"{label} step {k} holds every dimension: it has no policy")
     chosen = training_sets(episodes, learned, list(steps), source, library.actions)
-    out = SkillLibrary(dict(library.skills), library.actions, library.training_seeds)
+    # The new demonstrations' seeds join the recorded ones: no evaluation may draw from them.
+    seeds = dict(library.training_seeds or {})
+    seeds["demonstrations"] = sorted(set(seeds.get("demonstrations") or [])
+                                     | set(shown_seeds(chosen)))
+    out = SkillLibrary(dict(library.skills), library.actions, seeds)
     for label, wanted in steps.items():
         old = library.skills[label]
         eps = chosen[label]

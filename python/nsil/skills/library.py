@@ -392,11 +392,11 @@ def training_sets(
                     f"episode {ep.get('name', '?')}: {label} takes {arity} objects in the "
                     f"learned domain, the demonstration names {len(ep['entities'])}"
                 )
-            if _layout(ep) != layout:
+            if not _same_setting(_layout(ep), layout):
                 raise fail(
                     f"episode {ep.get('name', '?')} observes other keys or sizes than "
                     f"episode {mine[0].get('name', '?')}: demonstrations of one environment "
-                    "setting only"
+                    "setting only (scenes may differ only in how many objects they hold)"
                 )
         out[label] = mine
     return out
@@ -404,6 +404,21 @@ def training_sets(
 
 def _layout(ep: dict[str, Any]) -> list[tuple[str, tuple[int, ...]]]:
     return sorted((k, tuple(np.shape(v)[1:])) for k, v in ep["obs"].items())
+
+
+def _same_setting(
+    a: list[tuple[str, tuple[int, ...]]], b: list[tuple[str, tuple[int, ...]]]
+) -> bool:
+    """Observations of one environment setting, the scene perhaps holding more or fewer
+    objects (a showing recorded on Hanoi 7x5 beside demonstrations of 3x3): the keys both
+    have agree in size, and every key only one has is an object's (``NAME_...`` beside that
+    one's own ``NAME_pos``). A step's view reads only its binding's objects, which each
+    demonstration's own scene has."""
+    mine, theirs = dict(a), dict(b)
+    if any(mine[k] != theirs[k] for k in mine.keys() & theirs.keys()):
+        return False
+    only = mine.keys() ^ theirs.keys()
+    return all(f"{k.rsplit('_', 1)[0]}_pos" in only for k in only)
 
 
 def _check_episode(ep: Any, i: int, fail: Callable[[str], DatasetError], width: int) -> None:
@@ -425,6 +440,19 @@ def _check_episode(ep: Any, i: int, fail: Callable[[str], DatasetError], width: 
             f"episode {name}: needs actions of shape (T, {width}) and observations of "
             f"T + 1 rows, not actions {actions} and observations of {sorted(steps)} rows"
         )
+
+
+def shown_seeds(chosen: dict[str, list[dict[str, Any]]]) -> list[int]:
+    """The recorded seeds of the demonstrations ``chosen`` (per label) holds, so that an
+    evaluation can refuse to draw its tasks from them."""
+    return sorted(
+        {
+            ep["seed"]
+            for eps in chosen.values()
+            for ep in eps
+            if isinstance(ep.get("seed"), int) and not isinstance(ep["seed"], bool)
+        }
+    )
 
 
 def schema_for(learned: LearnedDomain, label: str) -> Schema:
@@ -473,15 +501,7 @@ def train_skills(
     resolve_device(pcfg.device)
     layout = actions_of(list(episodes), actions, source)
     chosen = training_sets(episodes, learned, labels, source, layout)
-    shown = sorted(
-        {
-            ep["seed"]
-            for eps in chosen.values()
-            for ep in eps
-            if isinstance(ep.get("seed"), int) and not isinstance(ep["seed"], bool)
-        }
-    )
-    seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown}
+    seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown_seeds(chosen)}
     library = SkillLibrary({}, layout, training_seeds=seeds)
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
