@@ -16,7 +16,8 @@ solved or not, the operators that reached their effects, and the paper's advance
 share of the first plan's operators achieved before the first miss (1 when solved).
 Writes ``--out``/``results.json`` (per size and kind: tasks solved with a 95 % Wilson
 interval, operators, mean advancement; every task) and ``results.png``. ``--combine`` pools
-such folders (one per training) into one table and plot.
+such folders (one per training and method: ``--method zero-shot``, ``"5 + experts"``, ...)
+into one table and the paper's generalisation figure (per size, one bar per method).
 
 A run journals every finished task in ``--out``/``partial.json``; the same command started
 again goes on after them (each task's seeds come from its size, kind and index alone), and
@@ -36,8 +37,8 @@ import numpy as np
 
 KINDS = ("tower", "random")
 JOURNAL = "partial.json"
-SETTINGS = ("label", "skills", "domain", "grounding", "eval_seed", "sizes", "episodes_per_kind",
-            "jitter", "optimal_seconds", "max_plans")
+SETTINGS = ("label", "method", "skills", "domain", "grounding", "eval_seed", "sizes",
+            "episodes_per_kind", "jitter", "optimal_seconds", "max_plans")
 """What makes two runs the same run (a journal or results of another are not taken up)."""
 
 
@@ -62,63 +63,90 @@ def advancement(task: dict[str, Any]) -> float:
     return min(1.0, done / first)
 
 
+def methods_of(tasks: list[dict[str, Any]]) -> list[str]:
+    return list(dict.fromkeys(t.get("method", "zero-shot") for t in tasks))
+
+
 def rows_of(tasks: list[dict[str, Any]], sizes: list[str]) -> list[dict[str, Any]]:
+    """Per method, size and kind (and all tasks of the size): tasks solved with a 95 %
+    Wilson interval, operators that reached their effects, mean advancement."""
     from nsil.evaluate import wilson
 
     rows = []
-    for size in sizes:
-        for kind in (*KINDS, "tasks"):
-            mine = [t for t in tasks if t["size"] == size and kind in (t["kind"], "tasks")]
-            if not mine:
-                continue
-            k = sum(t["success"] for t in mine)
-            ops = [o for t in mine for o in t["operators"]]
-            ok = sum(o["success"] for o in ops)
-            rows.append({
-                "size": size, "kind": kind, "solved": k, "of": len(mine),
-                "rate": k / len(mine), "interval": list(wilson(k, len(mine))),
-                "operators_ok": ok, "operators": len(ops),
-                "operator_interval": list(wilson(ok, len(ops))) if ops else None,
-                "advancement": float(np.mean([t["advancement"] for t in mine])),
-                "trainings": sorted({t.get("training", "") for t in mine}),
-            })
+    for method in methods_of(tasks):
+        for size in sizes:
+            for kind in (*KINDS, "tasks"):
+                mine = [t for t in tasks if t["size"] == size and kind in (t["kind"], "tasks")
+                        and t.get("method", "zero-shot") == method]
+                if not mine:
+                    continue
+                k = sum(t["success"] for t in mine)
+                ops = [o for t in mine for o in t["operators"]]
+                ok = sum(o["success"] for o in ops)
+                rows.append({
+                    "method": method, "size": size, "kind": kind, "solved": k, "of": len(mine),
+                    "rate": k / len(mine), "interval": list(wilson(k, len(mine))),
+                    "operators_ok": ok, "operators": len(ops),
+                    "operator_interval": list(wilson(ok, len(ops))) if ops else None,
+                    "advancement": float(np.mean([t["advancement"] for t in mine])),
+                    "trainings": sorted({t.get("training", "") for t in mine}),
+                })
     return rows
 
 
 def table(rows: list[dict[str, Any]]) -> str:
-    lines = ["| size | kind | tasks | interval | operators | advancement |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| method | size | kind | tasks | interval | operators | advancement |",
+             "|---|---|---|---|---|---|---|"]
     for r in rows:
         lo, hi = r["interval"]
-        lines.append(f"| {r['size']} | {r['kind']} | {r['solved']}/{r['of']} | "
-                     f"{100 * lo:.1f}-{100 * hi:.1f} % | {r['operators_ok']}/{r['operators']} | "
-                     f"{100 * r['advancement']:.1f} % |")
+        lines.append(f"| {r.get('method', 'zero-shot')} | {r['size']} | {r['kind']} | "
+                     f"{r['solved']}/{r['of']} | {100 * lo:.1f}-{100 * hi:.1f} % | "
+                     f"{r['operators_ok']}/{r['operators']} | {100 * r['advancement']:.1f} % |")
     return "\n".join(lines)
 
 
+COLOURS = ("#55a868", "#dd8452", "#4c72b0", "#8172b3")
+
+
 def plot(rows: list[dict[str, Any]], title: str) -> bytes:
-    """Success (95 % interval) and mean advancement per size, all tasks pooled."""
+    """The paper's generalisation figure: per size, tasks solved (95 % interval) and mean
+    advancement, one bar per method (zero-shot, fine-tuned, ...), all tasks pooled."""
     from nsil.plots import png
 
     shown = [r for r in rows if r["kind"] == "tasks"]
+    methods = list(dict.fromkeys(r.get("method", "zero-shot") for r in shown))
+    sizes = list(dict.fromkeys(r["size"] for r in shown))
+    width = 0.8 / len(methods)
 
-    def draw(ax: Any) -> None:
-        x = np.arange(len(shown))
-        rate = [100 * r["rate"] for r in shown]
-        below = [100 * (r["rate"] - r["interval"][0]) for r in shown]
-        above = [100 * (r["interval"][1] - r["rate"]) for r in shown]
-        ax.bar(x - 0.2, rate, 0.4, yerr=[below, above], capsize=4, color="#55a868",
-               label="tasks solved")
-        ax.bar(x + 0.2, [100 * r["advancement"] for r in shown], 0.4, color="#4c72b0",
-               label="advancement")
-        ax.set_xticks(x, [f"{r['size']}\n{r['solved']}/{r['of']}" for r in shown])
-        ax.set_ylim(0, 105)
-        ax.set_xlim(-0.7, max(len(shown), 3) - 0.3)  # bars of one width for any sizes
-        ax.set_ylabel("% (95 % Wilson interval)")
-        ax.set_title(title)
-        ax.legend(loc="lower left", fontsize=8)
+    def draw(axes: Any) -> None:
+        for ax, what in zip(axes, ("tasks solved", "advancement"), strict=True):
+            for m, method in enumerate(methods):
+                mine = {r["size"]: r for r in shown if r.get("method", "zero-shot") == method}
+                x = np.array([i for i, size in enumerate(sizes) if size in mine], float)
+                got = [mine[size] for size in sizes if size in mine]
+                x += (m - (len(methods) - 1) / 2) * width
+                colour = COLOURS[m % len(COLOURS)]
+                if what == "tasks solved":
+                    rate = [100 * r["rate"] for r in got]
+                    err = [[100 * (r["rate"] - r["interval"][0]) for r in got],
+                           [100 * (r["interval"][1] - r["rate"]) for r in got]]
+                    ax.bar(x, rate, width, yerr=err, capsize=3, color=colour, label=method)
+                    for xi, r in zip(x, got, strict=True):
+                        ax.text(xi, 100 * r["interval"][1] + 1.5, f"{r['solved']}/{r['of']}",
+                                ha="center", fontsize=6)
+                else:
+                    ax.bar(x, [100 * r["advancement"] for r in got], width, color=colour,
+                           label=method)
+            ax.set_xticks(np.arange(len(sizes)), sizes)
+            ax.set_xlim(-0.6, max(len(sizes), 3) - 0.4)  # bars of one width for any sizes
+            ax.set_ylim(0, 110)
+            ax.set_ylabel(f"{what} (%)" + (", 95 % Wilson interval" if what[0] == "t" else ""))
+            ax.set_xlabel("disks x pegs")
+        axes[0].set_title(title, fontsize=9)
+        axes[1].set_title("share of the first plan's operators achieved", fontsize=9)
+        axes[1].legend(loc="lower right", fontsize=7)
 
-    return png(draw, figsize=(7, 3.8))
+    return png(draw, 1, 2, figsize=(10, 3.8))
 
 
 def save(out: Path, info: dict[str, Any], tasks: list[dict[str, Any]], sizes: list[str],
@@ -176,7 +204,10 @@ def main() -> None:
     ap.add_argument("--optimal-seconds", type=float, default=5.0)
     ap.add_argument("--max-plans", type=int, default=4)
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--label", default="", help="a name for this run in combined tables")
+    ap.add_argument("--label", default="", help="a name for this run (its training)")
+    ap.add_argument("--method", default="zero-shot",
+                    help="what the skills are, for combined tables: zero-shot, "
+                         "'5 + experts', '30 demos', ...")
     ap.add_argument("--combine", nargs="+", metavar="FOLDER",
                     help="pool these runs' results.json instead of running")
     ap.add_argument("--out", default="bench-results/zero-shot")
@@ -186,11 +217,13 @@ def main() -> None:
     if args.combine:
         runs = [json.loads((Path(f) / "results.json").read_text()) for f in args.combine]
         sizes = list(dict.fromkeys(s for r in runs for s in r["sizes"]))
-        tasks = [t | {"training": r.get("label") or f} for r, f in
-                 zip(runs, args.combine, strict=True) for t in r["tasks"]]
-        save(out, {"runs": [{k: r[k] for k in ("label", "skills", "seeds")} for r in runs],
-                   "sizes": sizes}, tasks, sizes,
-             f"Hanoi zero-shot, {len(runs)} training(s) pooled")
+        tasks = [t | {"training": r.get("label") or f,
+                      "method": t.get("method") or r.get("method") or "zero-shot"}
+                 for r, f in zip(runs, args.combine, strict=True) for t in r["tasks"]]
+        keep = ("label", "method", "skills", "eval_seed", "seeds", "seconds")
+        trainings = len({t["training"] for t in tasks})
+        save(out, {"runs": [{k: r.get(k) for k in keep} for r in runs], "sizes": sizes},
+             tasks, sizes, f"Hanoi, skills learned on 3x3; {trainings} training(s) pooled")
         return
     for need in ("domain", "skills", "eval_seed"):
         if getattr(args, need) is None:
@@ -212,7 +245,8 @@ def main() -> None:
     if args.eval_seed in used:
         ap.error(f"--eval-seed {args.eval_seed} is a seed the skills were trained with")
     sizes = [s for s in args.sizes.split(",") if s]
-    settings = {"label": args.label, "skills": str(args.skills), "domain": str(args.domain),
+    settings = {"label": args.label, "method": args.method, "skills": str(args.skills),
+                "domain": str(args.domain),
                 "grounding": str(args.grounding or Path(args.domain) / "grounding.pt"),
                 "eval_seed": args.eval_seed, "sizes": sizes,
                 "episodes_per_kind": args.episodes, "jitter": args.jitter,
@@ -242,7 +276,8 @@ def main() -> None:
                 continue
 
             def heard(i: int, solved: Any, size: str = size, kind: str = kind) -> None:
-                task = solved.to_json() | {"size": size, "kind": kind, "index": i}
+                task = solved.to_json() | {"size": size, "kind": kind, "index": i,
+                                           "method": args.method}
                 task["advancement"] = advancement(task)
                 tasks.append(task)
                 journal()

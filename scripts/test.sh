@@ -20,10 +20,13 @@ echo "== cargo test"
 cargo test --quiet
 echo "== pytest"
 # Run from the repository root against the installed wheel; the 15 slowest tests are listed
-# (the default suite must stay under 15 minutes on 2 cores). Exit status 5 means pytest
-# collected no tests, which here can only be a broken test setup: fail on it like any other.
+# (the default suite must stay under 15 minutes on 2 cores). The simulation tests are
+# single-threaded, so two workers (pytest-xdist; NSIL_TEST_WORKERS to change) take about
+# half the time; a file's tests stay on one worker, which builds its module fixtures once.
+# Exit status 5 means pytest collected no tests, which here can only be a broken test
+# setup: fail on it like any other.
 status=0
-python -m pytest -q --durations=15 || status=$?
+python -m pytest -q --durations=15 -n "${NSIL_TEST_WORKERS:-2}" --dist loadfile || status=$?
 if [ "$status" -eq 5 ]; then
     echo "pytest collected no tests: failing" >&2
 fi
