@@ -95,9 +95,12 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
 
     with pytest.raises(KeyboardInterrupt):
         DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "b", progress=stop)
-    assert DiffusionPolicy.load(tmp_path / "b").step == 200
+    first = DiffusionPolicy.load(tmp_path / "b")
+    assert first.step == 200 and first.seconds > 0
     resumed = DiffusionPolicy(4, 2, cfg).fit(eps, folder=tmp_path / "b")
     assert resumed.step == 300
+    # Its training time goes on from the stopped run's, not from zero.
+    assert resumed.seconds > first.seconds
     for p, q in zip(resumed.ema.parameters(), policy.ema.parameters(), strict=True):
         assert torch.allclose(p, q, atol=1e-5)
     assert not list((tmp_path / "b").glob("*.tmp"))
@@ -105,6 +108,7 @@ def test_policy_learns_a_reaching_skill_and_resumes_exactly(tmp_path: Path) -> N
     # training resumed with another n_action trains no further and acts with the new one.
     fewer = DiffusionPolicy(4, 2, replace(cfg, n_action=2)).fit(eps, folder=tmp_path / "b")
     assert fewer.step == 300 and fewer.act(obs[:2]).shape == (2, 2)
+    assert fewer.seconds == pytest.approx(resumed.seconds)  # saved, not the time to load
 
     # Saved for acting only: a smaller file that acts the same and refuses to resume.
     policy.save(tmp_path / "ship", for_acting=True)

@@ -85,6 +85,8 @@ class DiffusionPolicy:
         self.act_norm: MinMax | None = None
         self.step = 0
         self.losses: list[float] = []
+        self.seconds = 0.0
+        """Seconds spent training, summed over the runs of a resumed training."""
         self._gen_state: torch.Tensor | None = None
 
     # --- training -------------------------------------------------------------------------
@@ -160,6 +162,7 @@ class DiffusionPolicy:
         abar = torch.tensor(self.schedule.alphas_cumprod, dtype=torch.float32, device=self.device)
         self.model.train()
         t0 = time.monotonic()
+        before = self.seconds
         while self.step < until:
             idx = torch.randint(0, len(obs_t), (c.batch,), generator=gen).to(self.device)
             x0, cond = act_t[idx], obs_t[idx]
@@ -191,6 +194,7 @@ class DiffusionPolicy:
                         "seconds": time.monotonic() - t0,
                     }
                 )
+            self.seconds = before + time.monotonic() - t0
             if ckpt is not None and (self.step % c.checkpoint_every == 0 or self.step == until):
                 self._gen_state = gen.get_state()
                 self.save(ckpt.parent, opt)
@@ -280,6 +284,7 @@ class DiffusionPolicy:
             "action_dim": self.action_dim,
             "ema": self.ema.state_dict(),
             "step": self.step,
+            "seconds": self.seconds,
             "losses": [] if for_acting else self.losses,
             "obs_norm": self.obs_norm.to_dict(),
             "act_norm": self.act_norm.to_dict(),
@@ -301,6 +306,7 @@ class DiffusionPolicy:
         if optimizer is not None and state.get("optimizer") is not None:
             optimizer.load_state_dict(state["optimizer"])
         self.step = int(state["step"])
+        self.seconds = float(state.get("seconds", 0.0))  # 0 in a checkpoint from before
         self.losses = list(state.get("losses", []))
         self.obs_norm = MinMax.from_dict(state["obs_norm"])
         self.act_norm = MinMax.from_dict(state["act_norm"])

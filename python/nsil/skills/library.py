@@ -529,6 +529,7 @@ def train_skills(
                     sd.episodes, len(sd.focus), sd.free, rotations, pcfg.seed, sd.pose, layout
                 )
                 policy.fit(seen, folder=d, progress=step_progress(progress, label, sd.index))
+            fitted = time.monotonic()
             if d is not None and (d / "termination.pt").exists():
                 stop = Termination.load(d)
             else:
@@ -545,7 +546,10 @@ def train_skills(
                     sd.focus,
                     policy,
                     stop,
-                    time.monotonic() - t0,
+                    # Training time, summed over the runs of a resumed training (not the
+                    # time to load what an earlier run finished).
+                    (policy.seconds if policy is not None else fitted - t0)
+                    + time.monotonic() - fitted,
                     sd.anchor,
                     sd.turns,
                     sd.axes,
