@@ -6,6 +6,8 @@ Layout of ``X.zarr``::
     zarr.json                  attrs: format "nsil-demos", version, env, env_config
     episodes/ep_000000/        attrs: label, entities, seed, noise, steps, phases,
                                start/end/expected configurations (evaluation only), success,
+                               operations (a full-task demonstration's: label, entities,
+                               start and end action of each),
                                all_chunks (every chunk file written: a missing one is damage)
         obs/<key>              (T + 1, width) float64: before each action and after the last
         actions                (T, D) float32, D: the environment's action layout
@@ -27,6 +29,7 @@ import shutil
 import tempfile
 import uuid
 from collections.abc import Iterator
+from itertools import pairwise
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -125,6 +128,22 @@ def _episode_attrs(attrs: dict[str, Any]) -> dict[str, Any]:
         out["seed"] = shape.integer(attrs["seed"], "seed")
     if "noise" in attrs:
         out["noise"] = shape.obj(attrs["noise"], "noise")
+    if "operations" in attrs:
+        ops: list[dict[str, Any]] = []
+        for i, op in enumerate(shape.array(attrs["operations"], "operations")):
+            where = f"operations[{i}]"
+            ops.append({
+                "label": shape.text(shape.field(op, "label", where), f"{where}.label",
+                                    empty=False),
+                "entities": shape.texts(shape.field(op, "entities", where), f"{where}.entities"),
+                "start": shape.integer(shape.field(op, "start", where), f"{where}.start", 0),
+                "end": shape.integer(shape.field(op, "end", where), f"{where}.end", 0),
+            })
+        if any(a["end"] != b["start"] for a, b in pairwise(ops)) or any(
+            op["end"] < op["start"] for op in ops
+        ) or (ops and ops[-1]["end"] > out["steps"]):
+            raise shape.Shape("operations must follow each other within the episode's steps")
+        out["operations"] = ops
     return out
 
 
@@ -409,6 +428,11 @@ class Dataset:
                     COMPLETE: True,
                 }
             )
+            if getattr(demo, "operations", None):
+                g.attrs["operations"] = [
+                    {"label": sk.label, "entities": list(sk.entities), "start": a, "end": b}
+                    for sk, a, b in demo.operations
+                ]
             obs = g.create_group("obs")
             for k, v in demo.obs.items():
                 obs.create_array(k, data=np.asarray(v, dtype=np.float64), config=every)

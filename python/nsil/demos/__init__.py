@@ -40,6 +40,9 @@ class Demo:
     end_png: bytes = b""
     start_state: NDArray[Any] = field(default_factory=lambda: np.zeros(0))
     end_state: NDArray[Any] = field(default_factory=lambda: np.zeros(0))
+    operations: list[tuple[Skill, int, int]] = field(default_factory=list)
+    """A full-task demonstration's operations (:mod:`nsil.baselines.full_task`): each skill
+    and the range of actions ``[start, end)`` it took; empty for one skill's."""
 
     @property
     def success(self) -> bool:

@@ -1,0 +1,72 @@
+"""The baselines' full-task demonstrations (issue 20): scripted skills chained along a
+shortest plan, one continuous trajectory with its operations, kept in a dataset."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nsil.baselines.full_task import TASK, demonstrate_task, shortest_skills, tasks
+from nsil.datasets import Dataset, DatasetError
+from nsil.demos import Noise
+from nsil.envs import make
+from nsil.envs.base import Config
+from nsil.envs.goals import named_configs
+
+
+@pytest.mark.slow
+def test_a_full_task_demonstration_chains_a_shortest_plan(tmp_path: Path) -> None:
+    options = {"cubes": 3}
+    env = make("stack", seed=0, **options)
+    try:
+        named = named_configs("stack", options)
+        # Stacking three cubes from the table takes two moves, and the search finds them.
+        plan = shortest_skills(env, named["table"], named["tower"])
+        assert [str(s) for s in plan] == ["MOVE(cube2, table, cube3)", "MOVE(cube1, table, cube2)"]
+        assert shortest_skills(env, named["tower"], named["tower"]) == []
+        kinds = []
+        data = Dataset(tmp_path / "tasks.zarr", env="stack", env_config=options, mode="a")
+        for kind, start, goal, seed in tasks(env, 2, seed=5, options=options):
+            kinds.append(kind)
+            demo = demonstrate_task(env, start, goal, seed=seed, noise=Noise(miss=0.015))
+            assert demo.success and demo.end == goal and demo.skill.label == TASK
+            # The operations follow each other and cover every action.
+            assert demo.operations[0][1] == 0 and demo.operations[-1][2] == demo.steps
+            assert all(a[2] == b[1] for a, b in zip(demo.operations, demo.operations[1:],
+                                                     strict=False))
+            assert [op[0] for op in demo.operations] == shortest_skills(env, start, goal)
+            assert all(len(v) == demo.steps + 1 for v in demo.obs.values())
+            data.append(demo)
+        assert kinds == ["tower", "random"]
+    finally:
+        env.close()
+    first = Dataset(tmp_path / "tasks.zarr").episode(0)
+    assert first["label"] == TASK and [op["entities"] for op in first["operations"]] == [
+        ["cube2", "table", "cube3"], ["cube1", "table", "cube2"]]
+    assert np.shape(first["actions"])[0] == first["operations"][-1]["end"]
+    # Operations that overlap are damage, named as such.
+    attrs = tmp_path / "tasks.zarr" / "episodes" / first["name"] / "zarr.json"
+    meta = json.loads(attrs.read_text())
+    meta["attributes"]["operations"][1]["start"] -= 1
+    attrs.write_text(json.dumps(meta))
+    with pytest.raises(DatasetError, match="operations must follow each other"):
+        Dataset(tmp_path / "tasks.zarr").episode(0)
+
+
+def test_no_plan_is_a_clear_error() -> None:
+    class Line:  # a toy transition model: 0 -> 1 -> 2, nothing reaches 9
+        def skills(self, config: Config) -> list[object]:
+            n = int(next(iter(config.atoms))[1])
+            return [("STEP", n)] if n < 2 else []
+
+        def expected(self, config: Config, skill: tuple[str, int]) -> Config:
+            return Config.of([("at", str(skill[1] + 1))])
+
+    line = Line()
+    at = Config.of([("at", "0")])
+    assert shortest_skills(line, at, Config.of([("at", "2")])) == [("STEP", 0), ("STEP", 1)]  # type: ignore[arg-type,comparison-overlap]
+    with pytest.raises(ValueError, match="cannot be reached"):
+        shortest_skills(line, at, Config.of([("at", "9")]))  # type: ignore[arg-type]
