@@ -1,5 +1,6 @@
-"""The baselines' full-task demonstrations (issue 20): scripted skills chained along a
-shortest plan, one continuous trajectory with its operations, kept in a dataset."""
+"""The baselines (issue 20): full-task demonstrations (scripted skills chained along a
+shortest plan, one continuous trajectory with its operations, kept in a dataset) and IL
+trained on them and acted."""
 
 from __future__ import annotations
 
@@ -8,13 +9,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
+from conftest import TINY_POLICY
 from nsil.baselines.full_task import TASK, demonstrate_task, shortest_skills, tasks
+from nsil.baselines.il import ILPolicy, run_task, train_il
 from nsil.datasets import Dataset, DatasetError
 from nsil.demos import Noise
 from nsil.envs import make
 from nsil.envs.base import Config
 from nsil.envs.goals import named_configs
+from nsil.policy import PolicyConfig
 
 
 @pytest.mark.slow
@@ -41,6 +46,18 @@ def test_a_full_task_demonstration_chains_a_shortest_plan(tmp_path: Path) -> Non
             assert all(len(v) == demo.steps + 1 for v in demo.obs.values())
             data.append(demo)
         assert kinds == ["tower", "random"]
+        # IL: one policy over whole tasks, on absolute observations, trained and acted.
+        torch.set_num_threads(1)
+        tiny = PolicyConfig(**TINY_POLICY, iterations=20, warmup=5, batch=16)  # type: ignore[arg-type]
+        il = train_il(list(Dataset(data.path)), config=tiny, folder=tmp_path / "il")
+        assert il.demos == 2 and il.keys == sorted(il.keys) and "eef_pos" in il.keys
+        again = ILPolicy.load(tmp_path / "il")
+        assert (again.keys, again.env, again.demos) == (il.keys, "stack", 2)
+        start, goal = named["table"], named["tower"]
+        run = run_task(env, again, start, goal, max_steps=30, seed=3)
+        assert run.plan_length == 2 and 0.0 <= run.advancement <= 1.0
+        assert run.success or run.steps == 30  # 20 iterations stack nothing
+        assert run.to_json()["goal"] == str(goal)
     finally:
         env.close()
     first = Dataset(tmp_path / "tasks.zarr").episode(0)

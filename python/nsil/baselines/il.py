@@ -1,0 +1,172 @@
+"""IL, the paper's first baseline: one diffusion policy over whole tasks. It sees absolute
+observations (every object's pose and size, the hand, the gripper: no oracle, no symbols)
+and outputs the robot's actions from a task's start to its end, trained on full-task
+demonstrations (:mod:`nsil.baselines.full_task`) with the same policy code and settings as
+N-S's step policies.
+
+Acting, the policy runs until the scene's configuration is the goal or a step limit is
+spent. Its *advancement* (the paper's metric, for a policy without operators) is the share
+of the shortest plan's operations the scene came closer to the goal, at best, on the way.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nsil.baselines.full_task import TASK, shortest_skills
+from nsil.envs.base import Config, Env
+from nsil.errors import DatasetError, InputError
+
+__all__ = ["ILPolicy", "TaskRun", "absolute", "run_task", "train_il"]
+
+FORMAT = "nsil-il"
+VERSION = 1
+
+
+def absolute(obs: Mapping[str, NDArray[Any]], keys: Sequence[str]) -> NDArray[Any]:
+    """The observation's ``keys`` side by side (rows of time when the values are)."""
+    return np.concatenate([np.asarray(obs[k], dtype=np.float32) for k in keys], axis=-1)
+
+
+@dataclass
+class ILPolicy:
+    """The trained IL policy and the observation keys it reads, in order."""
+
+    keys: list[str]
+    policy: Any  # DiffusionPolicy
+    env: str
+    demos: int = 0
+
+    def save(self, folder: str | os.PathLike[str]) -> None:
+        """``policy.pt`` and ``il.json`` into ``folder``, each written atomically."""
+        from nsil._atomic import write_text
+
+        out = Path(folder)
+        self.policy.save(out)
+        meta = {"format": FORMAT, "version": VERSION, "env": self.env, "keys": self.keys,
+                "demos": self.demos}
+        write_text(out / "il.json", json.dumps(meta, indent=1) + "\n")
+
+    @staticmethod
+    def load(folder: str | os.PathLike[str], device: str = "auto") -> ILPolicy:
+        from nsil import _json_shape as shape
+        from nsil.errors import CheckpointError
+        from nsil.policy import DiffusionPolicy
+
+        where = Path(folder) / "il.json"
+        try:
+            meta = json.loads(where.read_text())
+            if shape.field(meta, "format", "the file") != FORMAT:
+                raise shape.Shape(f"not an IL policy (format {meta.get('format')!r})")
+            keys = shape.texts(shape.field(meta, "keys", "the file"), "keys")
+            env = shape.text(shape.field(meta, "env", "the file"), "env", empty=False)
+            demos = shape.integer(meta.get("demos", 0), "demos", 0)
+        except (OSError, ValueError, shape.Shape) as e:
+            raise CheckpointError(f"not a readable IL policy: {e}", path=str(where)) from None
+        return ILPolicy(keys, DiffusionPolicy.load(folder, device=device), env, demos)
+
+
+def train_il(
+    episodes: Sequence[Mapping[str, Any]],
+    *,
+    config: Any = None,
+    folder: str | os.PathLike[str] | None = None,
+    progress: Any = None,
+) -> ILPolicy:
+    """An IL policy trained on the successful full-task demonstrations among ``episodes``
+    (dataset episodes labelled :data:`~nsil.baselines.full_task.TASK`); ``config``: a
+    :class:`~nsil.policy.PolicyConfig` (default: N-S's step policies' settings). With
+    ``folder`` it checkpoints there (and resumes), and is saved there when done."""
+    from nsil.policy import DiffusionPolicy, PolicyConfig
+
+    good = [ep for ep in episodes if ep.get("label") == TASK and ep.get("success", True)]
+    if not good:
+        raise DatasetError("no successful full-task demonstrations (label TASK) to train on")
+    keys = sorted(good[0]["obs"])
+    if any(sorted(ep["obs"]) != keys for ep in good):
+        raise DatasetError("the full-task demonstrations observe different keys: one scene only")
+    env = str(good[0].get("env", ""))
+    data = [(absolute(ep["obs"], keys)[:-1], np.asarray(ep["actions"], np.float32))
+            for ep in good]
+    cfg = config if config is not None else PolicyConfig()
+    policy = DiffusionPolicy(data[0][0].shape[1], data[0][1].shape[1], cfg)
+    policy.fit(data, folder=folder, progress=progress)
+    out = ILPolicy(keys, policy, env, len(good))
+    if folder is not None:
+        out.save(folder)
+    return out
+
+
+@dataclass
+class TaskRun:
+    """One task acted by a baseline: solved or not, how far it came, what it took."""
+
+    start: str
+    goal: str
+    success: bool
+    plan_length: int
+    """Operations in a shortest plan from the start."""
+    advancement: float
+    """Share of those operations the scene came closer to the goal, at best."""
+    steps: int
+    seconds: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {"start": self.start, "goal": self.goal, "success": self.success,
+                "plan_length": self.plan_length, "advancement": round(self.advancement, 4),
+                "steps": self.steps, "seconds": round(self.seconds, 3)}
+
+
+def run_task(
+    env: Env,
+    il: ILPolicy,
+    start: Config,
+    goal: Config,
+    *,
+    max_steps: int | None = None,
+    per_operation: int = 300,
+    seed: int = 0,
+) -> TaskRun:
+    """Resets ``env`` into ``start`` and acts ``il`` until the scene is in ``goal`` (read
+    after every action chunk) or ``max_steps`` (default: ``per_operation`` control steps
+    for each operation of a shortest plan, as many as a demonstration may take) are spent.
+    """
+    if env.name != il.env:
+        raise InputError(f"the IL policy was trained on {il.env}, not {env.name}")
+    t0 = time.monotonic()
+    plan = len(shortest_skills(env, start, goal))
+    limit = max_steps if max_steps is not None else max(1, plan) * per_operation
+    dist: dict[Config, int] = {goal: 0, start: plan}
+    obs = env.reset(start)
+    n_obs = il.policy.cfg.n_obs
+    history = [absolute(obs, il.keys)] * n_obs
+    best, steps, taken = 0, 0, 0
+    config = env.detect()
+    while steps < limit and config != goal:
+        chunk = il.policy.act(np.stack(history[-n_obs:]), seed=seed + taken)
+        taken += 1
+        for action in chunk[: limit - steps]:
+            obs = env.step(np.asarray(action, dtype=float))
+            history.append(absolute(obs, il.keys))
+            steps += 1
+        history = history[-n_obs:]
+        config = env.detect()
+        if config not in dist:
+            try:
+                dist[config] = len(shortest_skills(env, config, goal))
+            except ValueError:  # a scene no skill sequence leads on from
+                dist[config] = plan
+        best = max(best, plan - dist[config])
+    solved = config == goal
+    advancement = 1.0 if solved else (best / plan if plan else 0.0)
+    return TaskRun(str(start), str(goal), solved, plan, advancement, steps,
+                   time.monotonic() - t0)
