@@ -13,12 +13,14 @@ import torch
 
 from conftest import TINY_POLICY
 from nsil.baselines.full_task import TASK, demonstrate_task, shortest_skills, tasks
+from nsil.baselines.high_level import HighLevel, HighLevelConfig, decisions
 from nsil.baselines.il import ILPolicy, run_task, train_il
 from nsil.datasets import Dataset, DatasetError
 from nsil.demos import Noise
 from nsil.envs import make
 from nsil.envs.base import Config
 from nsil.envs.goals import named_configs
+from nsil.errors import CheckpointError
 from nsil.policy import PolicyConfig
 
 
@@ -58,6 +60,20 @@ def test_a_full_task_demonstration_chains_a_shortest_plan(tmp_path: Path) -> Non
         assert run.plan_length == 2 and 0.0 <= run.advancement <= 1.0
         assert run.success or run.steps == 30  # 20 iterations stack nothing
         assert run.to_json()["goal"] == str(goal)
+        # H-IL's high level: the next skill and objects from one point, or (Dense) from
+        # the operation starts so far; it learns the demonstrations' choices.
+        episodes = list(Dataset(data.path))
+        for dense in (False, True):
+            high = HighLevel.fit(episodes, dense=dense, config=HighLevelConfig(iterations=300))
+            shown = {skill for _, skill in decisions(episodes, high.keys)}
+            assert high.accuracy(episodes) == 1.0 and set(high.choices) == shown
+            high.save(tmp_path / f"high-{dense}")
+            back = HighLevel.load(tmp_path / f"high-{dense}")
+            seen = [seen for seen, _ in decisions(episodes, back.keys)]
+            assert [back.pick(s) for s in seen] == [high.pick(s) for s in seen]
+        (tmp_path / "high-True" / "high_level.pt").write_bytes(b"not torch")
+        with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+            HighLevel.load(tmp_path / "high-True")
     finally:
         env.close()
     first = Dataset(tmp_path / "tasks.zarr").episode(0)
