@@ -14,6 +14,7 @@ import torch
 from conftest import TINY_POLICY
 from nsil.baselines.full_task import TASK, demonstrate_task, shortest_skills, tasks
 from nsil.baselines.high_level import HighLevel, HighLevelConfig, decisions
+from nsil.baselines.hil import HIL, run_hil, train_hil
 from nsil.baselines.il import ILPolicy, run_task, train_il
 from nsil.datasets import Dataset, DatasetError
 from nsil.demos import Noise
@@ -21,7 +22,7 @@ from nsil.envs import make
 from nsil.envs.base import Config
 from nsil.envs.goals import named_configs
 from nsil.errors import CheckpointError
-from nsil.policy import PolicyConfig
+from nsil.policy import PolicyConfig, TerminationConfig
 
 
 @pytest.mark.slow
@@ -71,6 +72,20 @@ def test_a_full_task_demonstration_chains_a_shortest_plan(tmp_path: Path) -> Non
             back = HighLevel.load(tmp_path / f"high-{dense}")
             seen = [seen for seen, _ in decisions(episodes, back.keys)]
             assert [back.pick(s) for s in seen] == [high.pick(s) for s in seen]
+        # H-IL: that high level over low-level skills cut from the same demonstrations,
+        # each step seeing every object relative to the hand (alpha without gamma).
+        hil = train_hil(episodes, policy_config=tiny, rotations=0,
+                        termination_config=TerminationConfig(iterations=20),
+                        high_config=HighLevelConfig(iterations=300), folder=tmp_path / "hil")
+        assert hil.method == "hil" and all(len(s.steps) > 2 for s in hil.skills.skills.values())
+        move = hil.skills.skills["MOVE"].steps[0]
+        assert move.sees_all and move.focus == list(range(len(move.focus)))
+        view = move.view(hil.domain.actions[0], ("cube1", "table", "cube2"), env.obs_keys)
+        assert set(view.objects) == {"cube1", "cube2", "cube3", "table"}
+        again_hil = HIL.load(tmp_path / "hil")
+        assert again_hil.skills.skills["MOVE"].steps[0].sees_all
+        run = run_hil(env, again_hil, start, goal, max_operations=1, seed=2)
+        assert run.plan_length == 2 and 0.0 <= run.advancement <= 1.0 and run.steps > 0
         (tmp_path / "high-True" / "high_level.pt").write_bytes(b"not torch")
         with pytest.raises(CheckpointError, match="not a readable checkpoint"):
             HighLevel.load(tmp_path / "high-True")

@@ -72,7 +72,8 @@ def finetune_skills(
         old = library.skills[label]
         eps = chosen[label]
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
-        _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions)
+        _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions,
+                            see_all=any(st.sees_all for st in old.steps))
         if len(data) != len(old.steps):
             raise DatasetError(
                 f"the {label} demonstrations segment into {len(data)} steps, the skills have "

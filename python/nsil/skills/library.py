@@ -28,7 +28,7 @@ from nsil.actions import PANDA, ActionLayout
 from nsil.asp.model import LearnedDomain, Schema
 from nsil.errors import CheckpointError, DatasetError, InputTypeError, OptionError
 from nsil.skills.attitude import Attitude
-from nsil.skills.oracle import AXES, View
+from nsil.skills.oracle import AXES, View, scene_objects
 from nsil.skills.steps import step_data
 
 Progress = Callable[[dict[str, Any]], None]
@@ -72,6 +72,9 @@ class TrainedStep:
     faces: bool = False
     """Whether the step's view measures a carried box's heights between faces (see
     :attr:`nsil.skills.oracle.View.faces`); false in libraries saved before it existed."""
+    sees_all: bool = False
+    """Whether the step sees every object of the scene, not only gamma's (H-IL's low
+    level: alpha without gamma); its ``focus`` then counts in that longer order."""
 
     def view(self, schema: Schema, binding: Sequence[str], obs_keys: Any) -> View:
         """The step's own view of a grounded operator's objects."""
@@ -84,6 +87,7 @@ class TrainedStep:
             turns=self.turns,
             axes=self.axes,
             faces=self.faces,
+            others=scene_objects(obs_keys) if self.sees_all else (),
         )
 
 
@@ -138,6 +142,7 @@ class SkillLibrary:
                         "turns": st.turns,
                         "axes": list(st.axes),
                         "faces": st.faces,
+                        "sees_all": st.sees_all,
                         "attitude": st.attitude.to_dict() if st.attitude else None,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
@@ -292,6 +297,7 @@ def _read_step(st: Any, where: str, action_dim: int) -> tuple[TrainedStep, bool]
         axes,
         attitude,
         shape.flag(st.get("faces", False), f"{where}.faces"),
+        shape.flag(st.get("sees_all", False), f"{where}.sees_all"),
     )
     if step.faces and anchor is None:
         raise Shape(f"{where}.faces needs an anchor (a carried box to measure from)")
@@ -474,6 +480,7 @@ def train_skills(
     rotations: int = 16,
     source: str | os.PathLike[str] | None = None,
     actions: ActionLayout | None = None,
+    see_all: bool = False,
 ) -> SkillLibrary:
     """Trains every action step of every label (default: all labels with successful
     episodes) from successful dataset episodes. With ``folder``, each step is saved as soon
@@ -486,7 +493,8 @@ def train_skills(
     operator for, only failed demonstrations, episodes whose entities or observations do
     not fit are a :class:`~nsil.errors.DatasetError`; a device that is not here an
     :class:`~nsil.errors.OptionError`. ``actions``: the layout of the episodes' actions
-    (default: :func:`actions_of` the episodes)."""
+    (default: :func:`actions_of` the episodes). ``see_all``: every step sees every object
+    of the scene, not gamma's alone (H-IL's low level, :mod:`nsil.baselines.hil`)."""
     from nsil.policy import DiffusionPolicy, PolicyConfig, Termination, TerminationConfig
     from nsil.policy.config import resolve_device
     from nsil.skills.augment import rotated
@@ -506,7 +514,7 @@ def train_skills(
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
-        seg, data = step_data(schema, eps, keys, layout=layout)
+        seg, data = step_data(schema, eps, keys, layout=layout, see_all=see_all)
         steps = []
         for sd in data:
             d = Path(folder) / label / f"step{sd.index + 1}" if folder is not None else None
@@ -555,6 +563,7 @@ def train_skills(
                     sd.axes,
                     sd.attitude,
                     sd.faces,
+                    see_all,
                 )
             )
         library.skills[label] = TrainedSkill(

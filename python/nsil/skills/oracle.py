@@ -29,6 +29,11 @@ from nsil.envs.base import HALF
 from nsil.rotations import compose, frame_columns, inverse
 
 
+def scene_objects(obs_keys: Sequence[tuple[str, int]]) -> list[str]:
+    """Every object an observation has a position of, in its keys' order (not the hand)."""
+    return [k[: -len("_pos")] for k, _ in obs_keys if k.endswith("_pos") and k != "eef_pos"]
+
+
 def changed_parameters(schema: Schema) -> list[int]:
     """Parameters (from 1) that some add or delete effect of ``schema`` mentions."""
     used = {a for _, args in schema.add + schema.delete for a in args}
@@ -99,14 +104,18 @@ class View:
         turns: bool = True,
         axes: Sequence[int] = AXES,
         faces: bool = False,
+        others: Sequence[str] = (),
     ) -> View:
-        """gamma's objects for ``binding`` (only those at positions ``focus`` of gamma's
-        order, when given: an action step's own objects, see :mod:`nsil.skills.focus`);
+        """gamma's objects for ``binding``, then those of ``others`` gamma left out (a view
+        with no symbolic filtering, H-IL's, passes every object of the scene), only those
+        at positions ``focus`` of that order when given (an action step's own objects, see
+        :mod:`nsil.skills.focus`);
         ``anchor``: the position in gamma's order of an object the step carries, whose
         position replaces the hand's as the origin of the offsets (see
         :func:`nsil.skills.focus.carried`); ``faces``: see :attr:`faces` (ignored
         without an anchor)."""
         every = gamma(schema, binding)
+        every += tuple(o for o in others if o not in every)
         objects = tuple(every[i] for i in focus) if focus is not None else every
         poses = {f"{o}_pos" for o in objects} | {f"{o}_quat" for o in objects}
         extras = tuple(

@@ -23,7 +23,7 @@ from nsil.envs.base import HALF
 from nsil.skills import attitude as hold
 from nsil.skills.attitude import Attitude
 from nsil.skills.focus import carried, focus
-from nsil.skills.oracle import AXES, POSE, View, pose_numbers
+from nsil.skills.oracle import AXES, POSE, View, pose_numbers, scene_objects
 from nsil.skills.segment import Segmentation, Step, segment
 
 
@@ -221,6 +221,7 @@ def step_data(
     obs_keys: Sequence[tuple[str, int]],
     overlap: int = 0,
     layout: ActionLayout = PANDA,
+    see_all: bool = False,
     **segment_options: Any,
 ) -> tuple[Segmentation, list[StepData]]:
     """``episodes``: dataset episodes of ``schema``'s label (``obs``, ``actions``,
@@ -231,13 +232,17 @@ def step_data(
     steps of the moving step before it (at the same gripper levels), meant to show it how
     to close the gap a learned step before it may leave. Off by default: it did not close
     the gap better, and it made a learned descent sometimes stop far above its grasp point
-    (docs/experiment-notes.md)."""
+    (docs/experiment-notes.md).
+
+    ``see_all`` (H-IL's low level, alpha without gamma): every step sees every object of
+    the scene (the binding's first), with no focus on its own."""
     if not episodes:
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
     seg = segment(actions, **segment_options)
     bindings = [list(ep["entities"]) for ep in episodes]
-    views = [View.of(schema, b, obs_keys) for b in bindings]
+    others = scene_objects(obs_keys) if see_all else []
+    views = [View.of(schema, b, obs_keys, others=others) for b in bindings]
     obs = [
         filtered(v, ep["obs"], len(a)) for v, ep, a in zip(views, episodes, actions, strict=True)
     ]
@@ -250,7 +255,8 @@ def step_data(
         driven = [a for a in map(layout.axis, step.pattern.driving) if a is not None]
         axes = driven or list(AXES)
         own = [obs[i][cuts[i][0] : cuts[i][1]] for i in used]
-        chosen = focus(own, len(views[0].objects), axes=axes)
+        n = len(views[0].objects)
+        chosen = list(range(n)) if see_all else focus(own, n, axes=axes)
         anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
         if anchor is not None and len(chosen) > 1 and anchor in chosen:
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
@@ -265,7 +271,7 @@ def step_data(
             start = lo - _lead(seg, i, k, lo, overlap)
             view = View.of(
                 schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen,
-                faces=faces,
+                faces=faces, others=others,
             )
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
