@@ -21,7 +21,9 @@ from nsil.demos import Noise
 from nsil.envs import make
 from nsil.envs.base import Config
 from nsil.envs.goals import named_configs
-from nsil.errors import CheckpointError
+from nsil.errors import CheckpointError, InputError
+from nsil.evaluate import Seeds, evaluate_baseline
+from nsil.explore.symbolic import model_graph
 from nsil.policy import PolicyConfig, TerminationConfig
 
 
@@ -86,6 +88,18 @@ def test_a_full_task_demonstration_chains_a_shortest_plan(tmp_path: Path) -> Non
         assert again_hil.skills.skills["MOVE"].steps[0].sees_all
         run = run_hil(env, again_hil, start, goal, max_operations=1, seed=2)
         assert run.plan_length == 2 and 0.0 <= run.advancement <= 1.0 and run.steps > 0
+        # Evaluated like N-S: the same tasks, layouts and noise from the evaluation seed.
+        graph, _ = model_graph(env)
+        with pytest.raises(InputError, match="is a policy training seed"):
+            evaluate_baseline("stack", il, graph, episodes=1, seed=tiny.seed, tasks="tower",
+                              env_options=options)
+        ev = evaluate_baseline("stack", again, graph, episodes=1, seed=77, tasks="tower",
+                               env_options=options)
+        (episode,) = ev.episodes
+        assert episode.layout_seed == Seeds.derive(77).episode("layout", 0)
+        assert episode.advancement is not None and 0.0 <= episode.advancement <= 1.0
+        assert ev.training_seeds["demonstrations"] == sorted(
+            ep["seed"] for ep in episodes if ep["success"])
         (tmp_path / "high-True" / "high_level.pt").write_bytes(b"not torch")
         with pytest.raises(CheckpointError, match="not a readable checkpoint"):
             HighLevel.load(tmp_path / "high-True")

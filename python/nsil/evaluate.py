@@ -44,6 +44,7 @@ __all__ = [
     "check_output",
     "combine",
     "evaluate",
+    "evaluate_baseline",
     "recorded_seeds",
     "wilson",
 ]
@@ -128,11 +129,11 @@ def recorded_seeds(library: SkillLibrary) -> dict[str, list[int]]:
     return {k: sorted(v) for k, v in out.items()}
 
 
-def _check_seed(seed: int, library: SkillLibrary) -> dict[str, list[int]]:
-    """Refuses an evaluation seed the training used; returns the recorded seeds."""
+def _check_seed(seed: int, seeds: dict[str, list[int]]) -> dict[str, list[int]]:
+    """Refuses an evaluation seed the training used (``seeds``: what it recorded, by kind);
+    returns ``seeds``."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, not {seed!r}")
-    seeds = recorded_seeds(library)
     for what, used in seeds.items():
         if seed in used:
             name = "demonstration" if what == "demonstrations" else f"{what} training"
@@ -181,6 +182,9 @@ class EpisodeResult:
     operators: list[dict[str, Any]]
     cause: Cause | None
     seconds: float
+    advancement: float | None = None
+    """A baseline's: the share of a shortest plan the scene came closer to the goal, at
+    best (:mod:`nsil.baselines.il`); None for N-S, whose operators say it."""
 
 
 @dataclass
@@ -637,20 +641,110 @@ def evaluate(
     episode's layout and noise come from its index alone, so the resumed run's episodes are
     the ones an uninterrupted run would have had. The "start" event then carries
     ``resumed``: how many were kept."""
-    from nsil._atomic import write_text
-    from nsil.envs import make
-    from nsil.envs.goals import tower_task
-    from nsil.envs.options import scene_options, with_defaults
     from nsil.execution.graph_executor import Executor, check_parts
 
+    _check_request(tasks, episodes)
+    check_parts(learned, library, graph, 0, max_plans)
+    used = _check_seed(seed, recorded_seeds(library))
+
+    def acting(env: Any, states: Mapping[str, Config]) -> Act:
+        runner = Executor(
+            env,
+            learned,
+            library,
+            graph,
+            matcher=matcher,
+            pictures=Path(pictures) if pictures is not None else None,
+            max_plans=max_plans,
+            probe=env.detect,
+        )
+
+        def act(start: str, goal: str, noise: int) -> tuple[Any, ...]:
+            runner.seed = noise
+            ep = runner.solve(goal, start=start)
+            ops = [_operator(op) for op in ep.operators]
+            return ep.success, ep.plans, ep.reason, ops, _cause(ep), ep.seconds, None
+
+        return act
+
+    return _evaluate(env_name, graph, acting, used, episodes=episodes, seed=seed, tasks=tasks,
+                     env_options=env_options, progress=progress, journal=journal)
+
+
+def _check_request(tasks: str, episodes: int) -> None:
     if tasks not in TASKS:
         raise InputError(f"tasks must be one of {', '.join(TASKS)}, not {tasks!r}")
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be an integer of at least 1, not {episodes!r}")
+
+
+Act = Callable[[str, str, int], tuple[Any, ...]]
+"""One episode acted from the scene as its reset left it: (start node, goal node, noise
+seed) to (success, plans, reason, operators, cause, seconds, advancement)."""
+
+
+def evaluate_baseline(
+    env_name: str,
+    agent: Any,
+    graph: Graph,
+    *,
+    episodes: int,
+    seed: int,
+    tasks: str = "random",
+    env_options: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+    journal: str | os.PathLike[str] | None = None,
+) -> Evaluation:
+    """:func:`evaluate` for one of the paper's baselines (``agent``: a trained
+    :class:`~nsil.baselines.il.ILPolicy` or :class:`~nsil.baselines.hil.HIL`): the same
+    tasks, layouts and noise seeds as N-S gets from ``seed`` and ``graph`` (whose states
+    pose them), acted by the baseline, with its advancement per episode."""
+    from nsil.baselines.hil import HIL, run_hil
+    from nsil.baselines.il import ILPolicy, run_task
+
+    if not isinstance(agent, (ILPolicy, HIL)):
+        raise InputTypeError(f"agent must be an ILPolicy or a HIL, not {type(agent).__name__}")
+    _check_request(tasks, episodes)
+    used = _check_seed(seed, agent.training_seeds)
+
+    def acting(env: Any, states: Mapping[str, Config]) -> Act:
+        def act(start: str, goal: str, noise: int) -> tuple[Any, ...]:
+            if isinstance(agent, ILPolicy):
+                run = run_task(env, agent, states[start], states[goal], seed=noise, reset=False)
+            else:
+                run = run_hil(env, agent, states[start], states[goal], seed=noise, reset=False)
+            cause = None if run.success else Cause(None, None, "goal not reached")
+            return run.success, 0, "" if run.success else "goal not reached", [], cause, \
+                run.seconds, run.advancement
+
+        return act
+
+    return _evaluate(env_name, graph, acting, used, episodes=episodes, seed=seed, tasks=tasks,
+                     env_options=env_options, progress=progress, journal=journal)
+
+
+def _evaluate(
+    env_name: str,
+    graph: Graph,
+    acting: Callable[[Any, Mapping[str, Config]], Act],
+    used: dict[str, list[int]],
+    *,
+    episodes: int,
+    seed: int,
+    tasks: str,
+    env_options: Mapping[str, Any] | None,
+    progress: Progress | None,
+    journal: str | os.PathLike[str] | None,
+) -> Evaluation:
+    """The episodes of :func:`evaluate`, each acted by what ``acting(env, states)`` makes."""
+    from nsil._atomic import write_text
+    from nsil.envs import make
+    from nsil.envs.goals import tower_task
+    from nsil.envs.options import scene_options, with_defaults
+
+    _check_request(tasks, episodes)
     options = scene_options(env_name, env_options, "evaluation seed")
     full = with_defaults(env_name, options)
-    check_parts(learned, library, graph, 0, max_plans)
-    used = _check_seed(seed, library)
     seeds = Seeds.derive(seed)
     states = _states(graph)
     kinds = TASKS[tasks]
@@ -665,16 +759,7 @@ def evaluate(
         progress({"event": "start", "of": len(plan), "resumed": kept})
     env = make(env_name, seed=seeds.layout, **options)
     try:
-        runner = Executor(
-            env,
-            learned,
-            library,
-            graph,
-            matcher=matcher,
-            pictures=Path(pictures) if pictures is not None else None,
-            max_plans=max_plans,
-            probe=env.detect,
-        )
+        act = acting(env, states)
         t0 = time.monotonic()
         for i, (kind, start, goal) in enumerate(plan):
             if i < kept:
@@ -691,23 +776,10 @@ def evaluate(
             positions = {
                 e: [round(float(x), 5) for x in env.scene.pose(e)[0]] for e in env.entities
             }
-            runner.seed = noise
-            ep = runner.solve(goal, start=start)
+            success, plans, reason, ops, cause, seconds, advancement = act(start, goal, noise)
             result.episodes.append(
-                EpisodeResult(
-                    kind,
-                    start,
-                    goal,
-                    layout,
-                    noise,
-                    positions,
-                    ep.success,
-                    ep.plans,
-                    ep.reason,
-                    [_operator(op) for op in ep.operators],
-                    _cause(ep),
-                    ep.seconds,
-                )
+                EpisodeResult(kind, start, goal, layout, noise, positions, success, plans,
+                              reason, ops, cause, seconds, advancement)
             )
             if log is not None:
                 log.parent.mkdir(parents=True, exist_ok=True)

@@ -87,6 +87,15 @@ class HIL:
     def method(self) -> str:
         return "hil-dense" if self.high.dense else "hil"
 
+    @property
+    def training_seeds(self) -> dict[str, list[int]]:
+        """What no evaluation may draw from (:func:`nsil.evaluate.evaluate_baseline`)."""
+        from nsil.evaluate import recorded_seeds
+
+        seeds = recorded_seeds(self.skills)
+        seeds["policy"] = sorted({*seeds["policy"], self.high.cfg.seed})
+        return seeds
+
     def save(self, folder: str | os.PathLike[str]) -> None:
         from nsil._atomic import write_text
 
@@ -151,8 +160,10 @@ def run_hil(
     *,
     max_operations: int | None = None,
     seed: int = 0,
+    reset: bool = True,
 ) -> TaskRun:
-    """Resets ``env`` into ``start``; the high level picks a skill, the low level acts it,
+    """Resets ``env`` into ``start`` (unless ``reset`` is false: the caller did); the high
+    level picks a skill, the low level acts it,
     until the scene is in ``goal`` or ``max_operations`` (default: twice a shortest plan's
     operations, at least 2) have run. A pick whose skill H-IL has no low level for, or
     whose objects do not fit it, ends the task."""
@@ -163,7 +174,7 @@ def run_hil(
     budget = max_operations if max_operations is not None else max(2, 2 * plan)
     schemas = {a.label: a for a in hil.domain.actions}
     dist: dict[Config, int] = {goal: 0, start: plan}
-    obs = env.reset(start)
+    obs = env.reset(start) if reset else env.observation()
     seen = [absolute(obs, hil.high.keys)]
     config, best, steps = env.detect(), 0, 0
     for k in range(budget):

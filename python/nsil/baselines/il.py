@@ -15,7 +15,7 @@ import json
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,13 @@ class ILPolicy:
     policy: Any  # DiffusionPolicy
     env: str
     demos: int = 0
+    seeds: list[int] = field(default_factory=list)
+    """The recorded seeds of the demonstrations it was trained on."""
+
+    @property
+    def training_seeds(self) -> dict[str, list[int]]:
+        """What no evaluation may draw from (:func:`nsil.evaluate.evaluate_baseline`)."""
+        return {"policy": [int(self.policy.cfg.seed)], "demonstrations": sorted(self.seeds)}
 
     def save(self, folder: str | os.PathLike[str]) -> None:
         """``policy.pt`` and ``il.json`` into ``folder``, each written atomically."""
@@ -53,7 +60,7 @@ class ILPolicy:
         out = Path(folder)
         self.policy.save(out)
         meta = {"format": FORMAT, "version": VERSION, "env": self.env, "keys": self.keys,
-                "demos": self.demos}
+                "demos": self.demos, "seeds": self.seeds}
         write_text(out / "il.json", json.dumps(meta, indent=1) + "\n")
 
     @staticmethod
@@ -70,9 +77,10 @@ class ILPolicy:
             keys = shape.texts(shape.field(meta, "keys", "the file"), "keys")
             env = shape.text(shape.field(meta, "env", "the file"), "env", empty=False)
             demos = shape.integer(meta.get("demos", 0), "demos", 0)
+            seeds = shape.integers(meta.get("seeds", []), "seeds")
         except (OSError, ValueError, shape.Shape) as e:
             raise CheckpointError(f"not a readable IL policy: {e}", path=str(where)) from None
-        return ILPolicy(keys, DiffusionPolicy.load(folder, device=device), env, demos)
+        return ILPolicy(keys, DiffusionPolicy.load(folder, device=device), env, demos, seeds)
 
 
 def train_il(
@@ -100,7 +108,8 @@ def train_il(
     cfg = config if config is not None else PolicyConfig()
     policy = DiffusionPolicy(data[0][0].shape[1], data[0][1].shape[1], cfg)
     policy.fit(data, folder=folder, progress=progress)
-    out = ILPolicy(keys, policy, env, len(good))
+    seeds = sorted({int(ep["seed"]) for ep in good if isinstance(ep.get("seed"), int)})
+    out = ILPolicy(keys, policy, env, len(good), seeds)
     if folder is not None:
         out.save(folder)
     return out
@@ -135,18 +144,19 @@ def run_task(
     max_steps: int | None = None,
     per_operation: int = 300,
     seed: int = 0,
+    reset: bool = True,
 ) -> TaskRun:
-    """Resets ``env`` into ``start`` and acts ``il`` until the scene is in ``goal`` (read
-    after every action chunk) or ``max_steps`` (default: ``per_operation`` control steps
-    for each operation of a shortest plan, as many as a demonstration may take) are spent.
-    """
+    """Resets ``env`` into ``start`` (unless ``reset`` is false: the caller did) and acts
+    ``il`` until the scene is in ``goal`` (read after every action chunk) or ``max_steps``
+    (default: ``per_operation`` control steps for each operation of a shortest plan, as
+    many as a demonstration may take) are spent."""
     if env.name != il.env:
         raise InputError(f"the IL policy was trained on {il.env}, not {env.name}")
     t0 = time.monotonic()
     plan = len(shortest_skills(env, start, goal))
     limit = max_steps if max_steps is not None else max(1, plan) * per_operation
     dist: dict[Config, int] = {goal: 0, start: plan}
-    obs = env.reset(start)
+    obs = env.reset(start) if reset else env.observation()
     n_obs = il.policy.cfg.n_obs
     history = [absolute(obs, il.keys)] * n_obs
     best, steps, taken = 0, 0, 0
