@@ -193,7 +193,70 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if rate > 0 else 1
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    """``nsil evaluate --method ...``: the comparison grid (:mod:`nsil.comparison`)."""
+    from nsil._atomic import write_bytes, write_text
+    from nsil.comparison import METHODS, Grid, plot, run_grid
+    from nsil.envs.options import OPTIONS, from_pairs
+    from nsil.errors import InputError
+
+    given = [f"--{k}" for k in ("domain", "graph", "skills") if getattr(args, k) is not None]
+    if given:
+        raise InputError(f"--method trains what it evaluates: leave out {', '.join(given)}")
+    methods = tuple(m.strip() for m in args.method.split(",") if m.strip())
+    if "all" in methods:
+        methods = METHODS
+    try:
+        demos = tuple(int(x) for x in args.demos.split(",") if x.strip())
+    except ValueError:
+        raise InputError(f"--demos {args.demos!r}: counts separated by commas, e.g. 5,10,30") \
+            from None
+    options = from_pairs(args.env, args.set)
+    if args.env == "hanoi":
+        options.setdefault("peg_jitter", OPTIONS["hanoi"]["peg_jitter"].high)
+    grid = Grid(args.env, args.seed, methods, demos, args.seeds, args.episodes, args.tasks,
+                options, args.train_seed, iterations=args.iterations, miss=args.miss)
+    grid.check()
+    out = Path(args.output)
+    from nsil.errors import OutputError
+
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not (
+        out / "grid.json"
+    ).is_file():
+        raise OutputError("not a comparison folder nsil wrote (no grid.json): choose a new "
+                          "or empty folder", path=str(out))
+
+    def progress(ev: dict[str, Any]) -> None:
+        if ev["event"] == "cell":
+            what = f"{ev['method']} demos {ev['demos']} training {ev['training']}"
+            if ev["state"] == "start":
+                print(f"{what}: training and evaluating", flush=True)
+            else:
+                print(f"{what}: done in {ev['seconds'] / 60:.1f} min", flush=True)
+        elif ev["event"] == "episode":
+            ran = ev["done"] - ev["resumed"]
+            rate = ev["seconds"] / max(1, ran)
+            print(f"  episode {ev['done']}/{ev['of']}: {ev['successes']} solved, "
+                  f"{rate:.0f} s/episode, ETA {rate * (ev['of'] - ev['done']) / 60:.0f} min",
+                  flush=True)
+
+    table = run_grid(grid, out, progress)
+    write_text(out / "comparison.json", json.dumps({"grid": str(grid), "rows": table},
+                                                   indent=1) + "\n")
+    write_bytes(out / "comparison.png", plot(table, args.env))
+    print("| method | demos | trainings | tasks | rate | 95 % interval | CPU h |")
+    print("|---|---|---|---|---|---|---|")
+    for r in table:
+        lo, hi = r["interval"]
+        print(f"| {r['name']} | {r['demos']} | {r['trainings']} | {r['solved']}/{r['of']} | "
+              f"{100 * r['rate']:.1f} % | {100 * lo:.1f}-{100 * hi:.1f} % | {r['cpu_hours']} |")
+    print(f"wrote {out / 'comparison.json'} and {out / 'comparison.png'}")
+    return 0
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    if args.method is not None:
+        return _cmd_compare(args)
     from nsil.asp.model import LearnedDomain
     from nsil.cli.progress import progress_bar
     from nsil.envs.options import from_pairs
@@ -202,6 +265,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
 
+    missing = [f"--{k}" for k in ("domain", "graph", "skills") if getattr(args, k) is None]
+    if missing:
+        from nsil.errors import InputError
+
+        raise InputError(f"{', '.join(missing)} needed (or --method, to train and compare)")
     folder = check_output(args.output)
     options = from_pairs(args.env, args.set)
     graph = Graph.load(args.graph)
@@ -315,7 +383,21 @@ def add_parsers(sub: Any) -> None:
         "evaluate",
         help="the held-out evaluation: tasks, layouts and noise from a seed no training used",
     )
-    _acting_inputs(ev, ENVIRONMENTS)
+    _acting_inputs(ev, ENVIRONMENTS, required=False)
+    ev.add_argument("--method", metavar="M[,M...]",
+                    help="train and compare methods instead (ns, il, hil, hil-dense, or all): "
+                    "each on --demos counts with --seeds trainings, into -o")
+    ev.add_argument("--demos", default="5,10,30",
+                    help="with --method: demonstration counts (N-S: per skill; baselines: "
+                    "full tasks)")
+    ev.add_argument("--seeds", type=count(1, 100), default=3,
+                    help="with --method: trainings per method and count")
+    ev.add_argument("--train-seed", type=seed, default=0,
+                    help="with --method: where the trainings' seeds come from")
+    ev.add_argument("--iterations", type=count(1), default=5000,
+                    help="with --method: per policy")
+    ev.add_argument("--miss", type=share, default=None,
+                    help="with --method: the demonstrator's lining-up error in metres")
     ev.add_argument("--episodes", type=count(1), default=30, help="tasks per kind")
     ev.add_argument("--seed", type=seed, required=True,
                     help="evaluation seed (refused if the skills' training used it)")
@@ -332,10 +414,14 @@ def add_parsers(sub: Any) -> None:
     ev.set_defaults(func=_cmd_evaluate)
 
 
-def _acting_inputs(p: argparse.ArgumentParser, environments: tuple[str, ...]) -> None:
+def _acting_inputs(
+    p: argparse.ArgumentParser, environments: tuple[str, ...], required: bool = True
+) -> None:
     """What `nsil run` and `nsil evaluate` act with: the environment, the learned domain,
-    the explored graph it came from and the trained skills."""
+    the explored graph it came from and the trained skills (``required``: by argparse;
+    else the command checks)."""
     p.add_argument("env", choices=environments)
-    p.add_argument("--domain", required=True, help="folder written by `nsil learn`")
-    p.add_argument("--graph", required=True, help="the explored graph the domain came from")
-    p.add_argument("--skills", required=True, help="folder written by `nsil train`")
+    p.add_argument("--domain", required=required, help="folder written by `nsil learn`")
+    p.add_argument("--graph", required=required,
+                   help="the explored graph the domain came from")
+    p.add_argument("--skills", required=required, help="folder written by `nsil train`")

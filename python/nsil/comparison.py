@@ -1,0 +1,302 @@
+"""The paper's comparison (issue 20, its Figure 4): N-S beside the end-to-end baselines IL,
+H-IL and H-IL Dense, each trained on a few demonstration counts with several trainings, all
+evaluated on the same held-out tasks (:func:`nsil.evaluate.evaluate` and
+:func:`~nsil.evaluate.evaluate_baseline`: one evaluation seed, one graph of states).
+
+What a demonstration is differs by method, as in the paper: for N-S, ``demos`` is per skill
+(label), each one skill shown once; for the baselines, ``demos`` full tasks, each a chain of
+skills from a start to a goal (:mod:`nsil.baselines.full_task`; tower tasks and random
+tasks in turn). Training ``k`` of every method and count uses the same seeds, so the cells
+are paired. Every cell has its own folder, ``OUT/METHOD/demos-D/training-K``, with its
+demonstrations, what it trained and ``evaluation/results.json``; a finished cell is kept
+and a stopped one goes on (recorded demonstrations, training checkpoints, the evaluation's
+journal), so the same call started again finishes the grid.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nsil.errors import InputError
+
+__all__ = ["METHODS", "Grid", "cell_folder", "plot", "rows", "run_grid", "training_seeds"]
+
+METHODS = ("ns", "il", "hil", "hil-dense")
+"""N-S and the paper's three baselines."""
+NAMES = {"ns": "N-S", "il": "IL", "hil": "H-IL", "hil-dense": "H-IL Dense"}
+
+Progress = Callable[[dict[str, Any]], None]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """What the comparison runs."""
+
+    env: str
+    eval_seed: int
+    methods: tuple[str, ...] = METHODS
+    demos: tuple[int, ...] = (5, 10, 30)
+    trainings: int = 3
+    episodes: int = 30
+    """Evaluation tasks per kind and cell."""
+    tasks: str = "both"
+    env_options: Mapping[str, Any] = field(default_factory=dict)
+    train_seed: int = 0
+    explore_seed: int = 0
+    iterations: int = 5000
+    """Per policy (each step policy of N-S and H-IL, IL's one policy)."""
+    rotations: int = 16
+    miss: float | None = None
+    """The demonstrator's lining-up error in metres (default: :class:`~nsil.demos.Noise`'s)."""
+
+    def check(self) -> None:
+        """Refuses a grid that cannot run, before anything does."""
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or not self.methods:
+            raise InputError(f"methods are {', '.join(METHODS)}, not {unknown or 'none'}")
+        if not self.demos or any(isinstance(d, bool) or d < 1 for d in self.demos):
+            raise InputError(f"demonstration counts must be 1 or more, not {list(self.demos)}")
+        if self.trainings < 1:
+            raise InputError(f"trainings must be 1 or more, not {self.trainings}")
+        used = {self.train_seed, self.explore_seed,
+                *(s for seeds in training_seeds(self.train_seed, self.trainings) for s in seeds)}
+        if self.eval_seed in used:
+            raise InputError(f"evaluation seed {self.eval_seed} is one of the training seeds")
+
+
+def training_seeds(train_seed: int, trainings: int) -> list[tuple[int, int, int]]:
+    """Per training, its demonstration, policy and termination seeds (spawned)."""
+    out = []
+    for child in np.random.SeedSequence(train_seed).spawn(trainings):
+        demo, policy, stop = (int(x) for x in child.generate_state(3, np.uint32))
+        out.append((demo, policy, stop))
+    return out
+
+
+def cell_folder(out: Path, method: str, demos: int, training: int) -> Path:
+    return out / method / f"demos-{demos}" / f"training-{training}"
+
+
+def run_grid(grid: Grid, out: str | Path, progress: Progress | None = None) -> list[dict[str, Any]]:
+    """Runs every cell of ``grid`` not yet finished under ``out`` and returns every cell's
+    summary (:func:`rows`); ``progress`` hears ``{"event": "cell", ...}`` as each starts and
+    ends and the evaluations' events in between."""
+    import nsil
+    from nsil.envs import make
+    from nsil.explore import DetectorMatcher, explore, finish
+
+    grid.check()
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    settings = root / "grid.json"
+    mine = json.loads(json.dumps(asdict(grid)))
+    if settings.exists() and json.loads(settings.read_text()) != mine:
+        raise InputError("holds another comparison's cells (its settings differ): choose "
+                         "another folder", path=str(settings))
+    from nsil._atomic import write_text
+
+    write_text(settings, json.dumps(mine, indent=1) + "\n")
+    options = dict(grid.env_options)
+    env = make(grid.env, seed=grid.explore_seed, **options)
+    try:
+        if (root / "graph.json").exists():
+            graph = nsil.Graph.load(root / "graph.json")
+        else:
+            graph = finish(explore(env, DetectorMatcher(), seed=grid.explore_seed).graph)
+            graph.save(root / "graph.json")
+        learned = None
+        if "ns" in grid.methods:
+            if (root / "learned" / "learned.json").exists():
+                learned = nsil.LearnedDomain.load(root / "learned")
+            else:
+                learned = nsil.learn_domain(graph, timeout=600)
+                learned.save(root / "learned")
+        seeds = training_seeds(grid.train_seed, grid.trainings)
+        for d in grid.demos:
+            for k in range(grid.trainings):
+                for method in grid.methods:
+                    folder = cell_folder(root, method, d, k + 1)
+                    if (folder / "evaluation" / "results.json").exists():
+                        continue
+                    if progress is not None:
+                        progress({"event": "cell", "method": method, "demos": d,
+                                  "training": k + 1, "state": "start"})
+                    t0 = time.monotonic()
+                    _run_cell(grid, env, graph, learned, method, d, seeds[k], folder, progress)
+                    if progress is not None:
+                        progress({"event": "cell", "method": method, "demos": d,
+                                  "training": k + 1, "state": "done",
+                                  "seconds": time.monotonic() - t0})
+    finally:
+        env.close()
+    return rows(root, grid)
+
+
+def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos: int,
+              seeds: tuple[int, int, int], folder: Path, progress: Progress | None) -> None:
+    from nsil._atomic import write_text
+    from nsil.datasets import Dataset
+    from nsil.demos import Noise
+    from nsil.evaluate import JOURNAL, evaluate, evaluate_baseline
+    from nsil.policy import PolicyConfig, TerminationConfig
+
+    demo_seed, policy_seed, stop_seed = seeds
+    noise = Noise() if grid.miss is None else Noise(miss=grid.miss)
+    pcfg = PolicyConfig(iterations=grid.iterations, seed=policy_seed)
+    tcfg = TerminationConfig(seed=stop_seed)
+    options = dict(grid.env_options)
+    folder.mkdir(parents=True, exist_ok=True)
+    spent: dict[str, float] = {}
+    t0 = time.monotonic()
+    if method == "ns":
+        from nsil.skills.library import train_skills
+
+        data = Dataset(folder / "demos.zarr", env=env.name, env_config=options, mode="a")
+        _record_skills(env, data, demos, demo_seed, noise)
+        spent["demonstrations_s"] = time.monotonic() - t0
+        t0 = time.monotonic()
+        library = train_skills(list(Dataset(data.path)), learned, policy_config=pcfg,
+                               termination_config=tcfg, folder=folder / "skills",
+                               rotations=grid.rotations)
+        spent["training_s"] = time.monotonic() - t0
+        t0 = time.monotonic()
+        result = evaluate(grid.env, learned, library, graph, episodes=grid.episodes,
+                          seed=grid.eval_seed, tasks=grid.tasks, env_options=options,
+                          progress=progress, journal=folder / "evaluation" / JOURNAL)
+    else:
+        data = Dataset(folder / "tasks.zarr", env=env.name, env_config=options, mode="a")
+        _record_tasks(env, data, demos, demo_seed, noise, options)
+        spent["demonstrations_s"] = time.monotonic() - t0
+        t0 = time.monotonic()
+        episodes = list(Dataset(data.path))
+        agent: Any
+        if method == "il":
+            from nsil.baselines.il import train_il
+
+            agent = train_il(episodes, config=pcfg, folder=folder / "il")
+        else:
+            from nsil.baselines.high_level import HighLevelConfig
+            from nsil.baselines.hil import train_hil
+
+            agent = train_hil(episodes, dense=method == "hil-dense", policy_config=pcfg,
+                              termination_config=tcfg, rotations=grid.rotations,
+                              high_config=HighLevelConfig(seed=policy_seed),
+                              folder=folder / "hil")
+        spent["training_s"] = time.monotonic() - t0
+        t0 = time.monotonic()
+        result = evaluate_baseline(grid.env, agent, graph, episodes=grid.episodes,
+                                   seed=grid.eval_seed, tasks=grid.tasks, env_options=options,
+                                   progress=progress, journal=folder / "evaluation" / JOURNAL)
+    spent["evaluation_s"] = time.monotonic() - t0
+    write_text(folder / "cell.json", json.dumps(
+        {"method": method, "demos": demos, "seeds": list(seeds), **spent}, indent=1) + "\n")
+    result.save(folder / "evaluation")
+
+
+def _record_skills(env: Any, data: Any, demos: int, seed: int, noise: Any) -> None:
+    """Tops ``data`` up to ``demos`` successful demonstrations per label."""
+    from nsil.demos.recording import record, shown_in
+
+    task_seq, layout_seq = np.random.SeedSequence(seed).spawn(2)
+    env.rng = np.random.default_rng(layout_seq)
+    rng = np.random.default_rng(task_seq)
+    for label in env.labels:
+        shown = shown_in(data, label)
+        missing = demos - sum(shown.values())
+        if missing > 0:
+            done = record(env, label, missing, rng, data.append, shown=shown, noise=noise,
+                          max_attempts=20 * missing + 20)
+            if done.kept < missing:
+                raise InputError(f"{label}: only {done.kept} of {missing} demonstrations "
+                                 f"succeeded in {done.kept + done.failed} attempts")
+
+
+def _record_tasks(env: Any, data: Any, demos: int, seed: int, noise: Any,
+                  options: Mapping[str, Any]) -> None:
+    """Tops ``data`` up to ``demos`` successful full-task demonstrations (a failed one is
+    kept as such and another task drawn, at most ``3 demos + 10`` in all)."""
+    from nsil.baselines.full_task import demonstrate_task, tasks
+
+    have = list(data)
+    kept = sum(1 for ep in have if ep["success"])
+    limit = 3 * demos + 10
+    for i, (_, start, goal, demo_seed) in enumerate(tasks(env, limit, seed, options=options)):
+        if kept >= demos:
+            return
+        if i < len(have):  # drawn and recorded by an earlier run
+            continue
+        demo = demonstrate_task(env, start, goal, seed=demo_seed, noise=noise)
+        data.append(demo)
+        kept += demo.success
+    if kept < demos:
+        raise InputError(f"only {kept} of {demos} full-task demonstrations succeeded in "
+                         f"{limit} attempts")
+
+
+def rows(out: str | Path, grid: Grid) -> list[dict[str, Any]]:
+    """Per method and demonstration count: each finished training's tasks solved, and all
+    of them pooled (rate, 95 % Wilson interval, the trainings' mean, mean advancement where
+    the method reports it), with the compute the cells took."""
+    from nsil.evaluate import Evaluation, wilson
+
+    out = Path(out)
+    table = []
+    for method in grid.methods:
+        for d in grid.demos:
+            solved = ran = 0
+            rates, advance, seconds, done = [], [], 0.0, 0
+            for k in range(grid.trainings):
+                folder = cell_folder(out, method, d, k + 1)
+                if not (folder / "evaluation" / "results.json").exists():
+                    continue
+                ev = Evaluation.load(folder / "evaluation")
+                s, n = ev.solved()
+                solved, ran, done = solved + s, ran + n, done + 1
+                rates.append(s / n)
+                advance += [1.0 if e.success else (e.advancement or 0.0) for e in ev.episodes
+                            if e.advancement is not None or e.success]
+                cell = json.loads((folder / "cell.json").read_text())
+                seconds += sum(v for k2, v in cell.items() if k2.endswith("_s"))
+            if not ran:
+                continue
+            lo, hi = wilson(solved, ran)
+            table.append({
+                "method": method, "name": NAMES[method], "demos": d, "trainings": done,
+                "solved": solved, "of": ran, "rate": solved / ran, "interval": [lo, hi],
+                "mean": float(np.mean(rates)),
+                "advancement": float(np.mean(advance)) if advance and method != "ns" else None,
+                "cpu_hours": round(seconds / 3600, 3),
+            })
+    return table
+
+
+def plot(table: Sequence[dict[str, Any]], env: str) -> bytes:
+    """Success over demonstrations, one line per method, 95 % intervals (the paper's
+    Figure 4, one panel)."""
+    from nsil.plots import png
+
+    def draw(ax: Any) -> None:
+        for method in dict.fromkeys(r["method"] for r in table):
+            mine = sorted((r for r in table if r["method"] == method), key=lambda r: r["demos"])
+            x = [r["demos"] for r in mine]
+            y = [100 * r["rate"] for r in mine]
+            err = [[100 * (r["rate"] - r["interval"][0]) for r in mine],
+                   [100 * (r["interval"][1] - r["rate"]) for r in mine]]
+            ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=NAMES[method])
+        ax.set_xscale("log")
+        ticks = sorted({r["demos"] for r in table})
+        ax.set_xticks(ticks, [str(t) for t in ticks])
+        ax.set_ylim(-3, 103)
+        ax.set_xlabel("demonstrations (N-S: per skill; baselines: full tasks)")
+        ax.set_ylabel("tasks solved (%), 95 % Wilson interval")
+        ax.set_title(env)
+        ax.legend(fontsize=8)
+
+    return png(draw, figsize=(5.5, 3.8))

@@ -1,0 +1,72 @@
+"""The comparison grid (nsil.comparison, ``nsil evaluate --method``): N-S and a baseline
+trained and evaluated on the same held-out tasks, on tiny real data (2 cubes, 1
+demonstration, a few iterations); finished cells are kept, another grid's folder refused."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from nsil.cli import main
+from nsil.comparison import Grid, cell_folder, plot, rows, run_grid
+from nsil.errors import InputError
+from nsil.evaluate import Evaluation
+
+GRID = Grid("stack", 4242, ("ns", "il"), (1,), 1, 1, "tower", {"cubes": 2}, 5, iterations=5,
+            rotations=0)
+
+
+@pytest.mark.slow
+def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Path) -> None:
+    torch.set_num_threads(1)
+    heard: list[dict[str, object]] = []
+    table = run_grid(GRID, tmp_path, heard.append)
+    assert [(r["method"], r["demos"], r["of"]) for r in table] == [("ns", 1, 1), ("il", 1, 1)]
+    ns, il = (Evaluation.load(cell_folder(tmp_path, m, 1, 1) / "evaluation")
+              for m in ("ns", "il"))
+    # One task, one layout, one noise seed for both: a like-for-like comparison.
+    assert [(e.kind, e.start, e.goal, e.layout_seed, e.noise_seed) for e in ns.episodes] == [
+        (e.kind, e.start, e.goal, e.layout_seed, e.noise_seed) for e in il.episodes]
+    assert il.episodes[0].advancement is not None and ns.episodes[0].advancement is None
+    cells = [h for h in heard if h["event"] == "cell"]
+    assert [(c["method"], c["state"]) for c in cells] == [
+        ("ns", "start"), ("ns", "done"), ("il", "start"), ("il", "done")]
+    cell = json.loads((cell_folder(tmp_path, "il", 1, 1) / "cell.json").read_text())
+    assert cell["training_s"] > 0 and len(cell["seeds"]) == 3
+    assert plot(table, "stack").startswith(b"\x89PNG")
+    # Started again, the finished cells are kept (nothing retrained or re-evaluated).
+    before = (cell_folder(tmp_path, "ns", 1, 1) / "evaluation" / "results.json").stat().st_mtime
+    heard.clear()
+    t0 = time.monotonic()
+    assert run_grid(GRID, tmp_path, heard.append) == table == rows(tmp_path, GRID)
+    assert not heard and time.monotonic() - t0 < 120
+    assert (cell_folder(tmp_path, "ns", 1, 1) / "evaluation" / "results.json").stat(
+        ).st_mtime == before
+    with pytest.raises(InputError, match="another comparison"):
+        run_grid(Grid("stack", 4243, ("il",), (1,), 1, 1, "tower", {"cubes": 2}), tmp_path)
+
+
+def test_a_grid_that_cannot_run_is_refused_first(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(InputError, match="methods are ns, il, hil, hil-dense"):
+        Grid("stack", 1, ("rl",)).check()
+    with pytest.raises(InputError, match="one of the training seeds"):
+        Grid("stack", 0).check()  # the train seed itself
+    base = ["evaluate", "stack", "--seed", "99", "-o", str(tmp_path / "out")]
+    assert main([*base, "--method", "il", "--skills", "s"]) == 2
+    assert "leave out --skills" in capsys.readouterr().err
+    assert main([*base]) == 2
+    assert "--domain, --graph, --skills needed" in capsys.readouterr().err
+    assert main([*base, "--method", "il", "--demos", "5,x"]) == 2
+    assert "counts separated by commas" in capsys.readouterr().err
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("keep")
+    assert main(["evaluate", "stack", "--seed", "99", "-o", str(tmp_path / "mine"),
+                 "--method", "il"]) == 2
+    assert "not a comparison folder" in capsys.readouterr().err
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
