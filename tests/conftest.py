@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+import signal
+
 import pytest
 
 from nsil import Graph
 from nsil.examples import hanoi_graph
+
+# A test run started in the background of a non-interactive shell (`bash .ci/run &`)
+# inherits SIGINT ignored, and so would every command the tests start, since Python keeps an
+# ignored SIGINT ignored: the tests that press Ctrl-C on a command would see it ignored.
+# With Python's own handler here, a command started from the tests gets SIGINT's default.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 TINY_POLICY = dict(horizon=8, n_obs=2, n_action=4, width=32, layers=1, heads=2)
 """Policy sizes small enough to train in seconds (tests add their own training settings)."""
