@@ -46,6 +46,17 @@ def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Pat
     assert not heard and time.monotonic() - t0 < 120
     assert (cell_folder(tmp_path, "ns", 1, 1) / "evaluation" / "results.json").stat(
         ).st_mtime == before
+    # Two cells at once, each in its own process: the same results as one after another.
+    par = tmp_path / "two-workers"
+    def timeless(t: list[dict[str, object]]) -> list[dict[str, object]]:
+        return [{k: v for k, v in r.items() if k != "cpu_hours"} for r in t]
+
+    assert timeless(run_grid(GRID, par, workers=2)) == timeless(table)
+    for m in ("ns", "il"):
+        one, two = (Evaluation.load(cell_folder(root, m, 1, 1) / "evaluation").episodes
+                    for root in (tmp_path, par))
+        assert [(e.success, e.positions, e.operators, e.advancement) for e in one] == [
+            (e.success, e.positions, e.operators, e.advancement) for e in two]
     with pytest.raises(InputError, match="another comparison"):
         run_grid(Grid("stack", 4243, ("il",), (1,), 1, 1, "tower", {"cubes": 2}), tmp_path)
 

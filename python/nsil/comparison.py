@@ -26,7 +26,8 @@ import numpy as np
 
 from nsil.errors import InputError
 
-__all__ = ["METHODS", "Grid", "cell_folder", "plot", "rows", "run_grid", "training_seeds"]
+__all__ = ["METHODS", "Grid", "cell_folder", "plot", "rows", "run_cell", "run_grid",
+           "training_seeds"]
 
 METHODS = ("ns", "il", "hil", "hil-dense")
 """N-S and the paper's three baselines."""
@@ -84,15 +85,22 @@ def cell_folder(out: Path, method: str, demos: int, training: int) -> Path:
     return out / method / f"demos-{demos}" / f"training-{training}"
 
 
-def run_grid(grid: Grid, out: str | Path, progress: Progress | None = None) -> list[dict[str, Any]]:
+def run_grid(
+    grid: Grid, out: str | Path, progress: Progress | None = None, workers: int = 1
+) -> list[dict[str, Any]]:
     """Runs every cell of ``grid`` not yet finished under ``out`` and returns every cell's
     summary (:func:`rows`); ``progress`` hears ``{"event": "cell", ...}`` as each starts and
-    ends and the evaluations' events in between."""
+    ends (and, with one worker, the evaluations' events in between). With ``workers`` > 1
+    the cells run in that many processes at once (``"queued"`` as each is handed over):
+    each cell's seeds are its own, so the results are the ones one worker would have had."""
     import nsil
+    from nsil._atomic import write_text
     from nsil.envs import make
     from nsil.explore import DetectorMatcher, explore, finish
 
     grid.check()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be an integer of at least 1, not {workers!r}")
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     settings = root / "grid.json"
@@ -100,43 +108,70 @@ def run_grid(grid: Grid, out: str | Path, progress: Progress | None = None) -> l
     if settings.exists() and json.loads(settings.read_text()) != mine:
         raise InputError("holds another comparison's cells (its settings differ): choose "
                          "another folder", path=str(settings))
-    from nsil._atomic import write_text
-
     write_text(settings, json.dumps(mine, indent=1) + "\n")
-    options = dict(grid.env_options)
-    env = make(grid.env, seed=grid.explore_seed, **options)
+    # The graph and the domain, once for every cell.
+    if not (root / "graph.json").exists():
+        env = make(grid.env, seed=grid.explore_seed, **dict(grid.env_options))
+        try:
+            finish(explore(env, DetectorMatcher(), seed=grid.explore_seed).graph).save(
+                root / "graph.json")
+        finally:
+            env.close()
+    if "ns" in grid.methods and not (root / "learned" / "learned.json").exists():
+        nsil.learn_domain(nsil.Graph.load(root / "graph.json"), timeout=600).save(
+            root / "learned")
+    todo = [(method, d, k + 1) for d in grid.demos for k in range(grid.trainings)
+            for method in grid.methods
+            if not (cell_folder(root, method, d, k + 1) / "evaluation" / "results.json").exists()]
+
+    def tell(cell: tuple[str, int, int], state: str, **more: Any) -> None:
+        if progress is not None:
+            progress({"event": "cell", "method": cell[0], "demos": cell[1],
+                      "training": cell[2], "state": state, **more})
+
+    if workers == 1:
+        for cell in todo:
+            tell(cell, "start")
+            seconds = run_cell(mine, str(root), *cell, progress)
+            tell(cell, "done", seconds=seconds)
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        ctx = multiprocessing.get_context("spawn")  # no forked torch or MuJoCo state
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = {}
+            for cell in todo:
+                tell(cell, "queued")
+                futures[pool.submit(run_cell, mine, str(root), *cell)] = cell
+            for done in as_completed(futures):
+                tell(futures[done], "done", seconds=done.result())
+    return rows(root, grid)
+
+
+def run_cell(grid: Mapping[str, Any], out: str, method: str, demos: int, training: int,
+             progress: Progress | None = None) -> float:
+    """One cell of the grid (``grid``: :class:`Grid`'s fields) from the graph and domain
+    under ``out``, in a scene of its own; returns its seconds. A worker process runs this."""
+    import torch
+
+    import nsil
+    from nsil.envs import make
+
+    torch.set_num_threads(1)
+    g = Grid(**{**grid, "methods": tuple(grid["methods"]), "demos": tuple(grid["demos"])})
+    root = Path(out)
+    graph = nsil.Graph.load(root / "graph.json")
+    learned = nsil.LearnedDomain.load(root / "learned") if method == "ns" else None
+    seeds = training_seeds(g.train_seed, g.trainings)[training - 1]
+    t0 = time.monotonic()
+    env = make(g.env, seed=g.explore_seed, **dict(g.env_options))
     try:
-        if (root / "graph.json").exists():
-            graph = nsil.Graph.load(root / "graph.json")
-        else:
-            graph = finish(explore(env, DetectorMatcher(), seed=grid.explore_seed).graph)
-            graph.save(root / "graph.json")
-        learned = None
-        if "ns" in grid.methods:
-            if (root / "learned" / "learned.json").exists():
-                learned = nsil.LearnedDomain.load(root / "learned")
-            else:
-                learned = nsil.learn_domain(graph, timeout=600)
-                learned.save(root / "learned")
-        seeds = training_seeds(grid.train_seed, grid.trainings)
-        for d in grid.demos:
-            for k in range(grid.trainings):
-                for method in grid.methods:
-                    folder = cell_folder(root, method, d, k + 1)
-                    if (folder / "evaluation" / "results.json").exists():
-                        continue
-                    if progress is not None:
-                        progress({"event": "cell", "method": method, "demos": d,
-                                  "training": k + 1, "state": "start"})
-                    t0 = time.monotonic()
-                    _run_cell(grid, env, graph, learned, method, d, seeds[k], folder, progress)
-                    if progress is not None:
-                        progress({"event": "cell", "method": method, "demos": d,
-                                  "training": k + 1, "state": "done",
-                                  "seconds": time.monotonic() - t0})
+        _run_cell(g, env, graph, learned, method, demos, seeds,
+                  cell_folder(root, method, demos, training), progress)
     finally:
         env.close()
-    return rows(root, grid)
+    return time.monotonic() - t0
 
 
 def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos: int,

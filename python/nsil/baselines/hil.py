@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 
 from nsil.asp.model import LearnedDomain, LearnStats, Schema
-from nsil.baselines.full_task import TASK, shortest_skills
+from nsil.baselines.full_task import TASK
 from nsil.baselines.high_level import HighLevel, HighLevelConfig
-from nsil.baselines.il import TaskRun, absolute
+from nsil.baselines.il import Advancement, TaskRun, absolute
 from nsil.envs.base import Config, Env
 from nsil.errors import CheckpointError, DatasetError
 
@@ -170,13 +170,13 @@ def run_hil(
     from nsil.execution.operators import run_operator
 
     t0 = time.monotonic()
-    plan = len(shortest_skills(env, start, goal))
+    advance = Advancement(env, start, goal)
+    plan = advance.plan
     budget = max_operations if max_operations is not None else max(2, 2 * plan)
     schemas = {a.label: a for a in hil.domain.actions}
-    dist: dict[Config, int] = {goal: 0, start: plan}
     obs = env.reset(start) if reset else env.observation()
     seen = [absolute(obs, hil.high.keys)]
-    config, best, steps = env.detect(), 0, 0
+    config, steps = env.detect(), 0
     for k in range(budget):
         if config == goal:
             break
@@ -190,13 +190,7 @@ def run_hil(
         steps += sum(run.steps)
         config = env.detect()
         seen.append(absolute(env.observation(), hil.high.keys))
-        if config not in dist:
-            try:
-                dist[config] = len(shortest_skills(env, config, goal))
-            except ValueError:
-                dist[config] = plan
-        best = max(best, plan - dist[config])
+        advance.see(config)
     solved = config == goal
-    advancement = 1.0 if solved else (best / plan if plan else 0.0)
-    return TaskRun(str(start), str(goal), solved, plan, advancement, steps,
+    return TaskRun(str(start), str(goal), solved, plan, advance.share(solved), steps,
                    time.monotonic() - t0)

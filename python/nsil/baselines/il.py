@@ -26,7 +26,7 @@ from nsil.baselines.full_task import TASK, shortest_skills
 from nsil.envs.base import Config, Env
 from nsil.errors import DatasetError, InputError
 
-__all__ = ["ILPolicy", "TaskRun", "absolute", "run_task", "train_il"]
+__all__ = ["Advancement", "ILPolicy", "TaskRun", "absolute", "run_task", "train_il"]
 
 FORMAT = "nsil-il"
 VERSION = 1
@@ -135,6 +135,28 @@ class TaskRun:
                 "steps": self.steps, "seconds": round(self.seconds, 3)}
 
 
+class Advancement:
+    """How far a baseline's scene has come towards ``goal``: the most operations of a
+    shortest plan from ``start`` it has saved, over the configurations seen so far."""
+
+    def __init__(self, env: Env, start: Config, goal: Config) -> None:
+        self.env, self.goal = env, goal
+        self.plan = len(shortest_skills(env, start, goal))
+        self._dist: dict[Config, int] = {goal: 0, start: self.plan}
+        self._best = 0
+
+    def see(self, config: Config) -> None:
+        if config not in self._dist:
+            try:
+                self._dist[config] = len(shortest_skills(self.env, config, self.goal))
+            except ValueError:  # a scene no skill sequence leads on from
+                self._dist[config] = self.plan
+        self._best = max(self._best, self.plan - self._dist[config])
+
+    def share(self, solved: bool) -> float:
+        return 1.0 if solved else (self._best / self.plan if self.plan else 0.0)
+
+
 def run_task(
     env: Env,
     il: ILPolicy,
@@ -153,13 +175,13 @@ def run_task(
     if env.name != il.env:
         raise InputError(f"the IL policy was trained on {il.env}, not {env.name}")
     t0 = time.monotonic()
-    plan = len(shortest_skills(env, start, goal))
+    advance = Advancement(env, start, goal)
+    plan = advance.plan
     limit = max_steps if max_steps is not None else max(1, plan) * per_operation
-    dist: dict[Config, int] = {goal: 0, start: plan}
     obs = env.reset(start) if reset else env.observation()
     n_obs = il.policy.cfg.n_obs
     history = [absolute(obs, il.keys)] * n_obs
-    best, steps, taken = 0, 0, 0
+    steps, taken = 0, 0
     config = env.detect()
     while steps < limit and config != goal:
         chunk = il.policy.act(np.stack(history[-n_obs:]), seed=seed + taken)
@@ -170,13 +192,7 @@ def run_task(
             steps += 1
         history = history[-n_obs:]
         config = env.detect()
-        if config not in dist:
-            try:
-                dist[config] = len(shortest_skills(env, config, goal))
-            except ValueError:  # a scene no skill sequence leads on from
-                dist[config] = plan
-        best = max(best, plan - dist[config])
+        advance.see(config)
     solved = config == goal
-    advancement = 1.0 if solved else (best / plan if plan else 0.0)
-    return TaskRun(str(start), str(goal), solved, plan, advancement, steps,
+    return TaskRun(str(start), str(goal), solved, plan, advance.share(solved), steps,
                    time.monotonic() - t0)

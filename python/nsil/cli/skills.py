@@ -229,7 +229,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     def progress(ev: dict[str, Any]) -> None:
         if ev["event"] == "cell":
             what = f"{ev['method']} demos {ev['demos']} training {ev['training']}"
-            if ev["state"] == "start":
+            if ev["state"] in ("start", "queued"):
                 print(f"{what}: training and evaluating", flush=True)
             else:
                 print(f"{what}: done in {ev['seconds'] / 60:.1f} min", flush=True)
@@ -240,7 +240,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                   f"{rate:.0f} s/episode, ETA {rate * (ev['of'] - ev['done']) / 60:.0f} min",
                   flush=True)
 
-    table = run_grid(grid, out, progress)
+    table = run_grid(grid, out, progress, workers=args.workers)
     write_text(out / "comparison.json", json.dumps({"grid": str(grid), "rows": table},
                                                    indent=1) + "\n")
     write_bytes(out / "comparison.png", plot(table, args.env))
@@ -398,6 +398,8 @@ def add_parsers(sub: Any) -> None:
                     help="with --method: per policy")
     ev.add_argument("--miss", type=share, default=None,
                     help="with --method: the demonstrator's lining-up error in metres")
+    ev.add_argument("--workers", type=count(1, 256), default=1,
+                    help="with --method: cells run at once, each in its own process")
     ev.add_argument("--episodes", type=count(1), default=30, help="tasks per kind")
     ev.add_argument("--seed", type=seed, required=True,
                     help="evaluation seed (refused if the skills' training used it)")
