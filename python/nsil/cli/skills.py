@@ -241,7 +241,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                   flush=True)
 
     table = run_grid(grid, out, progress, workers=args.workers)
-    write_text(out / "comparison.json", json.dumps({"grid": str(grid), "rows": table},
+    from dataclasses import asdict
+
+    write_text(out / "comparison.json", json.dumps({"grid": asdict(grid), "rows": table},
                                                    indent=1) + "\n")
     write_bytes(out / "comparison.png", plot(table, args.env))
     print("| method | demos | trainings | tasks | rate | 95 % interval | CPU h |")
