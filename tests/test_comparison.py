@@ -49,7 +49,7 @@ def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Pat
     # Two cells at once, each in its own process: the same results as one after another.
     par = tmp_path / "two-workers"
     def timeless(t: list[dict[str, object]]) -> list[dict[str, object]]:
-        return [{k: v for k, v in r.items() if k != "cpu_hours"} for r in t]
+        return [{k: v for k, v in r.items() if k != "hours"} for r in t]
 
     assert timeless(run_grid(GRID, par, workers=2)) == timeless(table)
     for m in ("ns", "il"):

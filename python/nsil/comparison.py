@@ -278,7 +278,8 @@ def _record_tasks(env: Any, data: Any, demos: int, seed: int, noise: Any,
 def rows(out: str | Path, grid: Grid) -> list[dict[str, Any]]:
     """Per method and demonstration count: each finished training's tasks solved, and all
     of them pooled (rate, 95 % Wilson interval, the trainings' mean, mean advancement where
-    the method reports it), with the compute the cells took."""
+    the method reports it), with the compute the cells took (``hours``: the wall-clock
+    time of their one-thread work, summed; on a shared machine more than its CPU time)."""
     from nsil.evaluate import Evaluation, wilson
 
     out = Path(out)
@@ -307,7 +308,7 @@ def rows(out: str | Path, grid: Grid) -> list[dict[str, Any]]:
                 "solved": solved, "of": ran, "rate": solved / ran, "interval": [lo, hi],
                 "mean": float(np.mean(rates)),
                 "advancement": float(np.mean(advance)) if advance and method != "ns" else None,
-                "cpu_hours": round(seconds / 3600, 3),
+                "hours": round(seconds / 3600, 3),
             })
     return table
 

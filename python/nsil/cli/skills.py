@@ -246,12 +246,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     write_text(out / "comparison.json", json.dumps({"grid": asdict(grid), "rows": table},
                                                    indent=1) + "\n")
     write_bytes(out / "comparison.png", plot(table, args.env))
-    print("| method | demos | trainings | tasks | rate | 95 % interval | CPU h |")
+    print("| method | demos | trainings | tasks | rate | 95 % interval | hours (1 thread) |")
     print("|---|---|---|---|---|---|---|")
     for r in table:
         lo, hi = r["interval"]
         print(f"| {r['name']} | {r['demos']} | {r['trainings']} | {r['solved']}/{r['of']} | "
-              f"{100 * r['rate']:.1f} % | {100 * lo:.1f}-{100 * hi:.1f} % | {r['cpu_hours']} |")
+              f"{100 * r['rate']:.1f} % | {100 * lo:.1f}-{100 * hi:.1f} % | {r['hours']} |")
     print(f"wrote {out / 'comparison.json'} and {out / 'comparison.png'}")
     return 0
 
