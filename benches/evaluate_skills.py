@@ -42,19 +42,9 @@ from typing import Any
 
 import numpy as np
 
+from nsil.comparison import training_seeds
 from nsil.demos.recording import PRELUDE
 from skills_end_to_end import record_demonstrations, train
-
-
-def training_seeds(train_seed: int, trainings: int) -> list[tuple[int, int, int]]:
-    """(demonstration, policy, termination seed) per training, from ``train_seed``'s
-    SeedSequence children: trainings independent of each other, and of the evaluation's
-    streams (spawned from another seed)."""
-    out = []
-    for child in np.random.SeedSequence(train_seed).spawn(trainings):
-        demo, policy, stop = (int(x) for x in child.generate_state(3, np.uint32))
-        out.append((demo, policy, stop))
-    return out
 
 
 class Spent:

@@ -134,20 +134,13 @@ def main() -> None:
 def record_demonstrations(env: Any, data: Any, demos: int, rng: np.random.Generator, *,
                           prelude: float, noise: Any) -> None:
     """Tops ``data`` up to ``demos`` successful demonstrations per label of ``env``
-    (:func:`nsil.demos.recording.record`: each of the least shown object, a share
-    ``prelude`` of them after an unrecorded scripted skill)."""
-    from nsil.demos.recording import record, shown_in
+    (:func:`nsil.demos.recording.top_up`); exits with its reason when a label keeps failing."""
+    from nsil.demos.recording import top_up
 
-    for label in env.labels:
-        shown = shown_in(data, label)
-        missing = demos - sum(shown.values())
-        if missing <= 0:
-            continue
-        done = record(env, label, missing, rng, data.append, shown=shown, noise=noise,
-                      prelude=prelude, max_attempts=20 * missing + 20)
-        if done.kept < missing:
-            raise SystemExit(f"{label}: only {done.kept} of {missing} demonstrations "
-                             f"succeeded in {done.kept + done.failed} attempts")
+    try:
+        top_up(env, data, demos, rng, noise=noise, prelude=prelude)
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
 
 
 def train(episodes: list[dict[str, Any]], learned: Any, folder: Path, *, iterations: int,

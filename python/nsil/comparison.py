@@ -73,7 +73,10 @@ class Grid:
 
 
 def training_seeds(train_seed: int, trainings: int) -> list[tuple[int, int, int]]:
-    """Per training, its demonstration, policy and termination seeds (spawned)."""
+    """(demonstration, policy, termination seed) per training, from ``train_seed``'s
+    SeedSequence children: trainings independent of each other, and of the evaluation's
+    streams (spawned from another seed). The evaluate bench draws its trainings' seeds
+    here too, so its trainings and the grid's N-S cells with one ``train_seed`` agree."""
     out = []
     for child in np.random.SeedSequence(train_seed).spawn(trainings):
         demo, policy, stop = (int(x) for x in child.generate_state(3, np.uint32))
@@ -236,21 +239,16 @@ def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos
 
 
 def _record_skills(env: Any, data: Any, demos: int, seed: int, noise: Any) -> None:
-    """Tops ``data`` up to ``demos`` successful demonstrations per label."""
-    from nsil.demos.recording import record, shown_in
+    """Tops ``data`` up to ``demos`` successful demonstrations per label, tasks and layouts
+    from ``seed`` alone (as the evaluate bench draws them)."""
+    from nsil.demos.recording import top_up
 
     task_seq, layout_seq = np.random.SeedSequence(seed).spawn(2)
     env.rng = np.random.default_rng(layout_seq)
-    rng = np.random.default_rng(task_seq)
-    for label in env.labels:
-        shown = shown_in(data, label)
-        missing = demos - sum(shown.values())
-        if missing > 0:
-            done = record(env, label, missing, rng, data.append, shown=shown, noise=noise,
-                          max_attempts=20 * missing + 20)
-            if done.kept < missing:
-                raise InputError(f"{label}: only {done.kept} of {missing} demonstrations "
-                                 f"succeeded in {done.kept + done.failed} attempts")
+    try:
+        top_up(env, data, demos, np.random.default_rng(task_seq), noise=noise)
+    except ValueError as e:
+        raise InputError(str(e)) from None
 
 
 def _record_tasks(env: Any, data: Any, demos: int, seed: int, noise: Any,

@@ -736,13 +736,13 @@ def _evaluate(
     progress: Progress | None,
     journal: str | os.PathLike[str] | None,
 ) -> Evaluation:
-    """The episodes of :func:`evaluate`, each acted by what ``acting(env, states)`` makes."""
+    """The episodes of :func:`evaluate`, each acted by what ``acting(env, states)`` makes
+    (the callers have checked ``tasks`` and ``episodes``)."""
     from nsil._atomic import write_text
     from nsil.envs import make
     from nsil.envs.goals import tower_task
     from nsil.envs.options import scene_options, with_defaults
 
-    _check_request(tasks, episodes)
     options = scene_options(env_name, env_options, "evaluation seed")
     full = with_defaults(env_name, options)
     seeds = Seeds.derive(seed)

@@ -21,7 +21,7 @@ from nsil.demos import Demo, demonstrate, least_shown, next_task
 from nsil.demos.noise import Noise
 from nsil.envs.base import Config, Env, Skill
 
-__all__ = ["PRELUDE", "Recorded", "record", "shown_in"]
+__all__ = ["PRELUDE", "Recorded", "record", "shown_in", "top_up"]
 
 PRELUDE = 0.5
 """The share of demonstrations recorded after an unrecorded scripted skill. Half: the
@@ -120,3 +120,27 @@ def record(
         if on_kept is not None:
             on_kept(done)
     return done
+
+
+def top_up(
+    env: Env,
+    data: Any,
+    demos: int,
+    rng: np.random.Generator,
+    *,
+    noise: Noise | None = None,
+    prelude: float = PRELUDE,
+) -> None:
+    """Tops the dataset ``data`` up to ``demos`` successful demonstrations of every label of
+    ``env`` (:func:`record`, each of the least shown object); ``ValueError`` when a label's
+    demonstrations keep failing (``20 n + 20`` attempts for ``n`` missing)."""
+    for label in env.labels:
+        shown = shown_in(data, label)
+        missing = demos - sum(shown.values())
+        if missing <= 0:
+            continue
+        done = record(env, label, missing, rng, data.append, shown=shown, noise=noise,
+                      prelude=prelude, max_attempts=20 * missing + 20)
+        if done.kept < missing:
+            raise ValueError(f"{label}: only {done.kept} of {missing} demonstrations "
+                             f"succeeded in {done.kept + done.failed} attempts")
