@@ -106,40 +106,50 @@ def test_lining_up_error_is_corrected_on_the_way_down(stack3) -> None:  # type: 
     assert demo.success and demo.noise.to_dict()["miss"] == 0.02
 
 
-def test_every_lift_raises_the_box_by_the_scenes_clearance(stack3) -> None:  # type: ignore[no-untyped-def]
+def test_every_lift_ends_at_the_carry_height(stack3) -> None:  # type: ignore[no-untyped-def]
     from nsil.demos.pick_place import CLOSE, PickPlace, reach
 
-    rises = []
-    for start_z in (None, stack3.home_height() + 0.07):  # from home, and 7 cm higher
-        stack3.reset(stack3.initial_config())
+    ends = []
+    carry = stack3.carry_height()
+    for start_z, config in (
+        (None, stack3.initial_config()),  # from home, off the table
+        (carry + 0.07, stack3.initial_config()),  # from 7 cm higher
+        (None, Config.of([("on", "cube1", "cube2"), ("on", "cube2", "table"),
+                          ("on", "cube3", "table")])),  # off another cube
+    ):
+        stack3.reset(config)
         if start_z is not None:
             here = stack3.observation()["eef_pos"].copy()
             goal = np.array([here[0], here[1], start_z])
             for cmd, _ in reach(stack3, lambda g=goal: g, CLOSE, 0.01, 60, "up"):
                 stack3.step(cmd)
-        bottom = stack3.scene.pose("cube1")[0][2] - stack3.half("cube1")[2]
-        for cmd, _ in PickPlace(stack3, "cube1", "cube2").pick(stack3.observation()):
+        for cmd, _ in PickPlace(stack3, "cube1", "cube3").pick(stack3.observation()):
             stack3.step(cmd)
-        rises.append(stack3.scene.pose("cube1")[0][2] - stack3.half("cube1")[2] - bottom)
-    # The lift stops within its 2 cm tolerance of the clearance, wherever the hand started.
-    assert stack3.clearance() > 0.08 + 0.06  # over a pile of the two other cubes
-    assert all(abs(r - stack3.clearance()) < 0.025 for r in rises), rises
+        ends.append(float(stack3.observation()["eef_pos"][2]))
+    # Over a pile of the two other cubes, and within the lift's tolerance wherever the
+    # hand and the box started.
+    assert carry - 0.04 > stack3.top("table")[2] + 0.08 + 0.06
+    assert all(abs(z - carry) < 0.025 for z in ends), ends
 
 
-def test_lift_and_start_height_are_the_same_for_every_scene_size(hanoi23) -> None:  # type: ignore[no-untyped-def]
-    # Skills learned on small scenes lift and cross as high as the largest scene needs:
-    # one clearance for 2 disks and for 7, and every episode starts with the hand above a
-    # 7-disk tower (the arm's reset pose, 1.01 m, is below a 4-disk one's top).
+def test_carry_and_start_height_are_the_same_for_every_scene_size(hanoi23) -> None:  # type: ignore[no-untyped-def]
+    # Skills learned on small scenes carry as high as the largest scene needs: one height
+    # for 2 disks and for 7, and every episode starts with the hand there (the arm's
+    # reset pose, 1.01 m, is below a 4-disk tower's top). Each disk carried clears a
+    # tower of the six others; and the arm follows its commands there over the far pegs
+    # (measured: within 7 mm up to 1.3 m at x = 0.1, y = 0.3; not at 1.5 m).
     big = make("hanoi", disks=7, pegs=5, seed=0)
     try:
         big.reset(big.initial_config())
-        tower = 2 * sum(float(big.half(d)[2]) for d in big.movable)
-        assert big.clearance() == pytest.approx(hanoi23.clearance())
-        assert big.clearance() > tower - 2 * float(big.half("disk1")[2]) + 0.06
-        assert big.home_height() == pytest.approx(hanoi23.home_height())
+        halves = [float(big.half(d)[2]) for d in big.movable]
+        carry = big.carry_height()
+        assert carry == pytest.approx(hanoi23.carry_height())
+        for h in halves:  # each disk carried over a tower of all the others
+            assert carry - h > big.top("peg1")[2] + 2 * (sum(halves) - h) + 0.05
+        assert carry < 1.3
         for env in (hanoi23, big):
             z = env.reset(env.initial_config())["eef_pos"][2]
-            assert z >= env.home_height() - 0.012 > big.top("disk1")[2] + 0.05
+            assert z >= env.carry_height() - 0.012 > big.top("disk1")[2] + 0.04
     finally:
         big.close()
 

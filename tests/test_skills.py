@@ -227,6 +227,17 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert carried(runs, 2) == 0
     assert carried([r[:1].repeat(10, axis=0) for r in runs], 2) is None  # nothing moves
     assert focus([np.zeros((5, 20))] * 2, 2) == [0, 1]  # no travel: keep both
+    # A lift to one height above the table (object 1, a workspace frame) from towers of
+    # three heights: it ends 0-8 cm apart from the disk it lifted off (object 0), at one
+    # offset from the table. Where nothing is gone to, the frame is not kept.
+    runs = []
+    for tower in (0.0, 0.04, 0.08):
+        run = np.zeros((10, 2 * 9 + 2))
+        run[:, 2] = np.linspace(0.0, -0.3 + tower, 10)
+        run[:, 9 + 2] = np.linspace(-0.1 - tower, -0.4, 10)
+        runs.append(run)
+    assert focus(runs, 2, axes=(2,), frames=1) == [1]
+    assert focus([np.zeros((5, 20))] * 2, 2, frames=1) == [0]
 
 
 def test_a_step_sees_the_offsets_it_drives_or_closes() -> None:
@@ -321,6 +332,18 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     assert flat.pose == 3 and flat.width == 3 * 3 + 2
     full = view(obs)
     assert np.allclose(flat(obs), np.concatenate([full[0:3], full[9:12], full[18:21], full[27:]]))
+    # The table frame, listed after gamma's objects when observed: a carried box's height
+    # above it runs from the box's centre even between faces (the hand carries at one
+    # height above the table whatever the box), while the peg's still runs between faces.
+    framed = sized + [("table_pos", 3), ("table_quat", 4), ("table_half", 3)]
+    obs |= {"table_pos": np.array([0.0, 0.0, 0.8]), "table_quat": np.array([0.0, 0, 0, 1])}
+    obs["table_half"] = np.array([0.5, 0.5, 0.0])
+    assert View.of(move, binding, framed).objects == (*binding, "table")
+    lift = View.of(move, binding, framed, focus=[2, 3], anchor=0, faces=True)
+    assert lift.objects == ("peg2", "table") and lift.frames == (False, True)
+    assert np.allclose(lift(obs)[:3], faces(obs)[:3], atol=1e-6)
+    assert np.allclose(lift(obs)[9:12], [-0.1, -0.2, 0.0], atol=1e-6)
+    assert View.of(move, binding, sized).frames == ()  # none observed: none listed
     with pytest.raises(ValueError, match="takes 3 objects"):
         gamma(move, ("disk1",))
 

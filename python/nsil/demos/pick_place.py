@@ -114,9 +114,11 @@ class PickPlace:
         self, obs: dict[str, NDArray[Any]]
     ) -> Generator[tuple[NDArray[Any], str], None, tuple[float, float]]:
         """The first half of :meth:`run`: across at a safe height, straight down onto the
-        object, grasp, and up by the scene's :meth:`~nsil.envs.blocks.BlocksEnv.clearance`
-        (at least to the safe height). Returns the height the hand carries the object at
-        and the hand's height above the object's centre in the grasp."""
+        object, grasp, and up to the scene's
+        :meth:`~nsil.envs.blocks.BlocksEnv.carry_height` (at least to the safe height,
+        which it clears in every scene the options allow). Returns the height the hand
+        carries the object at and the hand's height above the object's centre in the
+        grasp."""
         env = self.env
         safe = max(self._safe_height(), obs["eef_pos"][2])
         grip_at = env.grasp_offset(self.obj)
@@ -128,9 +130,9 @@ class PickPlace:
         yield from descend(env, lambda: grasp, OPEN, 0.006, "reach-pick")
         yield from hold(env, lambda: grasp, CLOSE, 12, "pick")
         offset = float(env.observation()["eef_pos"][2] - self._obj_pos()[2])
-        # The same rise in every move (not back to the height the hand came at, which
-        # depends on where it started: the learned lift cannot see that).
-        carry = max(grasp[2] + env.clearance(), self._safe_height())
+        # One height above the table in every move (not back to the height the hand came
+        # at, which depends on where it started: the learned lift cannot see that).
+        carry = max(env.carry_height(), self._safe_height())
         lift = np.array([*grasp[:2], carry])
         yield from reach(env, lambda: lift, CLOSE, SETTLE, 60, "reach-drop")
         return float(carry), offset
@@ -153,8 +155,8 @@ class PickPlace:
         yield from descend(env, lambda: carried_to(release), CLOSE, 0.005, "reach-drop")
         drop = carried_to(release)
         yield from hold(env, lambda: drop, OPEN, 10, "drop")
-        # Up by the same rise as the lift: the next move across then starts above every
-        # pile and crosses at the height it starts at. After a shorter retreat it would
-        # have to rise first, to a height set by piles its learned policy cannot see.
-        up = drop + np.array([0.0, 0.0, env.clearance()])
+        # Up to the height the lift rose to: the next move across then starts above every
+        # pile and crosses at the height it starts at. After a lower retreat it would have
+        # to rise first, to a height set by piles its learned policy cannot see.
+        up = np.array([*drop[:2], carry])
         yield from reach(env, lambda: up, OPEN, SETTLE, 60, "drop")

@@ -24,6 +24,13 @@ HALF = "_half"
 perception system reports of each object's size. Constant over an episode; a carried
 box's view measures heights between faces with them (:class:`nsil.skills.oracle.View`)."""
 
+FRAMES = ("table",)
+"""Fixed frames of the workspace every observation has a pose of besides the entities (an
+entity of the same name, Stack's table, is observed once): the table top's centre. They are
+no objects of the symbolic state, but an action step may observe one: every move carries at
+one height above the table (:meth:`nsil.envs.blocks.BlocksEnv.carry_height`), so a lift
+ends at one offset from it whatever it lifts from (:mod:`nsil.skills.focus`)."""
+
 Atom = tuple[str, ...]
 """A ground fact of the detector, e.g. ``("on", "cube1", "peg2")``."""
 
@@ -127,13 +134,19 @@ class Env:
 
     # --- shared ---------------------------------------------------------------------------
     @property
+    def posed(self) -> tuple[str, ...]:
+        """What the observation has a pose of: the entities, then the frames (:data:`FRAMES`)
+        that are none of them."""
+        return (*self.entities, *(f for f in FRAMES if f not in self.entities))
+
+    @property
     def obs_keys(self) -> list[tuple[str, int]]:
-        """The observation layout: (key, width) in a fixed order. Per entity its 6-D pose as
-        position (3) and quaternion x, y, z, w (4) and its box's half extents (3,
-        :data:`HALF`); then the end effector's position (3),
+        """The observation layout: (key, width) in a fixed order. Per entity, then per frame
+        (:data:`FRAMES`), its 6-D pose as position (3) and quaternion x, y, z, w (4) and its
+        box's half extents (3, :data:`HALF`); then the end effector's position (3),
         quaternion (4) and the gripper's two finger joints (2)."""
         keys = []
-        for e in self.entities:
+        for e in self.posed:
             keys += [(f"{e}_pos", 3), (f"{e}_quat", 4), (f"{e}{HALF}", 3)]
         keys += [(k, len(v)) for k, v in self.extra_obs().items()]
         return [*keys, ("eef_pos", 3), ("eef_quat", 4), ("gripper_qpos", 2)]
@@ -174,8 +187,9 @@ class Env:
         return dict(self._last)
 
     def half_extents(self) -> dict[str, NDArray[Any]]:
-        """Each entity's box half extents (m), fixed for the scene (the table: its top, no
-        height, as :meth:`~nsil.envs.scene.BoxScene.pose` gives the top's centre)."""
+        """Each entity's and frame's box half extents (m), fixed for the scene (the table:
+        its top, no height, as :meth:`~nsil.envs.scene.BoxScene.pose` gives the top's
+        centre)."""
         if self._halves is None:
             from nsil.envs.scene import TABLE_SIZE
 
@@ -183,14 +197,14 @@ class Env:
             table = np.array([TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2, 0.0])
             self._halves = {
                 e: np.array(boxes[e].half, dtype=float) if e in boxes else table.copy()
-                for e in self.entities
+                for e in self.posed
             }
         return {e: h.copy() for e, h in self._halves.items()}
 
     def _observe(self, raw: Mapping[str, Any]) -> dict[str, NDArray[Any]]:
         obs: dict[str, NDArray[Any]] = {}
         halves = self.half_extents()
-        for e in self.entities:
+        for e in self.posed:
             pos, quat = self.scene.pose(e)
             obs[f"{e}_pos"], obs[f"{e}_quat"], obs[f"{e}{HALF}"] = pos, quat, halves[e]
         obs.update(self.extra_obs())

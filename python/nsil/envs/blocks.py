@@ -79,38 +79,31 @@ class BlocksEnv(Env):
         Hanoi's ``disks``, gives those of its largest count)."""
         return [2 * float(self.half(b)[2]) for b in self.movable]
 
-    def clearance(self) -> float:
-        """How far a lift raises the carried box above where it stood, in every move of
-        every scene of this environment: over the tallest pile the other boxes of the
-        largest scene (:meth:`pile_heights`) could make on the highest support, from the
-        lowest one, with the margin of :meth:`highest`'s users (a hand at the carried box's
-        height plus 6 cm). One rise for every move, so a learned lift can see where it ends
-        (its old support's offset); a rise to a height that depends on what stands
-        elsewhere, or on where the hand started, varies between demonstrations in a way
-        the lift's view does not show. And one rise for every scene size, so skills learned
-        on three Hanoi disks lift high enough on seven: a rise that grew with the scene
-        would leave skills learned on a small scene too low to clear a bigger scene's
-        towers."""
+    def carry_height(self) -> float:
+        """The height the hand carries at in every move of every scene of this environment,
+        and starts every episode at: over the tallest pile the other boxes of the largest
+        scene (:meth:`pile_heights`) could make on the highest place, with the margin of
+        :meth:`highest`'s users (a hand at the carried box's height plus 6 cm). One height
+        above the table, so a learned lift and the rise after a put-down end at one offset
+        from it (:data:`nsil.envs.base.FRAMES`) whatever they start from; and one for every
+        scene size, so skills learned on three Hanoi disks carry high enough on seven.
+        A rise by a fixed distance from where the box stood (the design before this one)
+        also ends alike, but from the top of a 5-disk tower it carried at 1.5 m, where the
+        arm cannot follow its commands over the far pegs (the scripted demonstrator ran out
+        of steps there, and learned carries dropped disks beside their pegs)."""
         heights = sorted(self.pile_heights()) or [0.0]
-        tops = self._place_tops()
-        return max(tops) - min(tops) + sum(heights[1:]) + heights[-1] / 2 + 0.06
+        return max(self._place_tops()) + sum(heights[1:]) + heights[-1] / 2 + 0.06
 
     def _place_tops(self) -> list[float]:
         """The heights of the places' tops (the table's when there are none)."""
         return [float(self.top(p)[2]) for p in self.places] or [float(TABLE_OFFSET[2])]
 
-    def home_height(self) -> float:
-        """The lowest height the hand starts an episode at: where it is after putting a box
-        down on the lowest place and rising by :meth:`clearance`, as after every move. From
-        there a move across clears every pile of every scene size, as the next move after
-        a put-down does; the arm's reset pose (1.01 m) is below a 4-disk tower's top."""
-        return min(self._place_tops()) + self.clearance()
-
     def _settle(self, steps: int = 10) -> None:
         """Lets the placed objects come to rest, then raises the open hand straight up to
-        :meth:`home_height` (at most 60 steps) if it is below it."""
+        :meth:`carry_height` (at most 60 steps) if it is below it, where every move ends
+        (the arm's reset pose, 1.01 m, is below a 4-disk tower's top)."""
         super()._settle(steps)
-        home = self.home_height()
+        home = self.carry_height()
         z = float(self.scene._get_observations(force_update=True)["robot0_eef_pos"][2])
         for _ in range(60):
             if z >= home - 0.01:

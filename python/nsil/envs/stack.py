@@ -33,7 +33,7 @@ class StackEnv(BlocksEnv):
         return SceneSpec(boxes)
 
     def pile_heights(self) -> list[float]:
-        """The cubes of the most cubes the options allow (see :meth:`BlocksEnv.clearance`)."""
+        """The cubes of the most cubes the options allow (see :meth:`BlocksEnv.carry_height`)."""
         most = OPTIONS[self.name]["cubes"].high
         assert most is not None
         return [2 * CUBE_HALF] * int(most)

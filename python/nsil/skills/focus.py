@@ -15,8 +15,10 @@ descent ends at the height of every cube on the table, but over only one of them
 these, the nearest (within ``spread`` of the nearest's mean distance at the end): Hanoi's
 descent also ends alike over the disk under the one it grasps, but that offset depends on
 the two disks' sizes, so a descent that watched it would stop at the wrong height for a
-disk pair its demonstrations rarely showed. A step with no such object (a grasp, a wait)
-keeps all of gamma's objects.
+disk pair its demonstrations rarely showed. The workspace frames are candidates too: a lift
+ends at the one height every move carries at, so at one offset above the table, while its
+offset from what it lifted off differs with the tower's height. A step with no such object
+(a grasp, a wait) keeps all of gamma's objects.
 """
 
 from __future__ import annotations
@@ -36,11 +38,14 @@ def focus(
     travel: float = 0.02,
     spread: float = 0.02,
     axes: Sequence[int] = (0, 1, 2),
+    frames: int = 0,
 ) -> list[int]:
     """Positions (in gamma's order) of the objects the step goes to. ``steps``: the
     oracle's observations ``(T_i, width)`` of each demonstrated execution of the step,
     whose first ``POSE * objects`` columns are the objects' poses (offset first);
-    ``axes``: the offset components (0-2: x, y, z) the step drives."""
+    ``axes``: the offset components (0-2: x, y, z) the step drives; the last ``frames``
+    of the objects are workspace frames (:data:`nsil.envs.base.FRAMES`), kept only when
+    the step goes to one (a grasp keeps gamma's objects, not the table)."""
     if not steps:
         raise ValueError("focus needs at least one demonstrated step")
     first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
@@ -66,7 +71,7 @@ def focus(
         }
         closest = min(near.values())
         exact = [j for j in exact if near[j] <= closest + spread]
-    return exact or chosen or list(range(objects))
+    return exact or chosen or list(range(objects - frames))
 
 
 def carried(

@@ -513,7 +513,13 @@ def train_skills(
     library = SkillLibrary({}, layout, training_seeds=seeds)
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
-        keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
+        # What every episode observed: recordings from before the workspace frames were
+        # observed lack them (nsil.envs.base.FRAMES), and a fine-tuning set mixes both.
+        keys = [
+            (k, int(v.shape[-1]))
+            for k, v in eps[0]["obs"].items()
+            if all(k in ep["obs"] for ep in eps[1:])
+        ]
         seg, data = step_data(schema, eps, keys, layout=layout, see_all=see_all)
         steps = []
         for sd in data:

@@ -25,13 +25,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
-from nsil.envs.base import HALF
+from nsil.envs.base import FRAMES, HALF
 from nsil.rotations import compose, frame_columns, inverse
 
 
 def scene_objects(obs_keys: Sequence[tuple[str, int]]) -> list[str]:
     """Every object an observation has a position of, in its keys' order (not the hand)."""
     return [k[: -len("_pos")] for k, _ in obs_keys if k.endswith("_pos") and k != "eef_pos"]
+
+
+def observed_frames(obs_keys: Sequence[tuple[str, int]]) -> list[str]:
+    """The workspace frames (:data:`nsil.envs.base.FRAMES`) an observation has a pose of
+    (none in recordings made before frames were observed)."""
+    have = {k for k, _ in obs_keys}
+    return [f for f in FRAMES if f"{f}_pos" in have and f"{f}_quat" in have]
 
 
 def changed_parameters(schema: Schema) -> list[int]:
@@ -93,6 +100,10 @@ class View:
     lift and its descent then end at one offset whatever the boxes' sizes: between centres
     the end depends on both sizes, so skills learned on one set of box sizes stop short,
     or press on, with boxes of other sizes (a bigger scene's)."""
+    frames: tuple[bool, ...] = ()
+    """Per object, whether it is a workspace frame (:func:`observed_frames`; empty: none
+    is). A frame's offset runs from the carried box's centre even with :attr:`faces`: the
+    hand carries at one height above the table, whatever the size of the box it holds."""
 
     @staticmethod
     def of(
@@ -107,7 +118,9 @@ class View:
         others: Sequence[str] = (),
     ) -> View:
         """gamma's objects for ``binding``, then those of ``others`` gamma left out (a view
-        with no symbolic filtering, H-IL's, passes every object of the scene), only those
+        with no symbolic filtering, H-IL's, passes every object of the scene), then the
+        observed workspace frames (:func:`observed_frames`: a step may focus on one besides
+        objects), only those
         at positions ``focus`` of that order when given (an action step's own objects, see
         :mod:`nsil.skills.focus`);
         ``anchor``: the position in gamma's order of an object the step carries, whose
@@ -116,7 +129,13 @@ class View:
         without an anchor)."""
         every = gamma(schema, binding)
         every += tuple(o for o in others if o not in every)
-        objects = tuple(every[i] for i in focus) if focus is not None else every
+        framed = (False,) * len(every)
+        # Always listed, also where an operator's object is the same (Stack's table): every
+        # binding's view then lists as many objects, in one order of roles.
+        frames = tuple(observed_frames(obs_keys))
+        every, framed = every + frames, framed + (True,) * len(frames)
+        chosen = list(focus) if focus is not None else list(range(len(every)))
+        objects = tuple(every[i] for i in chosen)
         poses = {f"{o}_pos" for o in objects} | {f"{o}_quat" for o in objects}
         extras = tuple(
             k
@@ -128,7 +147,10 @@ class View:
         if not axes or sorted(set(axes)) != list(axes) or not set(axes) <= set(AXES):
             raise ValueError(f"offset axes must be increasing, from 0-2: {list(axes)}")
         carried = every[anchor] if anchor is not None else None
-        return View(objects, extras, carried, turns, tuple(axes), faces and carried is not None)
+        return View(
+            objects, extras, carried, turns, tuple(axes), faces and carried is not None,
+            tuple(framed[i] for i in chosen) if any(framed) else (),
+        )
 
     @property
     def pose(self) -> int:
@@ -152,9 +174,10 @@ class View:
         parts: list[NDArray[Any]] = []
         # The carried box's bottom lies its half height below its centre.
         below = float(np.asarray(obs[f"{self.anchor}{HALF}"])[2]) if self.faces else 0.0
-        for o in self.objects:
+        for k, o in enumerate(self.objects):
             rel = np.asarray(obs[f"{o}_pos"], dtype=float) - eef_p
-            if self.faces and o != self.anchor:  # its top above the carried box's bottom
+            frame = bool(self.frames) and self.frames[k]
+            if self.faces and o != self.anchor and not frame:  # its top over the box's bottom
                 rel[2] += below + float(np.asarray(obs[f"{o}{HALF}"])[2])
             rel_p = rel[list(self.axes)]
             if inv is not None:

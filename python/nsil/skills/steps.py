@@ -23,7 +23,14 @@ from nsil.envs.base import HALF
 from nsil.skills import attitude as hold
 from nsil.skills.attitude import Attitude
 from nsil.skills.focus import carried, focus
-from nsil.skills.oracle import AXES, POSE, View, pose_numbers, scene_objects
+from nsil.skills.oracle import (
+    AXES,
+    POSE,
+    View,
+    observed_frames,
+    pose_numbers,
+    scene_objects,
+)
 from nsil.skills.segment import Segmentation, Step, segment
 
 
@@ -243,6 +250,7 @@ def step_data(
     bindings = [list(ep["entities"]) for ep in episodes]
     others = scene_objects(obs_keys) if see_all else []
     views = [View.of(schema, b, obs_keys, others=others) for b in bindings]
+    frames = len(observed_frames(obs_keys))  # listed last in every view
     obs = [
         filtered(v, ep["obs"], len(a)) for v, ep, a in zip(views, episodes, actions, strict=True)
     ]
@@ -256,7 +264,7 @@ def step_data(
         axes = driven or list(AXES)
         own = [obs[i][cuts[i][0] : cuts[i][1]] for i in used]
         n = len(views[0].objects)
-        chosen = list(range(n)) if see_all else focus(own, n, axes=axes)
+        chosen = list(range(n)) if see_all else focus(own, n, axes=axes, frames=frames)
         anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
         if anchor is not None and len(chosen) > 1 and anchor in chosen:
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
