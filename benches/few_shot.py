@@ -25,6 +25,7 @@ import argparse
 import json
 import os
 import shutil
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -137,10 +138,14 @@ def main() -> None:
     t1 = time.monotonic()
     tuned = finetune_skills(library, episodes, learned, steps, iterations=args.iterations,
                             seed=args.seed, source=", ".join([*args.demos, str(data)]))
-    partial = out / "skills.partial"
-    shutil.rmtree(partial, ignore_errors=True)  # this run's own unfinished copy
-    tuned.save(partial)
-    os.replace(partial, target)
+    # Saved into a folder this run makes, then moved into place: nothing another run or a
+    # person left in OUT is removed, and a stop leaves no half-written skills folder.
+    partial = Path(tempfile.mkdtemp(prefix=".skills-", dir=out))
+    try:
+        tuned.save(partial / "skills")
+        os.replace(partial / "skills", target)
+    finally:
+        shutil.rmtree(partial, ignore_errors=True)
     state["finetuned"] = {"steps": steps, "iterations": args.iterations, "seed": args.seed,
                           "seconds": round(time.monotonic() - t1, 1)}
     write_text(log, json.dumps(state, indent=1) + "\n")

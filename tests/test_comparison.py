@@ -1,6 +1,8 @@
 """The comparison grid (nsil.comparison, ``nsil evaluate --method``): N-S and a baseline
 trained and evaluated on the same held-out tasks, on tiny real data (2 cubes, 1
-demonstration, a few iterations); finished cells are kept, another grid's folder refused."""
+demonstration, a few iterations); finished cells are kept, another grid's folder refused;
+two local workers and a local Ray cluster (a worker killed on the way) give the same
+results."""
 
 from __future__ import annotations
 
@@ -59,6 +61,7 @@ def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Pat
             (e.success, e.positions, e.operators, e.advancement) for e in two]
     with pytest.raises(InputError, match="another comparison"):
         run_grid(Grid("stack", 4243, ("il",), (1,), 1, 1, "tower", {"cubes": 2}), tmp_path)
+    _on_ray(tmp_path, table)
 
 
 def test_a_grid_that_cannot_run_is_refused_first(
@@ -81,3 +84,49 @@ def test_a_grid_that_cannot_run_is_refused_first(
                  "--method", "il"]) == 2
     assert "not a comparison folder" in capsys.readouterr().err
     assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
+
+
+def _on_ray(tmp_path: Path, local: list[dict[str, object]]) -> None:
+    """A local Ray cluster (the one a plain ``--ray`` starts) runs the tiny grid's two
+    cells; the first cell's worker process is killed once while it works. Ray runs the cell
+    again, it goes on from its folder, and every result equals the local run's (under
+    ``tmp_path``)."""
+    import threading
+
+    import psutil
+    import ray
+
+    killed: list[int] = []
+    stop = threading.Event()
+
+    def kill_one_worker() -> None:
+        while not stop.is_set() and not killed:
+            begun = (tmp_path / "ray" / "ns" / "demos-1" / "training-1").exists()
+            for p in psutil.process_iter(["cmdline"]):
+                if begun and any("ray::_cell_task" in c for c in p.info["cmdline"] or []):
+                    p.kill()
+                    killed.append(p.pid)
+                    break
+            time.sleep(0.2)
+
+    killer = threading.Thread(target=kill_one_worker)
+    killer.start()
+    heard: list[dict[str, object]] = []
+    try:
+        table = run_grid(GRID, tmp_path / "ray", heard.append, ray="local")
+    finally:
+        stop.set()
+        killer.join()
+    assert killed, "no Ray worker was seen running a cell"
+    assert not ray.is_initialized()  # the run's own cluster is shut down
+    assert [{k: v for k, v in r.items() if k != "hours"} for r in table] == [
+        {k: v for k, v in r.items() if k != "hours"} for r in local]
+    for m in ("ns", "il"):
+        one, two = (Evaluation.load(cell_folder(root, m, 1, 1) / "evaluation").episodes
+                    for root in (tmp_path, tmp_path / "ray"))
+        assert [(e.success, e.positions, e.operators, e.advancement) for e in one] == [
+            (e.success, e.positions, e.operators, e.advancement) for e in two]
+    states = sorted((str(h["method"]), str(h["state"])) for h in heard if h["event"] == "cell")
+    assert states == [("il", "done"), ("il", "queued"), ("ns", "done"), ("ns", "queued")]
+    with pytest.raises(InputError, match="do not go together"):
+        run_grid(GRID, tmp_path / "ray", ray="local", workers=2)

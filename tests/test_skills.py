@@ -228,10 +228,11 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert carried([r[:1].repeat(10, axis=0) for r in runs], 2) is None  # nothing moves
     assert focus([np.zeros((5, 20))] * 2, 2) == [0, 1]  # no travel: keep both
     # A lift to one height above the table (object 1, a workspace frame) from towers of
-    # three heights: it ends 0-8 cm apart from the disk it lifted off (object 0), at one
-    # offset from the table. Where nothing is gone to, the frame is not kept.
+    # three heights: it ends 0-2 cm apart from the disk it lifted off (object 0; 8 mm
+    # standard deviation, under the 2 cm spread), at one offset from the table: the table
+    # is what it goes to. Where nothing is gone to, the frame is not kept.
     runs = []
-    for tower in (0.0, 0.04, 0.08):
+    for tower in (0.0, 0.01, 0.02):
         run = np.zeros((10, 2 * 9 + 2))
         run[:, 2] = np.linspace(0.0, -0.3 + tower, 10)
         run[:, 9 + 2] = np.linspace(-0.1 - tower, -0.4, 10)
@@ -335,7 +336,7 @@ def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:
     # The table frame, listed after gamma's objects when observed: a carried box's height
     # above it runs from the box's centre even between faces (the hand carries at one
     # height above the table whatever the box), while the peg's still runs between faces.
-    framed = sized + [("table_pos", 3), ("table_quat", 4), ("table_half", 3)]
+    framed = [*sized, ("table_pos", 3), ("table_quat", 4), ("table_half", 3)]
     obs |= {"table_pos": np.array([0.0, 0.0, 0.8]), "table_quat": np.array([0.0, 0, 0, 1])}
     obs["table_half"] = np.array([0.5, 0.5, 0.0])
     assert View.of(move, binding, framed).objects == (*binding, "table")

@@ -89,13 +89,21 @@ def cell_folder(out: Path, method: str, demos: int, training: int) -> Path:
 
 
 def run_grid(
-    grid: Grid, out: str | Path, progress: Progress | None = None, workers: int = 1
+    grid: Grid,
+    out: str | Path,
+    progress: Progress | None = None,
+    workers: int = 1,
+    ray: str | None = None,
+    gpus: float = 0.0,
 ) -> list[dict[str, Any]]:
     """Runs every cell of ``grid`` not yet finished under ``out`` and returns every cell's
     summary (:func:`rows`); ``progress`` hears ``{"event": "cell", ...}`` as each starts and
     ends (and, with one worker, the evaluations' events in between). With ``workers`` > 1
     the cells run in that many processes at once (``"queued"`` as each is handed over):
-    each cell's seeds are its own, so the results are the ones one worker would have had."""
+    each cell's seeds are its own, so the results are the ones one worker would have had.
+    With ``ray`` (a cluster's address, or ``"local"``) the cells run as Ray tasks instead,
+    each with one CPU and ``gpus`` of a GPU, a task whose worker died run again
+    (:mod:`nsil.ray_cells`)."""
     import nsil
     from nsil._atomic import write_text
     from nsil.envs import make
@@ -104,6 +112,8 @@ def run_grid(
     grid.check()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"workers must be an integer of at least 1, not {workers!r}")
+    if ray is not None and workers != 1:
+        raise InputError("workers and ray do not go together: Ray places the cells itself")
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     settings = root / "grid.json"
@@ -132,7 +142,11 @@ def run_grid(
             progress({"event": "cell", "method": cell[0], "demos": cell[1],
                       "training": cell[2], "state": state, **more})
 
-    if workers == 1:
+    if ray is not None:
+        from nsil.ray_cells import run_on_ray
+
+        run_on_ray(ray, mine, root, todo, tell, gpus=gpus)
+    elif workers == 1:
         for cell in todo:
             tell(cell, "start")
             seconds = run_cell(mine, str(root), *cell, progress)

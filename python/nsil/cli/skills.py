@@ -240,7 +240,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                   f"{rate:.0f} s/episode, ETA {rate * (ev['of'] - ev['done']) / 60:.0f} min",
                   flush=True)
 
-    table = run_grid(grid, out, progress, workers=args.workers)
+    table = run_grid(grid, out, progress, workers=args.workers, ray=args.ray,
+                     gpus=args.cell_gpus)
     from dataclasses import asdict
 
     write_text(out / "comparison.json", json.dumps({"grid": asdict(grid), "rows": table},
@@ -402,6 +403,11 @@ def add_parsers(sub: Any) -> None:
                     help="with --method: the demonstrator's lining-up error in metres")
     ev.add_argument("--workers", type=count(1, 256), default=1,
                     help="with --method: cells run at once, each in its own process")
+    ev.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                    help="with --method: run the cells as Ray tasks, on a Ray cluster started "
+                    "here for the run or on the one at ADDRESS (e.g. auto); needs nsil[ray]")
+    ev.add_argument("--cell-gpus", type=share, default=0.0, metavar="F",
+                    help="with --ray: the share of a GPU each cell asks Ray for")
     ev.add_argument("--episodes", type=count(1), default=30, help="tasks per kind")
     ev.add_argument("--seed", type=seed, required=True,
                     help="evaluation seed (refused if the skills' training used it)")

@@ -17,7 +17,8 @@ descent also ends alike over the disk under the one it grasps, but that offset d
 the two disks' sizes, so a descent that watched it would stop at the wrong height for a
 disk pair its demonstrations rarely showed. The workspace frames are candidates too: a lift
 ends at the one height every move carries at, so at one offset above the table, while its
-offset from what it lifted off differs with the tower's height. A step with no such object
+offset from what it lifted off differs with the tower's height; of the objects a step ends
+alike at, those it ends markedly less alike at than at the most alike one are dropped. A step with no such object
 (a grasp, a wait) keeps all of gamma's objects.
 """
 
@@ -39,13 +40,16 @@ def focus(
     spread: float = 0.02,
     axes: Sequence[int] = (0, 1, 2),
     frames: int = 0,
+    tighter: float = 0.005,
 ) -> list[int]:
     """Positions (in gamma's order) of the objects the step goes to. ``steps``: the
     oracle's observations ``(T_i, width)`` of each demonstrated execution of the step,
     whose first ``POSE * objects`` columns are the objects' poses (offset first);
     ``axes``: the offset components (0-2: x, y, z) the step drives; the last ``frames``
     of the objects are workspace frames (:data:`nsil.envs.base.FRAMES`), kept only when
-    the step goes to one (a grasp keeps gamma's objects, not the table)."""
+    the step goes to one (a grasp keeps gamma's objects, not the table); ``tighter``: an
+    object the step ends this much less alike at (spread) than at the most alike one is
+    not what it goes to."""
     if not steps:
         raise ValueError("focus needs at least one demonstrated step")
     first = np.stack([np.asarray(s[0], dtype=float) for s in steps])
@@ -60,6 +64,13 @@ def focus(
         moved = float(np.linalg.norm(last[:, cols] - first[:, cols], axis=1).mean())
         if moved > travel and spread_at_end(j, axes) < spread:
             chosen.append(j)
+    # Of those, the ones it ends at about as alike as at the most alike: a lift on Hanoi
+    # 3x3 ends 0.5 mm apart (standard deviation) above the table but 18 mm apart above the
+    # disk or peg it left, an offset that taller towers change by far more.
+    if chosen:
+        ends = {j: spread_at_end(j, axes) for j in chosen}
+        best = min(ends.values())
+        chosen = [j for j in chosen if ends[j] <= best + tighter]
     # Of those, the ones it ends at along all three axes, if any: a descent ends at the
     # height of every cube on the table, but over one of them.
     exact = [j for j in chosen if spread_at_end(j, (0, 1, 2)) < spread]
