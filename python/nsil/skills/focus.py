@@ -18,8 +18,8 @@ the two disks' sizes, so a descent that watched it would stop at the wrong heigh
 disk pair its demonstrations rarely showed. The workspace frames are candidates too: a lift
 ends at the one height every move carries at, so at one offset above the table, while its
 offset from what it lifted off differs with the tower's height; of the objects a step ends
-alike at, those it ends markedly less alike at than at the most alike one are dropped. A step with no such object
-(a grasp, a wait) keeps all of gamma's objects.
+alike at, those it ends markedly less alike at than at the most alike one are dropped. A
+step with no such object (a grasp, a wait) keeps all of gamma's objects.
 """
 
 from __future__ import annotations
