@@ -4,6 +4,7 @@ step for a few iterations, then plan and act one short episode in the simulator.
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -102,11 +103,14 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
             if e.source == "s0" and tuple(graph.edge_attrs(k)["entities"]) == first.args
         )
         # Each step ran until its termination fired or its limit: the limit counts the
-        # step's first observation, so a limited step took limit - 1 control steps, and a
-        # timed still step exactly its duration.
+        # step's first observation, so a limited step took limit - 1 control steps (a
+        # moving step still closing in goes on, up to stretch times its limit, and is
+        # limited once it stops closing in past its limit), and a timed still step exactly
+        # its duration.
         assert len(op.steps) == len(op.limited) == len(op.probes) == len(move.steps)
         for n, lim, st in zip(op.steps, op.limited, move.steps, strict=True):
-            assert 0 <= n <= st.stop.limit - 1 and lim == (n == st.stop.limit - 1)
+            longest = math.ceil(st.stop.cfg.stretch * st.stop.limit) - 1
+            assert 0 <= n <= longest and lim == (n >= st.stop.limit - 1)
             if st.stop.duration is not None and st.stop.duration < st.stop.limit - 1:
                 assert n == st.stop.duration and not lim
         # The executor's verdict is the detector's: where the scene was after an operator's
