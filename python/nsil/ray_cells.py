@@ -63,8 +63,9 @@ def run_on_ray(
         raise InputError(f"gpus per cell must be 0 or more, not {gpus}")
     started = not ray.is_initialized()
     if started:
-        ray.init(address=None if address == "local" else address, include_dashboard=False,
-                 log_to_driver=False, configure_logging=False)
+        # "local" starts a new cluster even where one runs (Ray's own meaning of it).
+        ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                 configure_logging=False)
     try:
         task = ray.remote(num_cpus=1, num_gpus=gpus, max_retries=RETRIES)(_cell_task)
         pending = {}
