@@ -26,13 +26,15 @@ def one_thread() -> None:
 
 def test_every_environment_declares_its_options_once() -> None:
     assert set(OPTIONS) == set(ENVIRONMENTS)
+    from nsil.envs.forklift import ForkliftEnv, PalletStorageEnv
     from nsil.envs.hanoi import HanoiEnv
     from nsil.envs.kitchen import KitchenEnv
     from nsil.envs.nuts import NutAssemblyEnv
     from nsil.envs.stack import StackEnv
 
     classes: dict[str, Any] = {"hanoi": HanoiEnv, "stack": StackEnv, "nut-assembly": NutAssemblyEnv,
-               "kitchen": KitchenEnv}  # fmt: skip
+               "kitchen": KitchenEnv, "forklift": ForkliftEnv,
+               "pallet-storage": PalletStorageEnv}  # fmt: skip
     for name, cls in classes.items():
         assert cls.name == name
         params = inspect.signature(cls.__init__).parameters

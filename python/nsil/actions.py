@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["PANDA", "ActionLayout"]
+__all__ = ["FORKLIFT", "PANDA", "ActionLayout"]
 
 
 @dataclass(frozen=True)
@@ -95,3 +95,10 @@ PANDA = ActionLayout(
 """The Panda's BASIC controller, seven numbers per control step: OSC_POSE deltas of the
 hand's position (x, y, z) and orientation (axis-angle), then the gripper. The layout of
 every robosuite environment here and of the scripted arm demonstrators."""
+
+
+FORKLIFT = ActionLayout(names=("drive", "steer", "lift"))
+"""The forklift's three numbers per control step (:mod:`nsil.envs.forklift`): the drive's
+speed (forwards, forks first, positive), the rear wheels' steering angle and the forks'
+lift speed, each a fraction of its maximum. None moves the tool along a world axis: the
+forks go where the heading takes them."""

@@ -109,15 +109,16 @@ _FORKLIFT = """\
 
 def forklift(pallets: int = 2, locations: int = 2) -> tuple[str, str]:
     """Forklift pallet storage: pallet ``i`` starts at location ``i`` (modulo the count), the
-    forklift empty at ``location1``; goal: every pallet at the last location."""
-    if pallets < 1 or locations < 2:
+    forklift empty at ``location1``; goal: every pallet at the last location (with one
+    location: every pallet loaded, the Loading/Unloading task)."""
+    if pallets < 1 or locations < 1:
         raise ValueError(f"need at least 1 pallet and 2 locations, not {pallets} x {locations}")
     ps = [f"pallet{i}" for i in range(1, pallets + 1)]
     ls = [f"location{i}" for i in range(1, locations + 1)]
     init = ["(forklift-at location1)", "(free-forklift)"]
     init += [f"(free-location {x})" for x in ls[1:]]
     init += [f"(at {p} {ls[i % locations]})" for i, p in enumerate(ps)]
-    goal = [f"(at {p} {ls[-1]})" for p in ps]
+    goal = [f"(at {p} {ls[-1]})" for p in ps] if locations > 1 else [f"(loaded {ps[0]})"]
     objects = [f"{p} - pallet" for p in ps] + [f"{x} - location" for x in ls]
     return _FORKLIFT, _problem("forklift", f"forklift-{pallets}x{locations}", objects, init, goal)
 

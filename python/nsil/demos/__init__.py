@@ -56,6 +56,12 @@ class Demo:
 
 def controller(env: Env, skill: Skill, noise: Noise = NO_NOISE) -> Any:
     """The scripted controller for ``skill`` in ``env`` (``noise``: its lining-up error)."""
+    from nsil.envs.forklift import PalletStorageEnv
+
+    if isinstance(env, PalletStorageEnv):
+        from nsil.demos.drive import scripted
+
+        return scripted(env, skill)
     if skill.label == "MOVE":
         from nsil.demos.pick_place import PickPlace
 

@@ -1,4 +1,4 @@
-"""Simulated domains on robosuite (MuJoCo), headless.
+"""Simulated domains on robosuite (MuJoCo), and a warehouse on MuJoCo alone, headless.
 
 ``nsil.envs.make(name, **cfg)`` builds one; numpy, robosuite and mujoco are imported only
 then (the CLI lists the names without them).
@@ -19,6 +19,8 @@ _CLASSES = {
     "hanoi": ("nsil.envs.hanoi", "HanoiEnv"),
     "nut-assembly": ("nsil.envs.nuts", "NutAssemblyEnv"),
     "kitchen": ("nsil.envs.kitchen", "KitchenEnv"),
+    "forklift": ("nsil.envs.forklift", "ForkliftEnv"),
+    "pallet-storage": ("nsil.envs.forklift", "PalletStorageEnv"),
 }
 """Each environment's class, by module (imported when asked for: robosuite only loads when
 a scene is built)."""
@@ -29,13 +31,14 @@ ENVIRONMENTS = tuple(_CLASSES)
 
 def action_layout(name: str) -> ActionLayout:
     """What the numbers of environment ``name``'s actions do, known without loading
-    robosuite (datasets and skills check their actions against it): every scene here has
-    the Panda arm (:data:`nsil.actions.PANDA`). ``KeyError`` for another name."""
-    from nsil.actions import PANDA
+    robosuite (datasets and skills check their actions against it): the robosuite scenes
+    have the Panda arm (:data:`nsil.actions.PANDA`), the warehouse a forklift
+    (:data:`nsil.actions.FORKLIFT`). ``KeyError`` for another name."""
+    from nsil.actions import FORKLIFT, PANDA
 
     if name not in _CLASSES:
         raise KeyError(name)
-    return PANDA
+    return FORKLIFT if _CLASSES[name][0] == "nsil.envs.forklift" else PANDA
 
 
 def make(name: str, **cfg: Any) -> Env:

@@ -77,6 +77,9 @@ class Env:
     """The objects a skill can manipulate or refer to (graph entities)."""
     labels: tuple[str, ...] = ()
     """The skill labels this environment's demonstrator knows."""
+    frames: tuple[str, ...] = FRAMES
+    """The fixed frames its observations have a pose of (:data:`FRAMES`; none in a scene
+    without a table)."""
 
     def __init__(self, seed: int | None = None, control_freq: int = 20) -> None:
         from nsil.envs.robosuite_setup import make_scene
@@ -137,7 +140,7 @@ class Env:
     def posed(self) -> tuple[str, ...]:
         """What the observation has a pose of: the entities, then the frames (:data:`FRAMES`)
         that are none of them."""
-        return (*self.entities, *(f for f in FRAMES if f not in self.entities))
+        return (*self.entities, *(f for f in self.frames if f not in self.entities))
 
     @property
     def obs_keys(self) -> list[tuple[str, int]]:
@@ -244,6 +247,16 @@ class Env:
         self.scene.sim.set_state_from_flattened(sim)
         self.scene.sim.forward()
         return self._observe(self.scene._get_observations(force_update=True))
+
+    def mujoco(self) -> tuple[Any, Any]:
+        """The MuJoCo model and data the scene simulates (for the offscreen renderer)."""
+        return self.scene.sim.model._model, self.scene.sim.data._data
+
+    def hidden_geoms(self) -> NDArray[Any]:
+        """The geoms a snapshot leaves out: the arm and its gripper."""
+        from nsil.envs.render import robot_geoms
+
+        return robot_geoms(self.scene.sim.model)
 
     def snapshot(self, size: int = 128, camera: str | None = None) -> bytes:
         """A PNG image of the objects (offscreen rendering, only when asked: the camera is

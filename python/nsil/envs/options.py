@@ -37,6 +37,10 @@ COMMON = _options(
 """Options every environment has (:class:`nsil.envs.base.Env`). 500 Hz is one physics step
 (2 ms) per control step; above it a step would not advance the simulation."""
 
+_JITTER = Option(
+    "jitter", float, 0.1, "how far (m) each storage zone moves at every reset", low=0.0, high=0.3
+)
+
 OPTIONS: dict[str, dict[str, Option]] = {
     "stack": _options(Option("cubes", int, 3, "cubes on the table", low=2, high=5)) | COMMON,
     "hanoi": _options(
@@ -66,6 +70,13 @@ OPTIONS: dict[str, dict[str, Option]] = {
             "other skill keeps it there)",
             low=6.0,
         ),
+    )
+    | COMMON,
+    "forklift": _options(_JITTER) | COMMON,
+    "pallet-storage": _options(
+        Option("pallets", int, 2, "pallets (each zone has a bay for every one)", low=1, high=3),
+        Option("locations", int, 2, "storage zones (locations)", low=2, high=5),
+        _JITTER,
     )
     | COMMON,
 }

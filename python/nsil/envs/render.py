@@ -23,7 +23,8 @@ def _load_triton_first() -> None:
         import triton  # noqa: F401
 
 
-def _robot_geoms(model: Any) -> NDArray[Any]:
+def robot_geoms(model: Any) -> NDArray[Any]:
+    """Which geoms of a robosuite model are the arm's or the gripper's."""
     names = [model.geom_id2name(i) or "" for i in range(model.ngeom)]
     return np.array([n.startswith(("robot0_", "gripper0_")) for n in names])
 
@@ -31,26 +32,27 @@ def _robot_geoms(model: Any) -> NDArray[Any]:
 def render_rgb(
     env: Any, size: int = 128, camera: str = SNAPSHOT_CAMERA, hide_robot: bool = True
 ) -> NDArray[Any]:
-    """An RGB image of the scene. ``hide_robot`` leaves the arm out: a snapshot shows the
-    configuration of the objects, and where the arm stopped is not part of it."""
+    """An RGB image of the scene (``env.mujoco()``: its model and data). ``hide_robot``
+    leaves out ``env.hidden_geoms()`` (the arm: a snapshot shows the configuration of the
+    objects, and where the arm stopped is not part of it)."""
     import atexit
 
     import mujoco
 
-    sim = env.scene.sim
+    model, data = env.mujoco()
     if env._renderer is None or env._renderer.height != size:
         _load_triton_first()
         if env._renderer is not None:
             env._renderer.close()
-        env._renderer = mujoco.Renderer(sim.model._model, height=size, width=size)
+        env._renderer = mujoco.Renderer(model, height=size, width=size)
         # Closed before the interpreter tears EGL down (else a noisy error at exit).
         atexit.register(env.close_renderer)
-    rgba = sim.model._model.geom_rgba
+    rgba = model.geom_rgba
     saved = rgba.copy()
     if hide_robot:
-        rgba[_robot_geoms(sim.model), 3] = 0.0
+        rgba[env.hidden_geoms(), 3] = 0.0
     try:
-        env._renderer.update_scene(sim.data._data, camera=camera)
+        env._renderer.update_scene(data, camera=camera)
         return np.array(env._renderer.render())
     finally:
         rgba[:] = saved

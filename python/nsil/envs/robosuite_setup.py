@@ -13,14 +13,20 @@ def _errors_only(record: logging.LogRecord) -> bool:
     return record.levelno >= logging.ERROR
 
 
+def choose_gl() -> None:
+    """EGL (offscreen on the CPU through Mesa) unless the user chose a backend: it must be
+    set before mujoco is imported."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+
 def prepare() -> None:
     """EGL renders offscreen on the CPU through Mesa; it must be chosen before mujoco is
     imported. robosuite's import-time warnings (no private macros, optional robot models
     and controllers not installed) are not the user's concern: its logger keeps only
     errors. A filter, because robosuite sets the logger's level itself while it imports,
     just before it warns."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+    choose_gl()
     quiet = logging.getLogger("robosuite_logs")
     if _errors_only not in quiet.filters:
         quiet.addFilter(_errors_only)

@@ -1,0 +1,153 @@
+"""The forklift domains (issue 21): a MuJoCo warehouse with a rear-steered forklift, its
+detector, scripted skills, and the graph and domain explored from it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import nsil
+from nsil import reference
+from nsil.actions import FORKLIFT
+from nsil.asp.learner import fit_instance
+from nsil.demos import demonstrate
+from nsil.envs import ENVIRONMENTS, action_layout, make
+from nsil.envs.base import Config, Skill
+from nsil.envs.warehouse import MAX_STEER, WHEELBASE
+from nsil.errors import OptionError
+from nsil.explore import DetectorMatcher, explore, finish
+
+
+def test_the_registry_has_six_environments_and_the_forklift_its_own_actions() -> None:
+    assert len(ENVIRONMENTS) == 6 and {"forklift", "pallet-storage"} <= set(ENVIRONMENTS)
+    for name in ("forklift", "pallet-storage"):
+        layout = action_layout(name)
+        assert layout is FORKLIFT and layout.dim == 3
+        assert layout.translation == () and layout.gripper is None
+    with pytest.raises(OptionError, match="pallets"):
+        make("pallet-storage", pallets=9)
+
+
+def test_detector_reads_back_every_configuration_and_states_restore_exactly() -> None:
+    env = make("pallet-storage", pallets=3, locations=3, seed=4)
+    try:
+        for _ in range(12):
+            config = env.random_config()
+            obs = env.reset(config)
+            assert env.detect() == config
+            assert [k for k, _ in env.obs_keys] == list(obs)
+            assert env.flat(obs).shape == (sum(w for _, w in env.obs_keys),)
+        # The observation: poses of pallets and zones, each zone's free bay, the forks.
+        assert obs["eef_quat"].shape == (4,) and obs["gripper_qpos"].shape == (2,)
+        assert {"location1_bay", "pallet3_half", "location2_half"} <= set(obs)
+        saved = env.state()
+        drive = np.array([0.5, 0.3, 0.2])
+        after = [env.step(drive)["eef_pos"] for _ in range(5)]
+        env.restore(saved)
+        again = [env.step(drive)["eef_pos"] for _ in range(5)]
+        np.testing.assert_allclose(after, again, atol=1e-9)
+        with pytest.raises(ValueError, match="numbers"):
+            env.restore(saved[:-3])
+    finally:
+        env.close()
+
+
+def test_the_rear_steered_forklift_turns_about_its_front_axle() -> None:
+    env = make("forklift", seed=0)
+    try:
+        env.reset(env.initial_config())
+        for _ in range(10):  # the steering servo settles
+            env.step(np.array([0.3, 0.6, 0.0]))
+        poses = []
+        for _ in range(30):
+            env.step(np.array([0.3, 0.6, 0.0]))
+            poses.append(env.vehicle())
+        p = np.array(poses)
+        steps = np.diff(p[:, :2], axis=0)
+        mid = (p[1:, 2] + p[:-1, 2]) / 2
+        # The front axle moves only along the heading (no sideways slip) ...
+        sideways = -steps[:, 0] * np.sin(mid) + steps[:, 1] * np.cos(mid)
+        assert np.max(np.abs(sideways)) < 1e-3
+        # ... on an arc turning right (rear to the left) of curvature tan(delta) / wheelbase.
+        length = np.sum(np.linalg.norm(steps, axis=1))
+        turned = p[-1, 2] - p[0, 2]
+        want = -np.tan(0.6 * MAX_STEER) / WHEELBASE
+        assert length > 1.0 and abs(turned / length - want) < 0.02
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("label", ["MOVE", "LOAD", "UNLOAD"])
+def test_scripted_skills_reach_their_configuration(label: str) -> None:
+    env = make("pallet-storage", pallets=2, locations=3, seed=11)
+    try:
+        done = 0
+        for trial in range(40):
+            config = env.random_config()
+            skills = [s for s in env.skills(config) if s.label == label]
+            if not skills:
+                continue
+            demo = demonstrate(env, skills[0], seed=trial, start=config, snapshots=False)
+            assert demo.success, (demo.skill, str(demo.start), str(demo.end), demo.steps)
+            assert demo.steps <= 300 and demo.actions.shape[1] == 3
+            done += 1
+            if done == 2:
+                break
+        assert done == 2
+    finally:
+        env.close()
+
+
+def test_a_pallet_put_where_there_is_no_bay_is_no_configuration() -> None:
+    """Dropped in the aisle, a pallet is neither stored nor loaded: the detector says so
+    (no atom for it), and the scene is no state of the domain."""
+    env = make("pallet-storage", seed=2)
+    try:
+        start = Config.of([
+            ("forklift-at", "location1"), ("free-location", "location2"),
+            ("loaded", "pallet1"), ("at", "pallet2", "location2"),
+        ])
+        env.reset(start)
+        for _ in range(40):
+            env.step(np.array([-0.3, 0.0, 0.0]))
+        for _ in range(40):
+            env.step(np.array([0.0, 0.0, -1.0]))
+        atoms = env.detect().atoms
+        assert not any("pallet1" in a for a in atoms)
+        with pytest.raises(ValueError, match="not a configuration"):
+            env.skills(env.detect())
+    finally:
+        env.close()
+
+
+def test_loading_and_unloading_is_two_states() -> None:
+    env = make("forklift", seed=0)
+    try:
+        ex = explore(env, DetectorMatcher(), seed=0)
+        assert not ex.failures
+        graph = finish(ex.graph)
+        assert (graph.num_nodes, graph.num_edges) == (2, 2)
+        assert nsil.isomorphic(graph, reference.anonymous_graph(reference.forklift(1, 1)))
+        assert {e.label for e in graph.edges} == {"LOAD", "UNLOAD"}
+        assert env.skills(env.initial_config()) == [Skill("LOAD", ("pallet1", "location1"))]
+    finally:
+        env.close()
+
+
+@pytest.mark.slow
+def test_explored_pallet_storage_is_the_reference_and_its_domain_generalises() -> None:
+    env = make("pallet-storage", seed=0)
+    try:
+        ex = explore(env, DetectorMatcher(), seed=1)
+        assert not ex.failures
+        graph = finish(ex.graph)
+        assert (graph.num_nodes, graph.num_edges) == (16, 32)
+        assert nsil.isomorphic(graph, reference.anonymous_graph(reference.forklift(2, 2)))
+        learned = nsil.learn_domain(graph, timeout=120)
+        assert learned.stats.proven_optimal
+        # The domain learned on 2 pallets x 2 zones is that of 3 x 2 and 2 x 3 too.
+        for pallets, locations in ((3, 2), (2, 3)):
+            big = reference.anonymous_graph(reference.forklift(pallets, locations))
+            fit_instance(learned, big, timeout=120)
+    finally:
+        env.close()
