@@ -1,4 +1,5 @@
-"""Success rates of the scripted demonstrators, per environment and skill, in robosuite.
+"""Success rates of the scripted demonstrators, per environment and skill (robosuite, and
+the forklift's MuJoCo warehouse).
 
 Each trial resets the environment into a random legal configuration, picks a random skill
 application the demonstrator may perform there, runs it with the paper's action noise
@@ -28,6 +29,9 @@ SETUPS: dict[str, tuple[str, dict[str, Any]]] = {
     "hanoi-7x5": ("hanoi", {"disks": 7, "pegs": 5, "peg_jitter": 0.1}),
     "nut-assembly-2x2": ("nut-assembly", {"nuts": 2, "pegs": 2}),
     "kitchen": ("kitchen", {}),
+    "forklift": ("forklift", {}),
+    "pallet-storage-2x2": ("pallet-storage", {"pallets": 2, "locations": 2}),
+    "pallet-storage-3x5": ("pallet-storage", {"pallets": 3, "locations": 5, "jitter": 0.3}),
 }
 
 
@@ -95,6 +99,8 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def main() -> None:
+    from nsil._atomic import write_bytes
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--only", help="comma-separated setups: " + ", ".join(SETUPS))
@@ -115,7 +121,7 @@ def main() -> None:
             print(f"    failed: {f}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "demonstrators.json").write_text(json.dumps(rows, indent=1))
+    write_bytes(out / "demonstrators.json", json.dumps(rows, indent=1).encode())
     plot(rows, out / "demonstrators.png")
     print(f"wrote {out / 'demonstrators.json'} and {out / 'demonstrators.png'}")
 

@@ -44,6 +44,7 @@ import numpy as np
 
 from nsil.comparison import training_seeds
 from nsil.demos.recording import PRELUDE
+from nsil.envs import ENVIRONMENTS
 from skills_end_to_end import record_demonstrations, train
 
 
@@ -90,7 +91,7 @@ class Spent:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("env", choices=["stack", "hanoi", "nut-assembly", "kitchen"])
+    ap.add_argument("env", choices=list(ENVIRONMENTS))
     ap.add_argument("--eval-seed", type=int, required=True,
                     help="held-out evaluation seed (never a training or tuning seed)")
     ap.add_argument("--train-seed", type=int, default=0,

@@ -42,6 +42,11 @@ SETUPS: dict[str, tuple[str, dict[str, Any], Any]] = {
     "hanoi-3x3": ("hanoi", {"disks": 3, "pegs": 3}, lambda: reference.hanoi(3, 3)),
     "nut-assembly-2x2": ("nut-assembly", {}, lambda: reference.nut_stacks(2, 2)),
     "kitchen": ("kitchen", {}, reference.kitchen),
+    "forklift": ("forklift", {}, lambda: reference.forklift(1, 1)),
+    "pallet-storage-2x2": ("pallet-storage", {}, lambda: reference.forklift(2, 2)),
+    "pallet-storage-2x3": (
+        "pallet-storage", {"locations": 3}, lambda: reference.forklift(2, 3)
+    ),
 }
 DEFAULT = ["stack", "hanoi-3x3", "nut-assembly-2x2", "kitchen"]
 

@@ -3,6 +3,9 @@ detector, scripted skills, and the graph and domain explored from it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -39,7 +42,7 @@ def test_detector_reads_back_every_configuration_and_states_restore_exactly() ->
             assert env.flat(obs).shape == (sum(w for _, w in env.obs_keys),)
         # The observation: poses of pallets and zones, each zone's free bay, the forks.
         assert obs["eef_quat"].shape == (4,) and obs["gripper_qpos"].shape == (2,)
-        assert {"location1_bay", "pallet3_half", "location2_half"} <= set(obs)
+        assert {"location1_bay_pos", "pallet3_half", "location2_half"} <= set(obs)
         saved = env.state()
         drive = np.array([0.5, 0.3, 0.2])
         after = [env.step(drive)["eef_pos"] for _ in range(5)]
@@ -151,3 +154,71 @@ def test_explored_pallet_storage_is_the_reference_and_its_domain_generalises() -
             fit_instance(learned, big, timeout=120)
     finally:
         env.close()
+
+
+@pytest.mark.slow
+def test_forklift_skills_train_in_the_forks_frame_and_act(tmp_path: Path) -> None:
+    """Learned LOAD and UNLOAD on tiny data: the steps see offsets in the forks' frame,
+    a training of one label keeps the other's skills in the folder, and the executor runs
+    the learned operators in the warehouse (tiny policies: whether they succeed is not
+    the point)."""
+    import torch
+
+    from conftest import TINY_POLICY
+    from nsil.datasets import Dataset
+    from nsil.demos.recording import record
+    from nsil.execution import Executor
+    from nsil.policy import PolicyConfig, TerminationConfig
+    from nsil.skills.library import SkillLibrary, train_skills
+
+    torch.set_num_threads(1)
+    env = make("forklift", seed=0)
+    try:
+        graph = finish(explore(env, DetectorMatcher(), seed=0).graph)
+        learned = nsil.learn_domain(graph, timeout=60)
+        data = Dataset(tmp_path / "fork.zarr", env=env.name, mode="a")
+        rng = np.random.default_rng(3)
+        for label in ("LOAD", "UNLOAD"):
+            record(env, label, 3, rng, data.append, prelude=0.0)
+        tiny = PolicyConfig(**TINY_POLICY, iterations=10, warmup=2, batch=8,  # type: ignore[arg-type]
+                            checkpoint_every=10)
+        folder = tmp_path / "skills"
+        for label in ("LOAD", "UNLOAD"):
+            train_skills(list(Dataset(data.path)), learned, labels=[label], policy_config=tiny,
+                         termination_config=TerminationConfig(iterations=10), folder=folder,
+                         rotations=0)
+        lib = SkillLibrary.load(folder)
+        assert set(lib.skills) == {"LOAD", "UNLOAD"} and lib.actions == FORKLIFT
+        steps = lib.skills["LOAD"].steps
+        assert all(st.local and st.turns for st in steps)
+        assert any(st.free == [2] for st in steps)  # the lift: the forks alone
+        # The view of a step, in the forks' frame: turning the whole scene about the
+        # vertical leaves it as it is.
+        schema = next(a for a in learned.actions if a.label == "LOAD")
+        binding = ("pallet1", "location1")
+        view = steps[0].view(schema, binding, env.obs_keys)
+        obs = env.reset(env.initial_config())
+        turned = _turned(obs, 0.7)
+        np.testing.assert_allclose(view(obs), view(turned), atol=1e-5)
+        env.reset(env.initial_config())
+        runner = Executor(env, learned, lib, graph, max_plans=1, probe=env.detect)
+        goal = next(n for n in graph.nodes if n != runner.where())
+        episode = runner.solve(goal)
+        op = episode.operators[0]
+        assert op.label == "LOAD" and len(op.steps) == len(steps)
+    finally:
+        env.close()
+
+
+def _turned(obs: dict[str, Any], angle: float) -> dict[str, Any]:
+    """``obs`` with every pose turned by ``angle`` about the world's vertical axis."""
+    from nsil.rotations import about_z, compose, rotate
+
+    q = about_z(angle)
+    out = dict(obs)
+    for k, v in obs.items():
+        if k.endswith("_pos"):
+            out[k] = rotate(q, v)
+        elif k.endswith("_quat"):
+            out[k] = compose(q, v)
+    return out

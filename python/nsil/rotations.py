@@ -20,6 +20,7 @@ __all__ = [
     "from_matrix",
     "from_mujoco",
     "inverse",
+    "rotate",
     "rotation_to",
     "tilt",
     "to_mujoco",
@@ -80,6 +81,12 @@ def rotation_to(target: NDArray[Any], q: NDArray[Any]) -> NDArray[Any]:
     of at most pi, whatever the quaternions' signs)."""
     r, shape = _rot(q)
     out: NDArray[Any] = (Rotation.from_quat(target) * r.inv()).as_rotvec().reshape(*shape, 3)
+    return out
+
+
+def rotate(q: NDArray[Any], v: NDArray[Any]) -> NDArray[Any]:
+    """The vector ``v`` (3,) turned by ``q`` (4,)."""
+    out: NDArray[Any] = Rotation.from_quat(np.asarray(q, dtype=float)).apply(v)
     return out
 
 

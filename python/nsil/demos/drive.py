@@ -10,7 +10,7 @@ Phases (recorded, never given to the learner): ``drive``, ``insert``, ``lift``,
 - MOVE(to, from): back out of the parking place in a quarter turn into the aisle, along
   it, and a quarter turn in before ``to``.
 - LOAD(pallet, here): a smooth curve onto the pallet's pocket line, slowly in until the
-  heel meets it, forks up, and back out along the same path.
+  heel meets it, forks up, and back out to the parking pose before ``here``.
 - UNLOAD(pallet, here): the same into the zone's next free bay, forks down, back out.
 """
 
@@ -204,7 +204,12 @@ class Fetch:
             from nsil.envs.forklift import CARRY
 
             yield from forks_to(env, CARRY, "lift")
-        yield from Follow(env, path[::-1], True, "back", slow=0.5).run()
+        # Back out to the parking pose itself (not to where the skill started): every
+        # LOAD and UNLOAD then ends at one pose before the zone.
+        px, py, pth = env.park(self.here)
+        home = np.array([px, py])
+        back = np.vstack([hermite(home, heading(pth), pre, d), line(pre, end)[1:]])
+        yield from Follow(env, back[::-1], True, "back", slow=0.5).run()
         yield from stop(env, "back")
 
 

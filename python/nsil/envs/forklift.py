@@ -36,6 +36,7 @@ from nsil.envs.warehouse import (
     MAX_SPEED,
     MAX_STEER,
     PALLET_HALF,
+    SLOT,
     TIMESTEP,
     TINE,
     TINE_FLOOR,
@@ -340,15 +341,19 @@ class PalletStorageEnv(Env):
         self.steps += 1
         return self._observe()
 
-    def extra_obs(self) -> dict[str, NDArray[Any]]:
-        """Each zone's next free bay (centre on the floor)."""
-        return {f"{loc}_bay": self.free_bay(loc) for loc in self.locations}
+    @property
+    def posed(self) -> tuple[str, ...]:
+        """The entities, then each zone's next free bay (``locationK_bay``, a part of the
+        zone: :func:`nsil.skills.oracle.parts`)."""
+        return (*self.entities, *(f"{loc}_bay" for loc in self.locations))
 
     def half_extents(self) -> dict[str, NDArray[Any]]:
         if self._halves is None:
             zone = np.array(self.layout.zone_half())
+            bay = np.array([SLOT / 2, zone[1], 0.0])
             self._halves = {e: np.array(PALLET_HALF) for e in self.pallets}
             self._halves.update({e: zone.copy() for e in self.locations})
+            self._halves.update({f"{e}_bay": bay.copy() for e in self.locations})
         return {e: h.copy() for e, h in self._halves.items()}
 
     def _observe(self, raw: Any = None) -> dict[str, NDArray[Any]]:
@@ -361,7 +366,10 @@ class PalletStorageEnv(Env):
             obs[f"{e}_pos"] = self.zone(e)
             obs[f"{e}_quat"] = np.array([0.0, 0.0, 0.0, 1.0])
             obs[f"{e}{HALF}"] = halves[e]
-        obs.update(self.extra_obs())
+        for e in self.locations:
+            obs[f"{e}_bay_pos"] = self.free_bay(e)
+            obs[f"{e}_bay_quat"] = np.array([0.0, 0.0, 0.0, 1.0])
+            obs[f"{e}_bay{HALF}"] = halves[f"{e}_bay"]
         _, _, th = self.vehicle()
         obs["eef_pos"] = np.array(self.data.site_xpos[self._heel])
         obs["eef_quat"] = about_z(float(th))

@@ -75,6 +75,8 @@ class TrainedStep:
     sees_all: bool = False
     """Whether the step sees every object of the scene, not only gamma's (H-IL's low
     level: alpha without gamma); its ``focus`` then counts in that longer order."""
+    local: bool = False
+    """Whether the step's offsets are in the hand's frame (:attr:`View.local`)."""
 
     def view(self, schema: Schema, binding: Sequence[str], obs_keys: Any) -> View:
         """The step's own view of a grounded operator's objects."""
@@ -88,6 +90,7 @@ class TrainedStep:
             axes=self.axes,
             faces=self.faces,
             others=scene_objects(obs_keys) if self.sees_all else (),
+            local=self.local,
         )
 
 
@@ -143,6 +146,7 @@ class SkillLibrary:
                         "axes": list(st.axes),
                         "faces": st.faces,
                         "sees_all": st.sees_all,
+                        "local": st.local,
                         "attitude": st.attitude.to_dict() if st.attitude else None,
                         "policy": st.policy is not None,
                         "seconds": st.seconds,
@@ -298,6 +302,7 @@ def _read_step(st: Any, where: str, action_dim: int) -> tuple[TrainedStep, bool]
         attitude,
         shape.flag(st.get("faces", False), f"{where}.faces"),
         shape.flag(st.get("sees_all", False), f"{where}.sees_all"),
+        shape.flag(st.get("local", False), f"{where}.local"),
     )
     if step.faces and anchor is None:
         raise Shape(f"{where}.faces needs an anchor (a carried box to measure from)")
@@ -461,6 +466,26 @@ def shown_seeds(chosen: dict[str, list[dict[str, Any]]]) -> list[int]:
     )
 
 
+def _kept_skills(
+    folder: str | os.PathLike[str] | None,
+    chosen: dict[str, list[dict[str, Any]]],
+    layout: ActionLayout,
+) -> SkillLibrary | None:
+    """The skills of labels not trained now that ``folder``'s library already has (a
+    training of some labels into a folder that holds others must not drop them from its
+    ``skills.json``), or None. A library of another action layout is refused."""
+    if folder is None or not (Path(folder) / "skills.json").is_file():
+        return None
+    from nsil.errors import OutputError
+
+    old = SkillLibrary.load(folder, device="cpu")
+    if old.actions != layout:
+        raise OutputError(f"{folder}: its skills act in another action layout "
+                          f"({', '.join(old.actions.names)}); train into another folder")
+    others = {k: v for k, v in old.skills.items() if k not in chosen}
+    return SkillLibrary(others, old.actions, training_seeds=old.training_seeds)
+
+
 def schema_for(learned: LearnedDomain, label: str) -> Schema:
     for a in learned.actions:
         if a.label == label:
@@ -511,6 +536,11 @@ def train_skills(
     chosen = training_sets(episodes, learned, labels, source, layout)
     seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown_seeds(chosen)}
     library = SkillLibrary({}, layout, training_seeds=seeds)
+    kept = _kept_skills(folder, chosen, layout)
+    if kept is not None:  # skills of other labels already in the folder stay in it
+        library.skills.update(kept.skills)
+        old = list((kept.training_seeds or {}).get("demonstrations", []))
+        seeds["demonstrations"] = sorted({*shown_seeds(chosen), *old})
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
         # What every episode observed: recordings from before the workspace frames were
@@ -570,6 +600,7 @@ def train_skills(
                     sd.attitude,
                     sd.faces,
                     see_all,
+                    sd.local,
                 )
             )
         library.skills[label] = TrainedSkill(

@@ -26,12 +26,25 @@ from numpy.typing import NDArray
 
 from nsil.asp.model import Schema
 from nsil.envs.base import FRAMES, HALF
-from nsil.rotations import compose, frame_columns, inverse
+from nsil.rotations import compose, frame_columns, inverse, rotate
 
 
 def scene_objects(obs_keys: Sequence[tuple[str, int]]) -> list[str]:
     """Every object an observation has a position of, in its keys' order (not the hand)."""
     return [k[: -len("_pos")] for k, _ in obs_keys if k.endswith("_pos") and k != "eef_pos"]
+
+
+def parts(obj: str, obs_keys: Sequence[tuple[str, int]]) -> list[str]:
+    """The observed parts of object ``obj``: poses named ``<obj>_<part>`` (a storage zone's
+    next free bay, ``location1_bay``). A view that keeps the object keeps its parts, each
+    seen like an object (its offset from the hand), right after it."""
+    have = {k for k, _ in obs_keys}
+    return [
+        k[: -len("_pos")]
+        for k, _ in obs_keys
+        if k.startswith(f"{obj}_") and k.endswith("_pos") and k != f"{obj}_pos"
+        and f"{k[: -len('_pos')]}_quat" in have
+    ]
 
 
 def observed_frames(obs_keys: Sequence[tuple[str, int]]) -> list[str]:
@@ -104,6 +117,10 @@ class View:
     """Per object, whether it is a workspace frame (:func:`observed_frames`; empty: none
     is). A frame's offset runs from the carried box's centre even with :attr:`faces`: the
     hand carries at one height above the table, whatever the size of the box it holds."""
+    local: bool = False
+    """Offsets in the hand's own frame (turned by the inverse of ``eef_quat``), not along
+    the world's axes: for a tool no action moves along a world axis (the forklift's forks
+    go where its heading takes them), whose skills act the same whichever way it faces."""
 
     @staticmethod
     def of(
@@ -116,6 +133,7 @@ class View:
         axes: Sequence[int] = AXES,
         faces: bool = False,
         others: Sequence[str] = (),
+        local: bool = False,
     ) -> View:
         """gamma's objects for ``binding``, then those of ``others`` gamma left out (a view
         with no symbolic filtering, H-IL's, passes every object of the scene), then the
@@ -126,9 +144,10 @@ class View:
         ``anchor``: the position in gamma's order of an object the step carries, whose
         position replaces the hand's as the origin of the offsets (see
         :func:`nsil.skills.focus.carried`); ``faces``: see :attr:`faces` (ignored
-        without an anchor)."""
+        without an anchor). Each object is followed by its observed :func:`parts`."""
         every = gamma(schema, binding)
         every += tuple(o for o in others if o not in every)
+        every = tuple(dict.fromkeys(x for o in every for x in (o, *parts(o, obs_keys))))
         framed = (False,) * len(every)
         # Always listed, also where an operator's object is the same (Stack's table): every
         # binding's view then lists as many objects, in one order of roles.
@@ -149,7 +168,7 @@ class View:
         carried = every[anchor] if anchor is not None else None
         return View(
             objects, extras, carried, turns, tuple(axes), faces and carried is not None,
-            tuple(framed[i] for i in chosen) if any(framed) else (),
+            tuple(framed[i] for i in chosen) if any(framed) else (), local,
         )
 
     @property
@@ -169,8 +188,9 @@ class View:
         observation without the boxes' sizes raises ``KeyError``."""
         origin = f"{self.anchor}_pos" if self.anchor is not None else "eef_pos"
         eef_p = np.asarray(obs[origin], dtype=float)
-        # The hand's frame, only for a view that keeps orientations (each control step).
-        inv = inverse(np.asarray(obs["eef_quat"], dtype=float)) if self.turns else None
+        # The hand's frame, only for a view that needs it (each control step).
+        need = self.turns or self.local
+        inv = inverse(np.asarray(obs["eef_quat"], dtype=float)) if need else None
         parts: list[NDArray[Any]] = []
         # The carried box's bottom lies its half height below its centre.
         below = float(np.asarray(obs[f"{self.anchor}{HALF}"])[2]) if self.faces else 0.0
@@ -179,8 +199,10 @@ class View:
             frame = bool(self.frames) and self.frames[k]
             if self.faces and o != self.anchor and not frame:  # its top over the box's bottom
                 rel[2] += below + float(np.asarray(obs[f"{o}{HALF}"])[2])
+            if self.local and inv is not None:
+                rel = rotate(inv, rel)
             rel_p = rel[list(self.axes)]
-            if inv is not None:
+            if self.turns and inv is not None:
                 rel_q = compose(inv, np.asarray(obs[f"{o}_quat"], dtype=float))
                 parts += [rel_p, frame_columns(rel_q)]
             else:

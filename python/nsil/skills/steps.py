@@ -65,6 +65,9 @@ class StepData:
     faces: bool = False
     """Whether a carrying step measures heights between faces (see
     :attr:`nsil.skills.oracle.View.faces`): when its demonstrations recorded the boxes' sizes."""
+    local: bool = False
+    """Whether the view's offsets are in the hand's frame (:attr:`View.local`): for an
+    action layout with no dimension along a world axis (:func:`tool_frame`)."""
 
     @property
     def pose(self) -> int:
@@ -74,6 +77,15 @@ class StepData:
     def stretches(self) -> list[NDArray[Any]]:
         """The step's own observations per episode (without the borrowed lead)."""
         return [o[lead:] for (o, _), lead in zip(self.episodes, self.leads, strict=True)]
+
+
+def tool_frame(layout: ActionLayout) -> bool:
+    """Whether steps acting in ``layout`` see offsets in the hand's own frame, with every
+    axis and the objects' orientations: when none of its dimensions moves the tool along a
+    world axis (a vehicle drives along its heading and steers), what a step must close is
+    only meaningful ahead of and beside the tool, and the world's axes and the turned
+    copies of :mod:`nsil.skills.augment` say nothing of it."""
+    return not layout.translation
 
 
 def turns(free: Sequence[int], layout: ActionLayout = PANDA) -> bool:
@@ -146,7 +158,8 @@ def goal_groups(
     (a grasp, a wait) may end on anything, each number alone."""
     if not driving:
         return [[d] for d in range(width)]
-    spin = any(d in layout.rotation for d in driving) and pose > len(axes)
+    steers = tool_frame(layout)  # a vehicle turns with every drive
+    spin = (steers or any(d in layout.rotation for d in driving)) and pose > len(axes)
     out: list[list[int]] = []
     for j in range(objects):
         out.append(list(range(pose * j, pose * j + len(axes))))
@@ -206,7 +219,7 @@ def _acting_axes(
     to the segmentation's spread threshold, whether x and y are free would depend on how
     much the demonstrations happened to vary: a step could output them blind and drift, or
     hold them where it must correct an error. Still steps keep the segmentation's choice."""
-    if not step.pattern.moving:
+    if not step.pattern.moving or tool_frame(layout):
         return list(step.free), dict(step.held), AXES
     moves = layout.translation
     seen = set(offset_axes(own, chosen, anchor, step.pattern.driving, moves, layout=layout))
@@ -270,7 +283,8 @@ def step_data(
             chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
         free, held, seen = _acting_axes(step, own, chosen, anchor, actions, cuts, used, layout)
         eps, leads = [], []
-        spin = turns(free, layout)
+        local = tool_frame(layout)
+        spin = local or turns(free, layout)
         faces = anchor is not None and all(
             f"{o}{HALF}" in ep["obs"] for ep, b in zip(episodes, bindings, strict=True) for o in b
         )
@@ -279,7 +293,7 @@ def step_data(
             start = lo - _lead(seg, i, k, lo, overlap)
             view = View.of(
                 schema, b, obs_keys, focus=chosen, anchor=anchor, turns=spin, axes=seen,
-                faces=faces, others=others,
+                faces=faces, others=others, local=local,
             )
             o = filtered(
                 view, {key: np.asarray(v)[start:hi] for key, v in ep["obs"].items()}, hi - start
@@ -300,6 +314,9 @@ def step_data(
             quats = [np.asarray(episodes[i]["obs"]["eef_quat"])[t] for i, t in spans]
             steady = hold.fit(quats, [actions[i][t][:, turn] for i, t in spans])
         out.append(
-            StepData(k, free, held, chosen, eps, groups, leads, anchor, spin, seen, steady, faces)
+            StepData(
+                k, free, held, chosen, eps, groups, leads, anchor, spin, seen, steady, faces,
+                local,
+            )
         )
     return seg, out
