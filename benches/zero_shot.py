@@ -49,18 +49,12 @@ def size_seed(eval_seed: int, disks: int, pegs: int, kind: int) -> int:
 
 
 def advancement(task: dict[str, Any]) -> float:
-    """The share of the first plan's operators achieved before the first miss."""
-    if task["success"]:
-        return 1.0
+    """The share of the first plan's operators achieved before the first miss
+    (:func:`nsil.evaluate.advanced`)."""
+    from nsil.evaluate import advanced
+
     first = task["lengths"][0] if task["lengths"] else 0
-    if first == 0:
-        return 0.0
-    done = 0
-    for op in task["operators"]:
-        if not op["success"]:
-            break
-        done += 1
-    return min(1.0, done / first)
+    return advanced(task["success"], first, [op["success"] for op in task["operators"]])
 
 
 def methods_of(tasks: list[dict[str, Any]]) -> list[str]:

@@ -33,7 +33,12 @@ def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Pat
     # One task, one layout, one noise seed for both: a like-for-like comparison.
     assert [(e.kind, e.start, e.goal, e.layout_seed, e.noise_seed) for e in ns.episodes] == [
         (e.kind, e.start, e.goal, e.layout_seed, e.noise_seed) for e in il.episodes]
-    assert il.episodes[0].advancement is not None and ns.episodes[0].advancement is None
+    assert il.episodes[0].advancement is not None
+    # N-S's advancement: how much of its first plan it did before anything missed.
+    first = ns.episodes[0]
+    assert first.advancement is not None and 0.0 <= first.advancement <= 1.0
+    assert (first.advancement == 1.0) >= first.success
+    assert all(r["advancement"] is not None for r in table)
     cells = [h for h in heard if h["event"] == "cell"]
     assert [(c["method"], c["state"]) for c in cells] == [
         ("ns", "start"), ("ns", "done"), ("il", "start"), ("il", "done")]

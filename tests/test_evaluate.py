@@ -436,3 +436,13 @@ def test_saved_results_load_back_whole_and_damaged_ones_are_refused(
         with pytest.raises(InputError, match=why) as err:
             Evaluation.load(bad)
         assert "results.json" in str(err.value)
+
+
+def test_advancement_counts_the_first_plans_operators_before_the_first_miss() -> None:
+    from nsil.evaluate import advanced
+
+    assert advanced(True, 7, [True, False, True]) == 1.0
+    assert advanced(False, 4, [True, True, False, True, True]) == 0.5
+    assert advanced(False, 4, [False, True]) == 0.0
+    assert advanced(False, 0, []) == 0.0
+    assert advanced(False, 2, [True, True, True, False]) == 1.0

@@ -319,7 +319,7 @@ def rows(out: str | Path, grid: Grid) -> list[dict[str, Any]]:
                 "method": method, "name": NAMES[method], "demos": d, "trainings": done,
                 "solved": solved, "of": ran, "rate": solved / ran, "interval": [lo, hi],
                 "mean": float(np.mean(rates)),
-                "advancement": float(np.mean(advance)) if advance and method != "ns" else None,
+                "advancement": float(np.mean(advance)) if advance else None,
                 "hours": round(seconds / 3600, 3),
             })
     return table

@@ -183,8 +183,27 @@ class EpisodeResult:
     cause: Cause | None
     seconds: float
     advancement: float | None = None
-    """A baseline's: the share of a shortest plan the scene came closer to the goal, at
-    best (:mod:`nsil.baselines.il`); None for N-S, whose operators say it."""
+    """The paper's advancement: for N-S the share of its first plan's operators achieved
+    before the first miss (:func:`advanced`), for a baseline the share of a shortest plan
+    the scene came closer to the goal, at best (:mod:`nsil.baselines.il`); None in results
+    saved before N-S reported it."""
+
+
+def advanced(success: bool, first_plan: int, operators: Sequence[bool]) -> float:
+    """The paper's advancement of a neuro-symbolic episode: 1 when solved, else the share
+    of the first plan's ``first_plan`` operators that reached their effects before the
+    first one that missed (0 without a plan). Replanning after a miss is not counted: the
+    metric asks how far the agent got before anything went wrong."""
+    if success:
+        return 1.0
+    if first_plan <= 0:
+        return 0.0
+    done = 0
+    for ok in operators:
+        if not ok:
+            break
+        done += 1
+    return min(1.0, done / first_plan)
 
 
 @dataclass
@@ -663,7 +682,9 @@ def evaluate(
             runner.seed = noise
             ep = runner.solve(goal, start=start)
             ops = [_operator(op) for op in ep.operators]
-            return ep.success, ep.plans, ep.reason, ops, _cause(ep), ep.seconds, None
+            first = ep.lengths[0] if ep.lengths else 0
+            done = advanced(ep.success, first, [op.success for op in ep.operators])
+            return ep.success, ep.plans, ep.reason, ops, _cause(ep), ep.seconds, done
 
         return act
 
@@ -773,8 +794,9 @@ def _evaluate(
                     f"node {start}'s configuration cannot be set up in this scene ({e}); do "
                     "the environment's options match the graph's?"
                 ) from None
+            seen = env.observation()
             positions = {
-                e: [round(float(x), 5) for x in env.scene.pose(e)[0]] for e in env.entities
+                e: [round(float(x), 5) for x in seen[f"{e}_pos"]] for e in env.entities
             }
             success, plans, reason, ops, cause, seconds, advancement = act(start, goal, noise)
             result.episodes.append(
