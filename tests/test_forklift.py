@@ -43,6 +43,12 @@ def test_detector_reads_back_every_configuration_and_states_restore_exactly() ->
         # The observation: poses of pallets and zones, each zone's free bay, the forks.
         assert obs["eef_quat"].shape == (4,) and obs["gripper_qpos"].shape == (2,)
         assert {"location1_bay_pos", "pallet3_half", "location2_half"} <= set(obs)
+        # What perception reports for grounding: pallets move, zones are fixed.
+        from nsil.grounding.scene import layout_of
+
+        kinds = dict(zip(env.entities, layout_of(env).kinds, strict=True))
+        assert kinds == {"pallet1": "movable", "pallet2": "movable", "pallet3": "movable",
+                         "location1": "fixed", "location2": "fixed", "location3": "fixed"}
         saved = env.state()
         drive = np.array([0.5, 0.3, 0.2])
         after = [env.step(drive)["eef_pos"] for _ in range(5)]

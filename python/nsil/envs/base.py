@@ -248,6 +248,19 @@ class Env:
         self.scene.sim.forward()
         return self._observe(self.scene._get_observations(force_update=True))
 
+    def entity_kinds(self) -> dict[str, str]:
+        """Each entity's kind as perception reports it, from the scene's box specifications,
+        never from names (:data:`nsil.grounding.scene.KINDS`): a box that moves freely is
+        ``"movable"``, a push button ``"button"``, anything else (a fixed box, the table)
+        ``"fixed"``."""
+        boxes = {b.name: b for b in self.scene.spec.boxes}
+        out = {}
+        for n in self.entities:
+            b = boxes.get(n)
+            out[n] = "fixed" if b is None else "button" if b.button else (
+                "movable" if b.free else "fixed")
+        return out
+
     def mujoco(self) -> tuple[Any, Any]:
         """The MuJoCo model and data the scene simulates (for the offscreen renderer)."""
         return self.scene.sim.model._model, self.scene.sim.data._data

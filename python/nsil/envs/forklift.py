@@ -407,6 +407,10 @@ class PalletStorageEnv(Env):
         self._mj.mj_forward(self.model, self.data)
         return self._observe()
 
+    def entity_kinds(self) -> dict[str, str]:
+        """Pallets have free joints (``"movable"``); zones are marks on the floor."""
+        return {e: "movable" if e in self.pallets else "fixed" for e in self.entities}
+
     def mujoco(self) -> tuple[Any, Any]:
         return self.model, self.data
 

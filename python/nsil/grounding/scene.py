@@ -86,13 +86,12 @@ def attributes(
 
 
 def layout_of(env: Env) -> Layout:
-    """The layout of an environment's scene, read from its box specifications."""
-    boxes = {b.name: b for b in env.scene.spec.boxes}
+    """The layout of an environment's scene: its entities' kinds
+    (:meth:`~nsil.envs.base.Env.entity_kinds`, from the scene's description) and boxes."""
     half = env.half_extents()
-    kinds = []
-    for n in env.entities:
-        b = boxes.get(n)
-        kinds.append(
-            "fixed" if b is None else "button" if b.button else "movable" if b.free else "fixed"
-        )
-    return Layout(tuple(env.entities), tuple(kinds), np.array([half[n] for n in env.entities]))
+    kinds = env.entity_kinds()
+    return Layout(
+        tuple(env.entities),
+        tuple(kinds[n] for n in env.entities),
+        np.array([half[n] for n in env.entities]),
+    )
