@@ -129,14 +129,20 @@ def test_a_pallet_put_where_there_is_no_bay_is_no_configuration() -> None:
         env.close()
 
 
+def _explored(env: Any, seed: int, pallets: int, locations: int) -> nsil.Graph:
+    """The graph explored in ``env``, checked to be the reference state graph."""
+    ex = explore(env, DetectorMatcher(), seed=seed)
+    assert not ex.failures
+    graph = finish(ex.graph)
+    assert nsil.isomorphic(graph, reference.anonymous_graph(reference.forklift(pallets, locations)))
+    return graph
+
+
 def test_loading_and_unloading_is_two_states() -> None:
     env = make("forklift", seed=0)
     try:
-        ex = explore(env, DetectorMatcher(), seed=0)
-        assert not ex.failures
-        graph = finish(ex.graph)
+        graph = _explored(env, 0, 1, 1)
         assert (graph.num_nodes, graph.num_edges) == (2, 2)
-        assert nsil.isomorphic(graph, reference.anonymous_graph(reference.forklift(1, 1)))
         assert {e.label for e in graph.edges} == {"LOAD", "UNLOAD"}
         assert env.skills(env.initial_config()) == [Skill("LOAD", ("pallet1", "location1"))]
     finally:
@@ -147,11 +153,8 @@ def test_loading_and_unloading_is_two_states() -> None:
 def test_explored_pallet_storage_is_the_reference_and_its_domain_generalises() -> None:
     env = make("pallet-storage", seed=0)
     try:
-        ex = explore(env, DetectorMatcher(), seed=1)
-        assert not ex.failures
-        graph = finish(ex.graph)
+        graph = _explored(env, 1, 2, 2)
         assert (graph.num_nodes, graph.num_edges) == (16, 32)
-        assert nsil.isomorphic(graph, reference.anonymous_graph(reference.forklift(2, 2)))
         learned = nsil.learn_domain(graph, timeout=120)
         assert learned.stats.proven_optimal
         # The domain learned on 2 pallets x 2 zones is that of 3 x 2 and 2 x 3 too.
@@ -180,7 +183,7 @@ def test_forklift_skills_train_in_the_forks_frame_and_act(tmp_path: Path) -> Non
     torch.set_num_threads(1)
     env = make("forklift", seed=0)
     try:
-        graph = finish(explore(env, DetectorMatcher(), seed=0).graph)
+        graph = _explored(env, 0, 1, 1)
         learned = nsil.learn_domain(graph, timeout=60)
         data = Dataset(tmp_path / "fork.zarr", env=env.name, mode="a")
         rng = np.random.default_rng(3)
