@@ -27,6 +27,8 @@ def _cmd_demos(args: argparse.Namespace) -> int:
     Dataset.check(args.output, args.env, options)  # made when the first one is kept
     data: Dataset | None = None
     env = envs.make(args.env, seed=args.seed, **options)
+    if args.skill is None:  # the environment's first skill (the arm's: MOVE)
+        args.skill = env.labels[0]
     if args.skill not in env.labels:
         raise InputError(
             f"{args.env} has no skill {args.skill!r}; it has {', '.join(env.labels)}"
@@ -162,7 +164,8 @@ def add_parsers(sub: Any) -> None:
 
     de = sub.add_parser("demos", help="record scripted demonstrations into a zarr dataset")
     de.add_argument("env", choices=ENVIRONMENTS)
-    de.add_argument("--skill", default="MOVE", help="skill label (default: %(default)s)")
+    de.add_argument("--skill", help="skill label (default: the environment's first: MOVE, or "
+                    "LOAD for the forklift)")
     de.add_argument("-n", type=count(1), default=5, help="demonstrations (default: %(default)s)")
     de.add_argument("-o", "--output", required=True, help="dataset folder (X.zarr); appended to")
     de.add_argument(
