@@ -231,3 +231,21 @@ def _turned(obs: dict[str, Any], angle: float) -> dict[str, Any]:
         elif k.endswith("_quat"):
             out[k] = compose(q, v)
     return out
+
+
+def test_pallet_storage_names_its_stored_configurations() -> None:
+    from nsil.envs.goals import entities, named_configs, parse_config
+
+    objects = entities("pallet-storage", {"pallets": 3, "locations": 4})
+    assert objects == [*(f"pallet{i}" for i in (1, 2, 3)), *(f"location{k}" for k in (1, 2, 3, 4))]
+    named = named_configs("pallet-storage", {"pallets": 3, "locations": 4})
+    assert list(named) == [f"stored:location{k}" for k in (1, 2, 3, 4)]
+    env = make("pallet-storage", pallets=3, locations=4, seed=1)
+    try:
+        for config in named.values():
+            env.reset(config)
+            assert env.detect() == config
+    finally:
+        env.close()
+    # Atoms without objects are written alone.
+    assert parse_config("(free-forklift) (loaded pallet1)", objects).holds("free-forklift")

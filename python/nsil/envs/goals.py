@@ -29,8 +29,13 @@ def _stack(items: Sequence[str], base: str) -> Config:
 
 def entities(env: str, options: Mapping[str, Any] | None = None) -> list[str] | None:
     """The objects of environment ``env`` with ``options``, where they follow from the
-    options alone (Hanoi, Stack; else None)."""
+    options alone (Hanoi, Stack, the forklift's; else None)."""
     full = with_defaults(env, options or {})
+    if env in ("pallet-storage", "forklift"):
+        pallets, locations = (full["pallets"], full["locations"]) if env != "forklift" else (1, 1)
+        return [f"pallet{i}" for i in range(1, pallets + 1)] + [
+            f"location{k}" for k in range(1, locations + 1)
+        ]
     if env == "hanoi":
         disks = [f"disk{i}" for i in range(1, full["disks"] + 1)]
         return disks + [f"peg{k}" for k in range(1, full["pegs"] + 1)]
@@ -41,9 +46,19 @@ def entities(env: str, options: Mapping[str, Any] | None = None) -> list[str] | 
 
 def named_configs(env: str, options: Mapping[str, Any] | None = None) -> dict[str, Config]:
     """The configurations environment ``env`` with ``options`` names, in order (Hanoi:
-    ``tower:pegK``, all disks on peg K; Stack: ``table`` and ``tower``)."""
+    ``tower:pegK``, all disks on peg K; Stack: ``table`` and ``tower``; pallet storage:
+    ``stored:locationK``, every pallet stored at K and the forklift, empty, parked there)."""
     full = with_defaults(env, options or {})
     objects = entities(env, full) or []
+    if env == "pallet-storage":
+        pallets, places = objects[: full["pallets"]], objects[full["pallets"] :]
+        return {
+            f"stored:{k}": Config.of([
+                *(("at", p, k) for p in pallets), ("forklift-at", k), ("free-forklift",),
+                *(("free-location", x) for x in places if x != k),
+            ])
+            for k in places
+        }
     if env == "hanoi":
         disks, pegs = objects[: full["disks"]], objects[full["disks"] :]
         return {f"tower:{p}": _stack(disks, p) for p in pegs}
@@ -66,14 +81,15 @@ def tower_task(env: str, options: Mapping[str, Any] | None = None) -> tuple[Conf
 
 def parse_config(text: str, entities: Sequence[str]) -> Config:
     """A configuration written as atoms, e.g. ``"on disk1 disk2, on disk2 peg3"`` (or in
-    parentheses, as :class:`Config` prints); every argument must be one of ``entities``."""
+    parentheses, as :class:`Config` prints; an atom may have no objects, ``free-forklift``);
+    every argument must be one of ``entities``."""
     parts = text.replace("(", ",").replace(")", ",").split(",")
     atoms = [tuple(p.split()) for p in parts if p.strip()]
     if not atoms:
         raise InputError(f"no atoms in the configuration {text!r}")
     known = set(entities)
     for a in atoms:
-        if len(a) < 2:
+        if not a[0].replace("-", "").replace("_", "").isalnum():
             raise InputError(f"{' '.join(a)!r} is not an atom: a predicate and its objects")
         unknown = [x for x in a[1:] if x not in known]
         if unknown:
