@@ -44,6 +44,30 @@ def trained() -> Iterator[tuple[LearnedDomain, Grounding]]:
         env.close()
 
 
+def test_scenes_demonstrations_left_train_the_grounding_as_their_states(tmp_path: Path) -> None:
+    """A recorded demonstration's first and last observations are scenes of the explored
+    states its detector readings name (the ground truth of where moves leave boxes)."""
+    from nsil.datasets import Dataset
+    from nsil.demos.recording import record
+    from nsil.grounding import recorded_scenes
+
+    env = make("hanoi", disks=2, pegs=3, peg_jitter=0.1, seed=0)
+    try:
+        graph, _ = model_graph(env)
+        data = Dataset(tmp_path / "moves.zarr", env="hanoi", mode="a")
+        record(env, "MOVE", 2, np.random.default_rng(0), data.append, prelude=0.0)
+        episodes = list(Dataset(data.path))
+        seen = list(recorded_scenes(layout_of(env), graph, episodes))
+    finally:
+        env.close()
+    assert len(seen) == 2 * len(episodes) == 4
+    for (node, scene), (ep, t) in zip(seen, [(e, t) for e in episodes for t in (0, -1)],
+                                      strict=True):
+        where = "start" if t == 0 else "end"
+        assert Config.of(graph.node_attrs(node)["detected"]) == Config.of(ep[where])
+        np.testing.assert_allclose(scene.pos[0], np.asarray(ep["obs"]["disk1_pos"])[t])
+
+
 def test_patterns_are_the_ways_arguments_can_coincide() -> None:
     assert patterns(0) == [()]
     assert patterns(2) == [(0, 0), (0, 1)]

@@ -49,6 +49,17 @@ def _cmd_ground(args: argparse.Namespace) -> int:
     try:
         print(f"arranging {args.per_node} scene(s) of each of {graph.num_nodes} states", flush=True)
         scenes = list(arranged_scenes(env, graph, args.per_node, seed=args.seed))
+        for path in args.dataset or ():
+            from nsil.datasets import Dataset
+            from nsil.grounding import layout_of, recorded_scenes
+
+            data = Dataset(path)
+            if data.env != args.env:
+                raise InputError(f"{path} holds {data.env} demonstrations, not {args.env}")
+            before = len(scenes)
+            scenes += list(recorded_scenes(layout_of(env), graph, data))
+            print(f"{len(scenes) - before} scene(s) that the demonstrations in {path} left",
+                  flush=True)
         grounding = Grounding.fit(
             learned,
             scenes,
@@ -189,6 +200,13 @@ def add_parsers(sub: Any) -> None:
         type=count(1, 1000),
         default=6,
         help="scenes arranged in each state (other layouts each time)",
+    )
+    gr.add_argument(
+        "--dataset",
+        action="append",
+        metavar="X.zarr",
+        help="also train on the scenes these recorded demonstrations started and ended in "
+        "(where moves leave boxes off-centre and turned; repeatable)",
     )
     gr.add_argument("--iterations", type=count(1), default=1500, help="per classifier")
     add_env_options(gr, "peg_jitter=0.1")

@@ -3,7 +3,16 @@
 Light to import: torch is loaded only when a grounding is trained or loaded.
 """
 
-from nsil.grounding.grounder import Grounding, Report, arranged_scenes, truth
+from nsil.grounding.grounder import Grounding, Report, arranged_scenes, recorded_scenes, truth
 from nsil.grounding.scene import Layout, Scene, layout_of
 
-__all__ = ["Grounding", "Layout", "Report", "Scene", "arranged_scenes", "layout_of", "truth"]
+__all__ = [
+    "Grounding",
+    "Layout",
+    "Report",
+    "Scene",
+    "arranged_scenes",
+    "layout_of",
+    "recorded_scenes",
+    "truth",
+]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from nsil.asp.model import LearnedDomain, Predicate
 from nsil.errors import CheckpointError, InputError
 from nsil.grounding.features import all_tuples, concat, rows, tuple_features
-from nsil.grounding.scene import Scene
+from nsil.grounding.scene import Layout, Scene
 
 if TYPE_CHECKING:
     from nsil.envs.base import Env
@@ -360,3 +360,28 @@ def arranged_scenes(
         config = Config.of(tuple(a) for a in detected)
         for _ in range(per_node):
             yield node, layout.scene(env.reset(config))
+
+
+def recorded_scenes(
+    layout: Layout, graph: Graph, episodes: Iterable[Mapping[str, Any]]
+) -> Iterator[Observed]:
+    """Scenes that demonstrations left: each recorded episode's first and last observation,
+    as the node of ``graph`` whose detected configuration the episode recorded there
+    (episodes that ended in no explored state give their start only). Resets place every
+    object exactly; a move leaves its box a few millimetres off and turned, which a
+    grounding trained on resets alone has never seen (issue 18: after learned moves of
+    the smallest disk, larger disks were read as smaller than it)."""
+    from nsil.envs.base import Config
+
+    nodes: dict[Config, str] = {}
+    for node in graph.nodes:
+        detected = graph.node_attrs(node).get("detected")
+        if detected:
+            nodes.setdefault(Config.of(tuple(a) for a in detected), node)
+    for ep in episodes:
+        obs = ep["obs"]
+        for where, t in (("start", 0), ("end", -1)):
+            found = nodes.get(Config.of(tuple(a) for a in ep.get(where) or ()))
+            if found is None:
+                continue
+            yield found, layout.scene({k: np.asarray(v)[t] for k, v in obs.items()})
