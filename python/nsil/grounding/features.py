@@ -3,10 +3,11 @@ tower built elsewhere or more objects than in training look alike.
 
 Per object: its kind, its box's proportions, how upright it stands, its attributes (not how
 high it is: a fourth disk puts the top of a tower higher than any training scene). Per
-ordered pair (a, b): the gap from a's bottom face down to b's top face, how far apart their
-centres and their footprints are in x and y (not the offset itself, whose values a taller
-tower changes), along each axis whether b's box is larger, smaller or the same (more than a
-millimetre apart), b's kind.
+ordered pair (a, b): the gap from a's bottom face down to b's top face (saturating at
+:data:`NEAR`: a taller tower puts its top farther above the rest than any training scene),
+how far apart their centres and their footprints are in x and y (not the offset itself,
+whose values a taller tower changes), along each axis whether b's box is larger, smaller or
+the same (more than a millimetre apart), b's kind.
 
 A tuple is described by its members' features, the pairs among its members and, for each
 member, its pairs with every other object of the scene, without the size comparisons (the
@@ -45,6 +46,13 @@ CONTEXT_WIDTH = PAIR_WIDTH - 3
 SAME_SIZE = 0.001
 """Boxes whose extents differ by less than this (m) along an axis are the same size there."""
 
+NEAR = 0.05
+"""Vertical gaps and footprint distances saturate at this (m): within it they tell touching
+from not; beyond it only which way. A taller tower than any training scene's puts a disk
+on top of it farther above a disk elsewhere than training ever showed, and a classifier
+reading metres there extrapolates (issue 18: with disk1 alone on a peg and four disks
+stacked on another, "disk2 is smaller than disk1" was read true, from resets too)."""
+
 
 def _kinds(scene: Scene) -> NDArray[Any]:
     """Each object's kind, one-hot over :data:`KINDS`."""
@@ -76,6 +84,7 @@ def pairs(scene: Scene) -> NDArray[Any]:
     p, h = scene.pos, scene.half
     d = p[None, :, :] - p[:, None, :]
     gap = (p[:, None, 2] - h[:, None, 2]) - (p[None, :, 2] + h[None, :, 2])
+    gap = np.clip(gap, -NEAR, NEAR)
     horizontal = np.linalg.norm(d[:, :, :2], axis=2)
     apart = np.abs(d[:, :, :2]) - (h[:, None, :2] + h[None, :, :2])
     diff = h[None, :, :] - h[:, None, :]

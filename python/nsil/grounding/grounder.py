@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from nsil.outputs import Outputs
 
 FORMAT = "nsil-grounding"
-VERSION = 1
+VERSION = 2
 
 Observed = tuple[str, Scene]
 """A scene and the graph node (state) it was observed in."""
