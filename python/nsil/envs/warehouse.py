@@ -77,7 +77,8 @@ class Layout:
 
     def bay(self, k: int, j: int) -> NDArray[np.float64]:
         """Bay ``j`` of zone ``k``: where a pallet stored there stands (centre, floor)."""
-        return self.zone(k) + np.array([(j - (self.bays - 1) / 2) * SLOT, 0.0, 0.0])
+        offset = np.array([(j - (self.bays - 1) / 2) * SLOT, 0.0, 0.0])
+        return np.asarray(self.zone(k) + offset, dtype=np.float64)
 
     @property
     def park_y(self) -> float:
