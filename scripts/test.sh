@@ -9,6 +9,10 @@ cd "$(dirname "$0")/.."
 MATURIN_PEP517_ARGS="--features test-hooks" python -m pip install --quiet ".[test]"
 python -c "from nsil import _core; assert hasattr(_core, '_panic_for_test'), 'no test hooks'"
 bash scripts/setup_rendering.sh  # snapshots: MuJoCo renders offscreen through EGL (Mesa)
+bash scripts/setup_browser.sh    # the page's browser test: Debian's chromium and its driver
+if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then
+    export NSIL_REQUIRE_BROWSER=1  # installed: the browser test must run, not skip
+fi
 
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings

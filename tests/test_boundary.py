@@ -27,8 +27,8 @@ def test_rust_panic_becomes_internal_error() -> None:
 def test_import_nsil_does_not_load_heavy_dependencies() -> None:
     code = (
         "import sys, nsil, nsil.cli, nsil.examples\n"
-        "heavy = [m for m in ('torch', 'robosuite', 'mujoco', 'clingo', 'zarr', 'numpy')"
-        " if m in sys.modules]\n"
+        "heavy = [m for m in ('torch', 'robosuite', 'mujoco', 'clingo', 'zarr', 'numpy',"
+        " 'fastapi', 'uvicorn', 'ray') if m in sys.modules]\n"
         "print(','.join(heavy))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -84,6 +84,31 @@ def test_the_scene_classifier_must_be_significantly_better_to_be_chosen() -> Non
     assert not _better(alone, scene)
 
 
+def test_pair_features_do_not_grow_past_what_a_small_scene_shows() -> None:
+    """Distances saturate (issue 18): a disk on an end peg of a wide 5-peg row, or above a
+    tall tower, is described as a disk on a 3-peg scene's end peg is, and the overlap of
+    two large footprints as that of two small ones."""
+    from nsil.grounding import Scene
+    from nsil.grounding.features import NEAR, pairs
+
+    def scene(x: float, half: float) -> Scene:
+        n = 3
+        return Scene(names=("disk1", "disk2", "peg1"), kinds=("movable",) * 2 + ("fixed",),
+                     half=np.array([[half, half, 0.01], [0.02, 0.02, 0.01], [0.04, 0.04, 0.005]]),
+                     pos=np.array([[x, 0.0, 0.9], [0.0, 0.0, 0.82], [0.0, 0.0, 0.8]]),
+                     quat=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), attr_names=(),
+                     attrs=np.zeros((n, 0)), has=np.zeros((n, 0)))
+
+    near, far = pairs(scene(0.3, 0.02)), pairs(scene(0.7, 0.02))
+    np.testing.assert_array_equal(near, far)
+    assert np.abs(far[..., :4]).max() <= NEAR
+    # Footprints: what differs between a small and a large disk 1 is only the size
+    # comparison, not how deep their footprints overlap.
+    small, large = pairs(scene(0.0, 0.03)), pairs(scene(0.0, 0.09))
+    np.testing.assert_array_equal(small[0, 2, 1:4], large[0, 2, 1:4])
+    assert not np.array_equal(pairs(scene(0.01, 0.02)), near)  # close by still tells
+
+
 @pytest.mark.slow
 def test_held_out_scenes_and_a_fourth_peg_are_grounded(
     trained: tuple[LearnedDomain, Grounding], tmp_path: Path

@@ -315,6 +315,17 @@ class Dataset:
         for name in self.names():
             yield self.episode(name)
 
+    def successes(self) -> int:
+        """How many episodes succeeded, from their attributes alone (no arrays read)."""
+        n = 0
+        for name in self.names():
+            folder = self.path / "episodes" / name
+            try:
+                n += _episode_attrs(_group_attrs(folder, f"episode {name}"))["success"] is True
+            except shape.Shape as e:
+                raise DatasetError(str(e), path=str(folder / "zarr.json")) from None
+        return n
+
     def episode(self, name: str | int) -> dict[str, Any]:
         """One episode as plain data: ``obs`` (key -> array), ``actions``, the attributes, its
         ``name`` and the dataset's ``env``,

@@ -31,9 +31,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"nsil {_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    from nsil.cli import demo, envs, graph, learn, plan, skills, solve
+    from nsil.cli import demo, envs, graph, learn, plan, serve, skills, solve
 
-    for group in (demo, plan, learn, envs, skills, solve, graph):
+    for group in (demo, plan, learn, envs, skills, solve, graph, serve):
         group.add_parsers(sub)
     return p
 

@@ -83,13 +83,15 @@ def _cmd_demos(args: argparse.Namespace) -> int:
 
 def _cmd_explore(args: argparse.Namespace) -> int:
     from nsil.datasets import Dataset
-    from nsil.explore import finish, graph_from_dataset, matcher, save_snapshots
+    from nsil.explore import graph_from_dataset, matcher
     from nsil.explore.explorer import check_snapshots
     from nsil.outputs import Outputs
 
     with Outputs() as out:
         target = out.file(args.output)
         pictures = check_snapshots(target.with_name(target.stem + "-snapshots"))
+        if args.matcher == "page":
+            return _explore_with_page(args, out, target, pictures)
         kw: dict[str, Any] = {}
         if args.matcher == "ask":
             kw["folder"] = args.pairs
@@ -98,12 +100,61 @@ def _cmd_explore(args: argparse.Namespace) -> int:
             ex = graph_from_dataset(Dataset(args.from_dataset), m)
         else:
             ex = _explore_env(args, m)
-        save_snapshots(ex, pictures, target.parent, outputs=out)
-        g = finish(ex.graph)
-        out.put(target, g.to_json())
-        out.commit()
-    print(f"wrote {target}: {g.num_nodes} states, {g.num_edges} transitions; "
-          f"node pictures in {pictures}/")
+        g = _write_graph(ex, out, target, pictures)
+    print(_wrote(target, g, pictures))
+    return 0
+
+
+def _write_graph(ex: Any, out: Any, target: Path, pictures: Path) -> Any:
+    from nsil.explore import finish, save_snapshots
+
+    save_snapshots(ex, pictures, target.parent, outputs=out)
+    g = finish(ex.graph)
+    out.put(target, g.to_json())
+    out.commit()
+    return g
+
+
+def _wrote(target: Path, g: Any, pictures: Path) -> str:
+    return (f"wrote {target}: {g.num_nodes} states, {g.num_edges} transitions; "
+            f"node pictures in {pictures}/")
+
+
+def _explore_with_page(args: argparse.Namespace, out: Any, target: Path, pictures: Path) -> int:
+    """``--matcher page``: the questions go to the browser page (:mod:`nsil.web`); the
+    answers are kept in ``<graph>-matching.json`` beside the graph, so a run started again
+    asks only what was never answered."""
+    from nsil.datasets import Dataset
+    from nsil.errors import InputError
+    from nsil.explore import graph_from_dataset
+    from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page
+    from nsil.web.server import start
+
+    if args.from_dataset is None and args.dataset is not None:
+        raise InputError(
+            "--matcher page with --dataset: an undone answer explores again, and would record "
+            "every demonstration twice; record first (--dataset, another matcher) and match "
+            "the recording with --from-dataset X.zarr --matcher page"
+        )
+    journal = Journal(target.with_name(target.stem + "-matching.json"))
+    data = Dataset(args.from_dataset) if args.from_dataset is not None else None
+    total = 2 * data.successes() if data is not None else None
+    session = MatchingSession(journal, total=total)
+    m = PageMatcher(session)
+    running = start(target.parent, host=args.host, port=args.port, session=session)
+    print(f"matching page: {running.url} (answers kept in {journal.path})", flush=True)
+    try:
+        if data is not None:
+            ex = build_with_page(session, lambda: graph_from_dataset(data, m))
+        else:
+            ex = build_with_page(session, lambda: _explore_env(args, m))
+        g = _write_graph(ex, out, target, pictures)
+        session.finish(_wrote(target, g, pictures))
+        time.sleep(1.0)  # the page's next poll shows it done
+    finally:
+        session.stop()
+        running.stop()
+    print(_wrote(target, g, pictures))
     return 0
 
 
@@ -182,9 +233,11 @@ def add_parsers(sub: Any) -> None:
     ex.add_argument("-o", "--output", required=True, help="graph JSON file")
     ex.add_argument(
         "--matcher",
-        choices=["detector", "image", "ask"],
+        choices=["detector", "image", "ask", "page"],
         default="detector",
-        help="who decides that two snapshots show one state (default: %(default)s)",
+        help="who decides that two snapshots show one state: the detector stand-in, the "
+        "image matcher, a person at the terminal (ask) or in the browser (page; "
+        "default: %(default)s)",
     )
     ex.add_argument(
         "--pairs",
@@ -197,6 +250,9 @@ def add_parsers(sub: Any) -> None:
         metavar="X.zarr",
         help="build the graph from recorded demonstrations instead",
     )
+    from nsil.cli.serve import add_address
+
+    add_address(ex)
     _common(ex)
     ex.set_defaults(func=_cmd_explore)
 

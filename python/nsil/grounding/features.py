@@ -51,7 +51,10 @@ NEAR = 0.05
 from not; beyond it only which way. A taller tower than any training scene's puts a disk
 on top of it farther above a disk elsewhere than training ever showed, and a classifier
 reading metres there extrapolates (issue 18: with disk1 alone on a peg and four disks
-stacked on another, "disk2 is smaller than disk1" was read true, from resets too)."""
+stacked on another, "disk2 is smaller than disk1" was read true, from resets too). Likewise
+across: five pegs put a disk on an end peg 0.7 m from the others where three pegs reach
+about 0.35 m, and "disk3 is clear" was read false there; the overlap of two footprints is
+deeper for larger disks than any 3-disk scene's."""
 
 
 def _kinds(scene: Scene) -> NDArray[Any]:
@@ -85,8 +88,8 @@ def pairs(scene: Scene) -> NDArray[Any]:
     d = p[None, :, :] - p[:, None, :]
     gap = (p[:, None, 2] - h[:, None, 2]) - (p[None, :, 2] + h[None, :, 2])
     gap = np.clip(gap, -NEAR, NEAR)
-    horizontal = np.linalg.norm(d[:, :, :2], axis=2)
-    apart = np.abs(d[:, :, :2]) - (h[:, None, :2] + h[None, :, :2])
+    horizontal = np.minimum(np.linalg.norm(d[:, :, :2], axis=2), NEAR)
+    apart = np.clip(np.abs(d[:, :, :2]) - (h[:, None, :2] + h[None, :, :2]), -NEAR, NEAR)
     diff = h[None, :, :] - h[:, None, :]
     grow = np.sign(diff) * (np.abs(diff) > SAME_SIZE)
     kind_b = np.broadcast_to(_kinds(scene)[None, :, :], (*d.shape[:2], len(KINDS)))

@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from nsil.outputs import Outputs
 
 FORMAT = "nsil-grounding"
-VERSION = 2
+VERSION = 3
 
 Observed = tuple[str, Scene]
 """A scene and the graph node (state) it was observed in."""
