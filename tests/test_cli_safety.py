@@ -242,7 +242,8 @@ def test_the_cli_is_importable_without_heavy_modules() -> None:
     code = (
         "import sys, nsil.cli\n"
         "nsil.cli._parser()\n"
-        "print(','.join(m for m in ('torch', 'robosuite', 'clingo', 'zarr', 'fastapi', 'uvicorn') if m in sys.modules))"
+        "print(','.join(m for m in ('torch', 'robosuite', 'clingo', 'zarr', 'fastapi', 'uvicorn')"
+        " if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""

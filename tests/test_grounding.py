@@ -311,13 +311,29 @@ def test_cli_grounds_and_solves_a_scene_posed_task_with_the_shipped_skills(
     skills = robot_data_path() / "skills"
     r = run("solve", "hanoi", "--domain", str(tmp_path / "domain"), "--skills", str(skills),
             "--goal", "tower:peg3", "--set", "disks=2", "--set", "peg_jitter=0.1", "--seed",
-            "4", "--json", str(tmp_path / "solved.json"))
+            "4", "--json", str(tmp_path / "solved.json"), "--pictures")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "task 1/1: initial -> tower:peg3: solved" in r.stdout
     assert r.stdout.count("  task 1: MOVE(") >= 3
     assert "solved 1/1 task(s)" in r.stdout
     task = json.loads((tmp_path / "solved.json").read_text())["tasks"][0]
     assert task["success"] and task["lengths"][0] == 3 and task["searches"][0] == "astar"
+    # Each operator's pictures, before and after, beside the report; the page shows them.
+    first = task["operators"][0]["pictures"]
+    assert first == ["solved-pictures/task001-op001-start.png",
+                     "solved-pictures/task001-op001-end.png"]
+    assert len(list((tmp_path / "solved-pictures").iterdir())) == 2 * len(task["operators"])
+    from fastapi.testclient import TestClient
+
+    from nsil.web.app import create_app
+
+    with TestClient(create_app(tmp_path)) as page:
+        shown = page.get("/api/episodes", params={"id": "solved.json"}).json()
+        assert all(o["pictures"] for o in shown["tasks"][0]["operators"])
+        png = page.get("/api/episodes/picture", params={"id": "solved.json", "task": 0, "op": 0,
+                                                        "which": "end"})
+        assert png.status_code == 200
+        assert png.content == (tmp_path / first[1]).read_bytes()
     r = run("solve", "hanoi", "--domain", str(tmp_path / "domain"), "--skills", str(skills),
             "--goal", "on disk1 peg9", "--set", "disks=2")
     assert r.returncode == 2 and "'peg9', which is not an object here" in r.stderr

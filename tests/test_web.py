@@ -4,7 +4,6 @@ refuses (other hosts, no token, cross-site writes, paths from the browser)."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import re
 import shutil
@@ -16,7 +15,6 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-import httpx
 import pytest
 from fastapi.testclient import TestClient
 
@@ -26,6 +24,8 @@ from nsil.errors import OutputError
 from nsil.explore import DetectorMatcher, graph_from_dataset
 from nsil.web.app import create_app
 from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page, picture_key
+from nsil.web.person import Person
+from nsil.web.server import start
 
 DATA = Path(__file__).parent / "data"
 TINY = DATA / "hanoi-2x3-moves.zarr"
@@ -48,40 +48,6 @@ def edges(g: Any) -> set[tuple[Config, Config, str]]:
     """A graph's transitions by the configurations of their ends (node names aside)."""
     conf = {n: Config.of(g.node_attrs(n)["detected"]) for n in g.nodes}
     return {(conf[e.source], conf[e.target], e.label) for e in g.edges}
-
-
-class Person:
-    """Answers the page's questions from the detector's readings, through the HTTP API."""
-
-    def __init__(self, get: Callable[..., Any], post: Callable[..., Any]) -> None:
-        self.get, self.post, self.truth = get, post, truth()
-        self.answered = 0
-
-    def right_answer(self, status: dict[str, Any]) -> int | None:
-        q = status["question"]
-        pic = self.get("/api/matching/picture", params={"which": "question"}).content
-        want = self.truth[picture_key(pic)]
-        for c in q["ranked"]:
-            known = self.get("/api/matching/picture",
-                             params={"which": "state", "index": c["state"]}).content
-            if self.truth[picture_key(known)] == want:
-                return int(c["state"])
-        return None
-
-    def answer_until(self, done: Callable[[dict[str, Any]], bool], timeout: float = 60) -> None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            s = self.get("/api/matching").json()
-            if done(s):
-                return
-            if s["question"] is None:
-                time.sleep(0.05)
-                continue
-            r = self.post("/api/matching/answer",
-                          json={"question": s["question"]["id"], "state": self.right_answer(s)})
-            assert r.status_code in (200, 409), r.text  # 409: the build moved on meanwhile
-            self.answered += r.status_code == 200
-        raise AssertionError("the build did not finish in time")
 
 
 def run_build(session: MatchingSession) -> tuple[threading.Thread, dict[str, Any]]:
@@ -119,14 +85,18 @@ def test_answers_through_the_api_build_the_detectors_graph_and_undo_rebuilds(
 ) -> None:
     expected = graph_from_dataset(Dataset(TINY), DetectorMatcher()).graph
     session = MatchingSession(Journal(tmp_path / "graph-matching.json"), total=6)
-    c = client_for(session)
-    person = Person(c.get, lambda p, **kw: c.post(p, headers=POST, **kw))
+    running = start(tmp_path, session=session)
+    person = Person(running.url, truth())
     thread, got = run_build(session)
-    # Two answers, then take the second back: the build starts over and asks it again.
-    person.answer_until(lambda s: s["answered"] >= 2)
-    assert c.post("/api/matching/undo", headers=POST).status_code == 200
-    person.answer_until(lambda s: s["done"] is not None)
-    thread.join(10)
+    try:
+        # Two answers, then take the second back: the build starts over, asks it again.
+        person.answer_until(lambda s: s["answered"] >= 2)
+        c = client_for(session)
+        assert c.post("/api/matching/undo", headers=POST).status_code == 200
+        person.answer_until(lambda s: s["done"] is not None)
+        thread.join(10)
+    finally:
+        running.stop()
     assert "error" not in got, got.get("error")
     built = got["ex"].graph
     assert session.restarts == 1
@@ -252,11 +222,8 @@ def test_cli_explores_a_dataset_through_the_page(tmp_path: Path) -> None:
         line = p.stdout.readline()
         url = re.search(r"http://\S+/", line)
         assert url, line
-        with httpx.Client(base_url=url.group(0)) as h:
-            person = Person(h.get, lambda path, **kw: h.post(path, headers=POST, **kw))
-            # It may finish and stop between two polls.
-            with contextlib.suppress(httpx.ConnectError, httpx.RemoteProtocolError):
-                person.answer_until(lambda s: s["done"] is not None)
+        person = Person(url.group(0), truth())
+        person.answer_until()  # until it is done or has stopped serving
         rest = p.communicate(timeout=60)[0]
         assert p.returncode == 0, line + rest
         assert (person.answered > 0) == (run == 0)

@@ -85,18 +85,21 @@ def _cmd_ground(args: argparse.Namespace) -> int:
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
-    from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
     from nsil.cli.args import set_threads
     from nsil.envs.goals import entities, named_configs, parse_config
     from nsil.envs.options import from_pairs, with_defaults
     from nsil.errors import InputError
-    from nsil.execution.solving import KEYWORDS, solve
+    from nsil.execution.solving import KEYWORDS, pictures_folder, solve, write_report
     from nsil.grounding import Grounding
     from nsil.outputs import check_file
     from nsil.skills.library import SkillLibrary
 
     report = check_file(args.json) if args.json is not None else None
+    if args.pictures and report is None:
+        raise InputError("--pictures goes with --json REPORT (they are written beside it)")
+    if report is not None and args.pictures:
+        pictures_folder(report)  # refused before anything runs
     set_threads(args.threads)
     options = from_pairs(args.env, args.set)
     learned = LearnedDomain.load(args.domain)
@@ -169,6 +172,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         on_task=on_task,
         experts=args.experts,
         max_experts=args.max_experts,
+        pictures=args.pictures,
     )
     print(result.summary())
     if args.experts is not None:
@@ -177,7 +181,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             + (f": {', '.join(result.experts)}" if result.experts else "")
         )
     if report is not None:
-        write_text(report, json.dumps(result.to_json(), indent=1) + "\n")
+        write_report(result, report, pictures=args.pictures)
     return 0 if result.successes else 1
 
 
@@ -264,4 +268,10 @@ def add_parsers(sub: Any) -> None:
         "--max-experts", type=count(0), default=5, help="expert demonstrations kept at most"
     )
     so.add_argument("--json", help="also write the per-task results here")
+    so.add_argument(
+        "--pictures",
+        action="store_true",
+        help="with --json: keep a snapshot before and after every operator, in "
+        "REPORT-pictures/ beside it (what `nsil serve` shows)",
+    )
     so.set_defaults(func=_cmd_solve)

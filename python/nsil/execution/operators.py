@@ -36,6 +36,9 @@ class OperatorRun:
     expected: str = ""
     reached: str | None = None
     """The state the scene showed afterwards (None: no known state)."""
+    pictures: tuple[bytes, bytes] | None = None
+    """PNG snapshots of the scene before and after, where the executor was asked for them
+    (``pictures``): what a person looks at to see how an operator missed."""
 
     @property
     def success(self) -> bool:

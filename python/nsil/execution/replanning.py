@@ -114,6 +114,9 @@ class Replanner(ABC, Generic[S, G]):
         self.max_plans, self.seed, self.probe = max_plans, seed, probe
         self.optimal_seconds = optimal_seconds
         self.schemas = {a.name.lower(): a for a in learned.actions}
+        self.pictures = False
+        """Keep a snapshot of the scene before and after every operator (its run's
+        ``pictures``)."""
 
     def run_operator(self, name: str, args: tuple[str, ...]) -> OperatorRun:
         """Runs one grounded operator's action steps in the environment."""
@@ -191,7 +194,10 @@ class Replanner(ABC, Generic[S, G]):
                 args = tuple(action.args)
                 expected = self.predict(current, schema, args)
                 before = self.env.state() if on_miss is not None else None
+                first = self.env.snapshot() if self.pictures else None
                 op = self.run_operator(action.name, args)
+                if first is not None:
+                    op.pictures = (first, self.env.snapshot())
                 current = self.observe()
                 op.expected = self.show(expected) or ""
                 op.reached = self.show(current)

@@ -10,9 +10,12 @@ learned on Hanoi 3x3 can so be tried zero-shot on Hanoi 5x4.
 
 from __future__ import annotations
 
+import json
 import os
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -28,7 +31,7 @@ if TYPE_CHECKING:
     from nsil.grounding import Grounding
     from nsil.skills.library import SkillLibrary
 
-__all__ = ["KEYWORDS", "SolveResult", "Solved", "solve"]
+__all__ = ["KEYWORDS", "SolveResult", "Solved", "pictures_folder", "solve", "write_report"]
 
 KEYWORDS = ("random", "initial")
 """A start or goal by these words, beside the configurations the environment names."""
@@ -104,6 +107,49 @@ class SolveResult:
         }
 
 
+_PICTURE = re.compile(r"task\d{3,}-op\d{3,}-(start|end)\.png")
+
+
+def pictures_folder(report: Path) -> Path:
+    """Where the operators' pictures of a solve report go: ``<report>-pictures/`` beside it,
+    new, empty or holding only such pictures (checked before anything is written)."""
+    from nsil.outputs import check_folder
+
+    return check_folder(
+        report.with_name(report.stem + "-pictures"),
+        lambda p: all(_PICTURE.fullmatch(f.name) for f in p.iterdir()),
+        "folder of operator pictures (task001-op001-start.png, ...)",
+    )
+
+
+def write_report(result: SolveResult, report: Path, *, pictures: bool = False) -> None:
+    """Writes ``result`` to ``report`` (JSON), with its operators' pictures in
+    :func:`pictures_folder` and their paths (relative to the report) in each operator's
+    ``pictures``: all of it or nothing, stale pictures of an earlier run removed."""
+    from nsil.outputs import Outputs
+
+    body = result.to_json()
+    with Outputs() as out:
+        target = out.file(report)
+        if pictures:
+            folder = pictures_folder(target)
+            for t, (task, solved) in enumerate(zip(body["tasks"], result.tasks, strict=True)):
+                for o, (entry, run) in enumerate(
+                    zip(task["operators"], solved.episode.operators, strict=True)
+                ):
+                    if run.pictures is None:
+                        continue
+                    names = []
+                    for which, png in zip(("start", "end"), run.pictures, strict=True):
+                        path = folder / f"task{t + 1:03d}-op{o + 1:03d}-{which}.png"
+                        out.put(path, png)
+                        names.append(os.path.relpath(path, target.parent))
+                    entry["pictures"] = names
+            out.remove_stale(folder, _PICTURE.pattern)
+        out.put(target, json.dumps(body, indent=1) + "\n")
+        out.commit()
+
+
 def _check_where(what: str, where: Any, named: Mapping[str, Config], atoms_ok: bool) -> None:
     from nsil.envs.base import Config
 
@@ -158,6 +204,7 @@ def solve(
     experts: str | os.PathLike[str] | None = None,
     max_experts: int = 5,
     expert_noise: Noise | None = None,
+    pictures: bool = False,
 ) -> SolveResult:
     """Poses ``episodes`` tasks from ``start`` to ``goal`` in a fresh ``env_name`` scene with
     ``env_options`` (any number of objects it offers) and solves each with the learned
@@ -180,7 +227,10 @@ def solve(
     ``max_experts`` operators that miss are shown again by the scripted demonstrator (the
     expert) from the state before them, and each successful showing is kept there; the
     task ends at that miss (the expert's help is not the skills' success). These are the
-    few-shot demonstrations ``nsil finetune`` trains the skills further on."""
+    few-shot demonstrations ``nsil finetune`` trains the skills further on.
+
+    ``pictures``: every operator's run keeps a snapshot of the scene before and after it
+    (:attr:`~nsil.execution.operators.OperatorRun.pictures`)."""
     from nsil.envs import make
     from nsil.envs.goals import named_configs
     from nsil.envs.options import scene_options, with_defaults
@@ -221,6 +271,7 @@ def solve(
             max_plans=max_plans,
             optimal_seconds=optimal_seconds,
         )
+        runner.pictures = pictures
         for i, child in enumerate(children):
             if i < first:
                 continue

@@ -156,6 +156,28 @@ def create_app(
             raise HTTPException(404, "no plot beside it")
         return FileResponse(project.inside(plot), media_type="image/png")
 
+    @app.get("/api/episodes/picture")
+    def episodes_picture(id: str, task: int, op: int, which: str) -> FileResponse:
+        """An operator's picture before (``start``) or after (``end``) it, as the report
+        names it (a path relative to the report, which must stay inside the project)."""
+        kind = project.outputs.get(id) or project.scan().get(id)
+        if kind != "episodes" or which not in ("start", "end"):
+            raise HTTPException(404, f"no solved tasks {id!r}")
+        body = read(id, kind)
+        try:
+            name = body["tasks"][task]["operators"][op]["pictures"][which == "end"]
+        except (KeyError, IndexError, TypeError):
+            raise HTTPException(404, "no such picture") from None
+        if not isinstance(name, str) or not name.endswith(".png") or task < 0 or op < 0:
+            raise HTTPException(404, "no such picture")
+        try:
+            path = project.inside(project.resolve(id, kind).parent / name)
+        except KeyError:
+            raise HTTPException(403, "the picture lies outside the project") from None
+        if not path.is_file():
+            raise HTTPException(404, "the picture is missing")
+        return FileResponse(path, media_type="image/png")
+
     def live() -> MatchingSession:
         if session is None:
             raise HTTPException(404, "no matching runs in this server")
@@ -199,9 +221,12 @@ def _task(t: dict[str, Any]) -> dict[str, Any]:
     ops = []
     for o in t.get("operators", []):
         if isinstance(o, dict):
-            ops.append({k: o.get(k) for k in ("label", "args", "success", "expected", "reached",
-                                              "limited")})
+            row = {k: o.get(k) for k in ("label", "args", "success", "expected", "reached",
+                                         "limited")}
+            row["pictures"] = isinstance(o.get("pictures"), list) and len(o["pictures"]) == 2
+            ops.append(row)
     kind = " ".join(str(t[k]) for k in ("size", "kind") if t.get(k))
     return {"kind": kind, "start": t.get("start"),
             "goal": t.get("goal"), "success": bool(t.get("success")),
-            "reason": t.get("reason") or "", "plans": t.get("plans"), "operators": ops}
+            "reason": t.get("reason") or "", "plans": t.get("plans"),
+            "misses": [str(m) for m in t.get("misses") or []], "operators": ops}

@@ -271,9 +271,19 @@ $("episodes-pick").addEventListener("change", async () => {
   }
   if (r.plot) { plot.src = "/api/episodes/plot?" + q({ id }); plot.hidden = false; }
   r.tasks.forEach((t, i) => {
-    const ops = t.operators.map((o) => el("li", { class: o.success ? "ok" : "miss",
-      text: `${o.label}(${(o.args || []).join(", ")}) ${o.success ? "reached its effect" : "missed"}` +
-        (o.expected ? ` (expected ${o.expected}, reached ${o.reached})` : "") }));
+    const ops = t.operators.map((o, j) => {
+      const li = el("li", { class: o.success ? "ok" : "miss",
+        text: `${o.label}(${(o.args || []).join(", ")}) ${o.success ? "reached its effect" : "missed"}` +
+          (o.expected ? ` (expected ${o.expected}, reached ${o.reached})` : "") });
+      if (o.pictures) {
+        for (const which of ["start", "end"]) {
+          li.append(" ", el("img", { class: "op-picture", alt: `${which} of operator ${j + 1}`,
+            src: "/api/episodes/picture?" + q({ id, task: i, op: j, which }) }));
+        }
+      }
+      return li;
+    });
+    if (t.misses.length) ops.push(el("li", { class: "miss", text: "missed: " + t.misses.join("; ") }));
     tasks.append(el("div", { class: "task" },
       el("strong", { class: t.success ? "ok" : "miss", text: `Task ${i + 1} ${t.kind || ""}: ${t.success ? "solved" : "FAILED"}` }),
       ` ${t.start} → ${t.goal}` + (t.reason ? ` — ${t.reason}` : "") + (t.plans ? ` · ${t.plans} plan(s)` : ""),

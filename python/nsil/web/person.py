@@ -1,0 +1,88 @@
+"""A stand-in for the person at the matching page: answers its questions over HTTP from
+what the detector read in each picture. The tests and ``benches/page_matching.py`` use it
+to build graphs through the page exactly as a person's clicks would (the same requests),
+and to measure how often the page's ranking shows the right state first.
+
+Standard library only (urllib): it needs nothing the page does not.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from nsil.web.matching import picture_key
+
+
+@dataclass
+class Person:
+    """Answers the page at ``url`` (the address the server printed) with ``truth``: picture
+    key -> what the picture shows (anything comparable, e.g. a detector reading)."""
+
+    url: str
+    truth: Mapping[str, Hashable]
+    answered: int = 0
+    ranks: list[int | None] = field(default_factory=list)
+    """Per answer, the position of the right state in the page's ranking (0: shown first;
+    None: a new state)."""
+
+    def _request(self, path: str, body: Any = None, **params: Any) -> bytes:
+        base = self.url.split("?")[0].rstrip("/")
+        query = urllib.parse.urlencode(params)
+        req = urllib.request.Request(
+            f"{base}{path}" + (f"?{query}" if query else ""),
+            data=None if body is None else json.dumps(body).encode(),
+            headers={"Content-Type": "application/json", "X-Nsil": "1"},
+            method="GET" if body is None else "POST",
+        )
+        with urllib.request.urlopen(req, timeout=30) as r:
+            data: bytes = r.read()
+            return data
+
+    def status(self) -> dict[str, Any]:
+        out: dict[str, Any] = json.loads(self._request("/api/matching"))
+        return out
+
+    def right_answer(self, question: dict[str, Any]) -> tuple[int | None, int | None]:
+        """The state to answer and its rank, from the pictures the page serves."""
+        pic = self._request("/api/matching/picture", which="question")
+        want = self.truth[picture_key(pic)]
+        for rank, c in enumerate(question["ranked"]):
+            known = self._request("/api/matching/picture", which="state", index=c["state"])
+            if self.truth[picture_key(known)] == want:
+                return int(c["state"]), rank
+        return None, None
+
+    def answer_until(
+        self, done: Callable[[dict[str, Any]], bool] | None = None, timeout: float = 600
+    ) -> None:
+        """Answers every question until ``done(status)`` (default: the build finished) or
+        the server stops."""
+        done = done or (lambda s: s["done"] is not None)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            try:
+                s = self.status()
+                if done(s):
+                    return
+                q = s["question"]
+                if q is None:
+                    time.sleep(0.05)
+                    continue
+                state, rank = self.right_answer(q)
+                self._request("/api/matching/answer", {"question": q["id"], "state": state})
+            except urllib.error.HTTPError as e:
+                if e.code == 409:  # the build moved on meanwhile: ask again
+                    continue
+                raise
+            except (urllib.error.URLError, ConnectionError):
+                return  # the command finished and stopped serving
+            self.answered += 1
+            self.ranks.append(rank)
+        raise TimeoutError(f"the page still asked after {timeout:.0f} s")
