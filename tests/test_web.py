@@ -231,3 +231,39 @@ def test_cli_explores_a_dataset_through_the_page(tmp_path: Path) -> None:
 
     assert edges(Graph.load(out)) == expected
     assert json.loads(out.with_name("graph-matching.json").read_text())["answers"]
+
+
+def test_nsil_serve_prints_its_address_and_a_token_where_not_local(tmp_path: Path) -> None:
+    """``nsil serve``: local by default with no token; bound to every address, it prints a
+    token and refuses requests without it; Ctrl-C stops it cleanly."""
+    import signal
+    import urllib.error
+    import urllib.request
+
+    (tmp_path / "g.json").write_text((ROBOT / "graph.json").read_text())
+    for host in ("127.0.0.1", "0.0.0.0"):
+        p = subprocess.Popen([sys.executable, "-m", "nsil", "serve", str(tmp_path), "--port", "0",
+                              "--host", host], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        try:
+            assert p.stdout is not None
+            line = p.stdout.readline()
+            url = re.search(r"(http://\S+?:\d+/)(\?token=\S+)?", line)
+            assert url, line
+            base = url.group(1).replace("0.0.0.0", "127.0.0.1")
+            assert (url.group(2) is None) == (host == "127.0.0.1"), line
+            if url.group(2):
+                with pytest.raises(urllib.error.HTTPError) as refused:
+                    urllib.request.urlopen(base + "api/outputs", timeout=10)
+                assert refused.value.code == 401
+                query = url.group(2).replace("?", "&")
+            else:
+                query = ""
+            with urllib.request.urlopen(base + "api/outputs?x=1" + query, timeout=10) as r:
+                listed = json.loads(r.read())
+            assert listed["outputs"] == [{"id": "g.json", "kind": "graph"}]
+        finally:
+            p.send_signal(signal.SIGINT)
+            _, err = p.communicate(timeout=20)
+        assert p.returncode in (0, 130), err
+        assert "Traceback" not in err

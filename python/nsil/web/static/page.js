@@ -214,12 +214,19 @@ function drawGraph() {
     ids.forEach((id, i) => at.set(id, [20 + d * (width - 40 - W) / Math.max(1, cols - 1),
       (i + 0.5) * height / ids.length - H / 2]));
   }
+  const arrow = el("svg:marker", { id: "arrow", viewBox: "0 0 10 10", refX: 5, refY: 5,
+    markerWidth: 7, markerHeight: 7, orient: "auto" }, el("svg:path", { d: "M 0 0 L 10 5 L 0 10 z", fill: "#78909c" }));
+  svg.append(el("svg:defs", {}, arrow));
   for (const e of graph.edges) {
     const [x1, y1] = at.get(e.source) || [0, 0], [x2, y2] = at.get(e.target) || [0, 0];
     const bend = e.source < e.target ? 18 : -18;
-    const mx = (x1 + x2) / 2 + W / 2 + bend, my = (y1 + y2) / 2 + H / 2 + bend;
-    const path = el("svg:path", { class: "edge",
-      d: `M ${x1 + W / 2} ${y1 + H / 2} Q ${mx} ${my} ${x2 + W / 2} ${y2 + H / 2}` });
+    const a = [x1 + W / 2, y1 + H / 2], b = [x2 + W / 2, y2 + H / 2];
+    const c = [(x1 + x2) / 2 + W / 2 + bend, (y1 + y2) / 2 + H / 2 + bend];
+    // The curve split at its middle, where the arrowhead shows the direction.
+    const m = [(a[0] + 2 * c[0] + b[0]) / 4, (a[1] + 2 * c[1] + b[1]) / 4];
+    const c1 = [(a[0] + c[0]) / 2, (a[1] + c[1]) / 2], c2 = [(c[0] + b[0]) / 2, (c[1] + b[1]) / 2];
+    const path = el("svg:path", { class: "edge", "marker-mid": "url(#arrow)",
+      d: `M ${a} Q ${c1} ${m} Q ${c2} ${b}` });
     path.append(el("svg:title", { text: `${e.source} → ${e.target}: ${e.label}(${(e.entities || []).join(", ")})` }));
     svg.append(path);
   }
