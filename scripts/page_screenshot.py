@@ -31,8 +31,13 @@ def main() -> None:
     from nsil.datasets import Dataset
     from nsil.envs.base import Config
     from nsil.explore import finish, graph_from_dataset, save_snapshots
-    from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page
-    from nsil.web.matching import picture_key
+    from nsil.web.matching import (
+        Journal,
+        MatchingSession,
+        PageMatcher,
+        build_with_page,
+        picture_key,
+    )
     from nsil.web.person import Person
     from nsil.web.server import start
 
