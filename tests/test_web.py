@@ -267,3 +267,23 @@ def test_nsil_serve_prints_its_address_and_a_token_where_not_local(tmp_path: Pat
             _, err = p.communicate(timeout=20)
         assert p.returncode in (0, 130), err
         assert "Traceback" not in err
+
+
+def test_identical_pictures_are_one_state_and_a_damaged_journal_is_named(tmp_path: Path) -> None:
+    from nsil.errors import InputError
+    from nsil.explore import Snapshot
+
+    ep = Dataset(TINY).episode(0)
+    session = MatchingSession(Journal(tmp_path / "m.json"))
+    matcher = PageMatcher(session)
+    same = Snapshot(ep["start_png"])
+    assert matcher.find(Snapshot(ep["start_png"]), [Snapshot(ep["end_png"]), same]) == 1
+    assert session.asked == 0 and not (tmp_path / "m.json").exists()
+    (tmp_path / "bad.json").write_text('{"format": "nsil-matching", "version": 1, '
+                                       '"answers": [{"snapshot": 3}]}')
+    with pytest.raises(InputError, match="answer 1 of the matching journal is damaged") as e:
+        Journal(tmp_path / "bad.json")
+    assert "bad.json" in str(e.value)
+    (tmp_path / "half.json").write_text('{"format": "nsil-match')
+    with pytest.raises(OutputError, match="not a matching journal"):
+        Journal(tmp_path / "half.json")

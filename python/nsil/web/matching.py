@@ -229,6 +229,16 @@ class MatchingSession:
             self.seen = self.states = 0
             self.question = None
 
+    def saw(self) -> None:
+        """The build looks at one more snapshot."""
+        with self._lock:
+            self.seen += 1
+
+    def found(self, states: int) -> None:
+        """The build knows ``states`` states now."""
+        with self._lock:
+            self.states = states
+
     def stop(self) -> None:
         with self._lock:
             self._stopped = True
@@ -260,19 +270,22 @@ class PageMatcher(Matcher):
         self.session = session
 
     def find(self, s: Snapshot, known: Sequence[Snapshot]) -> int | None:
+        """A known state with the very same picture is that state (nobody could tell them
+        apart); else the journal's answer, if the state it names is known; else the page's."""
         sess = self.session
         sess.checkpoint()
-        with sess._lock:
-            sess.seen += 1
-        answered, same = sess.journal.lookup(picture_key(s.png))
-        found: int | None = None
+        sess.saw()
+        key = picture_key(s.png)
         keys = [picture_key(k.png) for k in known]
-        if answered and (same is None or same in keys):
+        answered, same = sess.journal.lookup(key)
+        found: int | None
+        if key in keys:
+            found = keys.index(key)
+        elif answered and (same is None or same in keys):
             found = None if same is None else keys.index(same)
         else:
             found = sess.ask(s, known)
-        with sess._lock:
-            sess.states = len(known) + (found is None)
+        sess.found(len(known) + (found is None))
         return found
 
     def same(self, a: Snapshot, b: Snapshot) -> bool:
