@@ -161,16 +161,24 @@ def _explore_with_page(args: argparse.Namespace, out: Any, target: Path, picture
 def _explore_env(args: argparse.Namespace, m: Any) -> Any:
     """``nsil explore ENV``: runs the explorer with a progress line."""
     from nsil import envs
-    from nsil.cli.progress import progress_bar
     from nsil.datasets import Dataset
     from nsil.envs.options import from_pairs
-    from nsil.explore import explore
 
     options = from_pairs(args.env, args.set)
     data = None
     if args.dataset is not None:
         data = Dataset(args.dataset, env=args.env, env_config=options, mode="a")
     env = envs.make(args.env, seed=args.seed, **options)
+    try:
+        return _explore_in(args, env, data, m)
+    finally:
+        env.close()
+
+
+def _explore_in(args: argparse.Namespace, env: Any, data: Any, m: Any) -> Any:
+    from nsil.cli.progress import progress_bar
+    from nsil.explore import explore
+
     with progress_bar(None) as bar:
         task = bar.add_task(f"exploring {args.env}", total=None, rate="", info="")
         t0 = time.monotonic()
