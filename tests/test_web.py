@@ -156,6 +156,10 @@ def test_bad_answers_and_requests_are_refused(
     r = c.post("/api/matching/answer", json={"question": qid, "state": None})
     assert r.status_code == 403
     assert c.get("/api/matching/picture", params={"which": "../x"}).status_code == 422
+    stale = {"which": "question", "question": qid + 1}  # a picture of another question
+    assert c.get("/api/matching/picture", params=stale).status_code == 409
+    assert c.get("/api/matching/picture", params={"which": "question",
+                                                  "question": qid}).status_code == 200
     assert session.journal.answers == []
     session.stop()
     thread.join(10)

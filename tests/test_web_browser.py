@@ -89,7 +89,8 @@ def test_a_person_builds_the_graph_in_the_browser(tmp_path: Path, browser: Any) 
             # The page shows this question once its snapshot has loaded.
             wait.until(lambda d, qid=q.id: d.execute_script(
                 "const i = document.getElementById('match-snapshot');"
-                "return i.complete && i.naturalWidth > 0 && i.src.includes('t=' + arguments[0])",
+                "return i.complete && i.naturalWidth > 0"
+                " && i.src.includes('question=' + arguments[0])",
                 qid))
             want = seen[picture_key(q.snapshot.png)]
             same = [i for i, k in enumerate(q.known) if seen[picture_key(k.png)] == want]

@@ -188,13 +188,14 @@ def create_app(
         return {"active": session is not None, **(session.status() if session else {})}
 
     @app.get("/api/matching/picture")
-    def matching_picture(which: str, index: int | None = None) -> Response:
+    def matching_picture(which: str, index: int | None = None,
+                         question: int | None = None) -> Response:
         if which not in ("question", "state"):
             raise HTTPException(422, "which is 'question' or 'state'")
         try:
-            png = live().picture(which, index)
+            png = live().picture(which, index, question)
         except KeyError as e:
-            raise HTTPException(404, str(e.args[0])) from None
+            raise HTTPException(409, str(e.args[0])) from None
         return Response(png, media_type="image/png")
 
     @app.post("/api/matching/answer")

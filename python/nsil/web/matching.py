@@ -148,7 +148,7 @@ class MatchingSession:
     def status(self) -> dict[str, Any]:
         """What the page shows, as JSON."""
         with self._lock:
-            q = self.question
+            q = self.question if self.question is not None and not self.question.answered else None
             return {
                 "answered": len(self.journal.answers),
                 "asked": self.asked,
@@ -165,12 +165,13 @@ class MatchingSession:
                 },
             }
 
-    def picture(self, which: str, index: int | None = None) -> bytes:
-        """The open question's snapshot (``"question"``) or known state ``index``'s."""
+    def picture(self, which: str, index: int | None = None, question: int | None = None) -> bytes:
+        """The open question's snapshot (``"question"``) or known state ``index``'s; with
+        ``question``, only while that question is the open one."""
         with self._lock:
             q = self.question
-            if q is None:
-                raise KeyError("no open question")
+            if q is None or q.answered or (question is not None and q.id != question):
+                raise KeyError("that question is no longer open")
             if which == "question":
                 return q.snapshot.png
             if index is None or not 0 <= index < len(q.known):

@@ -51,10 +51,12 @@ class Person:
 
     def right_answer(self, question: dict[str, Any]) -> tuple[int | None, int | None]:
         """The state to answer and its rank, from the pictures the page serves."""
-        pic = self._request("/api/matching/picture", which="question")
+        qid = question["id"]
+        pic = self._request("/api/matching/picture", which="question", question=qid)
         want = self.truth[picture_key(pic)]
         for rank, c in enumerate(question["ranked"]):
-            known = self._request("/api/matching/picture", which="state", index=c["state"])
+            known = self._request("/api/matching/picture", which="state", index=c["state"],
+                                  question=qid)
             if self.truth[picture_key(known)] == want:
                 return int(c["state"]), rank
         return None, None
@@ -78,11 +80,17 @@ class Person:
                 state, rank = self.right_answer(q)
                 self._request("/api/matching/answer", {"question": q["id"], "state": state})
             except urllib.error.HTTPError as e:
-                if e.code == 409:  # the build moved on meanwhile: ask again
+                if e.code == 409:  # the question closed meanwhile (undo, another tab)
                     continue
                 raise
-            except (urllib.error.URLError, ConnectionError):
-                return  # the command finished and stopped serving
+            except urllib.error.URLError as e:
+                if isinstance(e.reason, ConnectionRefusedError):
+                    return  # the command finished and stopped serving
+                if isinstance(e.reason, TimeoutError):
+                    continue  # a busy machine: ask again
+                raise
+            except ConnectionError:  # closed while answering: it finished and stopped
+                return
             self.answered += 1
             self.ranks.append(rank)
         raise TimeoutError(f"the page still asked after {timeout:.0f} s")

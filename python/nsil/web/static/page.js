@@ -79,7 +79,7 @@ function renderMatching(s) {
   if (!question || question.id === current) return;
   current = question.id;
   $("match-error").textContent = "";
-  $("match-snapshot").src = "/api/matching/picture?" + q({ which: "question", t: question.id });
+  $("match-snapshot").src = "/api/matching/picture?" + q({ which: "question", question: question.id });
   drawCandidates(question);
 }
 
@@ -93,7 +93,7 @@ function drawCandidates(question) {
       class: "pick" }, `Same as state ${c.state}`, ...(key ? [" ", el("kbd", { text: key })] : []));
     box.append(el("div", { class: "candidate" },
       el("img", { src: "/api/matching/picture?" + q({ which: "state", index: c.state,
-        t: question.id }), alt: `known state ${c.state}` }),
+        question: question.id }), alt: `known state ${c.state}` }),
       pick, el("div", { class: "distance", text: `${(100 * c.distance).toFixed(2)} % pixels differ` })));
   });
   if (!question.ranked.length) box.append(el("p", { text: "No state is known yet: this is the first." }));
