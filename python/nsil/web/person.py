@@ -91,6 +91,8 @@ class Person:
                 raise
             except ConnectionError:  # closed while answering: it finished and stopped
                 return
+            except TimeoutError:  # a busy machine: ask again
+                continue
             self.answered += 1
             self.ranks.append(rank)
         raise TimeoutError(f"the page still asked after {timeout:.0f} s")
