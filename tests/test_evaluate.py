@@ -24,6 +24,7 @@ from nsil.evaluate import (
     JOURNAL,
     Evaluation,
     Seeds,
+    check_output,
     combine,
     evaluate,
     recorded_seeds,
@@ -329,6 +330,17 @@ def test_a_stopped_evaluation_goes_on_from_its_journal(
     # Saving into the journal's folder drops it (its episodes are in results.json).
     ev.save(journal.parent)
     assert sorted(p.name for p in journal.parent.iterdir()) == ["results.json", "results.png"]
+    # --pictures: each operator's snapshots before and after, named in its episode.
+    shown = tmp_path / "shown"
+    assert cli(files, shown, "--seed", str(SEED), "--episodes", "1", "--pictures") == 0
+    ops = json.loads((shown / "results.json").read_text())["episodes"][0]["operators"]
+    assert ops and ops[0]["pictures"] == ["pictures/episode001-op001-start.png",
+                                          "pictures/episode001-op001-end.png"]
+    assert len(list((shown / "pictures").iterdir())) == 2 * len(ops)
+    assert (shown / ops[0]["pictures"][1]).read_bytes().startswith(b"\x89PNG")
+    (shown / "pictures" / "notes.txt").write_text("mine")  # not an evaluation's any more
+    with pytest.raises(OutputError):
+        check_output(shown)
 
 
 # --- the command line -----------------------------------------------------------------------

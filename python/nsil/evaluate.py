@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
@@ -57,6 +58,9 @@ TASKS = {"random": ("random",), "tower": ("tower",), "both": ("tower", "random")
 """``tasks=`` choices and the task kinds each runs (``both``: each kind ``episodes`` times)."""
 OUTPUTS = ("results.json", "results.png")
 JOURNAL = "partial.json"
+PICTURES = "pictures"
+"""The folder (in the output folder) of the operators' pictures, with ``operator_pictures``."""
+_PICTURE = re.compile(r"episode\d{3,}-op\d{3,}-(start|end)\.png")
 """The episodes finished so far, beside the outputs while an evaluation runs (the CLI's and
 the bench's ``journal``): a run stopped midway continues from it."""
 
@@ -364,7 +368,13 @@ def check_output(folder: str | os.PathLike[str]) -> Path:
 
     def owned(p: Path) -> bool:
         names = {f.name for f in p.iterdir()}
-        return bool(names & {OUTPUTS[0], JOURNAL}) and names <= {*OUTPUTS, JOURNAL}
+        pictures = p / PICTURES
+        if PICTURES in names and not (
+            pictures.is_dir() and not pictures.is_symlink()
+            and all(_PICTURE.fullmatch(f.name) for f in pictures.iterdir())
+        ):
+            return False
+        return bool(names & {OUTPUTS[0], JOURNAL}) and names <= {*OUTPUTS, JOURNAL, PICTURES}
 
     return outputs.check_folder(
         folder,
@@ -604,7 +614,9 @@ def _resumed(
 
 
 def _operator(op: Any) -> dict[str, Any]:
-    return {
+    """One operator's run as JSON; its pictures, if kept, as bytes under ``png`` (written
+    to files and replaced by their names as the episode is journalled)."""
+    out = {
         "label": op.label,
         "args": list(op.args),
         "success": op.success,
@@ -614,6 +626,27 @@ def _operator(op: Any) -> dict[str, Any]:
         "reached": op.reached,
         "detected": [str(p) for p in op.probes],
     }
+    if op.pictures is not None:
+        out["png"] = op.pictures
+    return out
+
+
+def _keep_pictures(ops: list[dict[str, Any]], episode: int, folder: Path) -> None:
+    """Writes the operators' pictures of episode ``episode`` (from 0) into ``folder``
+    (atomically, each) and names them, relative to the output folder, in ``pictures``."""
+    from nsil._atomic import write_bytes
+
+    for j, op in enumerate(ops):
+        pngs = op.pop("png", None)
+        if pngs is None:
+            continue
+        folder.mkdir(parents=True, exist_ok=True)
+        names = []
+        for which, png in zip(("start", "end"), pngs, strict=True):
+            name = f"episode{episode + 1:03d}-op{j + 1:03d}-{which}.png"
+            write_bytes(folder / name, png)
+            names.append(f"{folder.name}/{name}")
+        op["pictures"] = names
 
 
 def _cause(ep: Episode) -> Cause | None:
@@ -641,6 +674,7 @@ def evaluate(
     max_plans: int = 4,
     progress: Progress | None = None,
     journal: str | os.PathLike[str] | None = None,
+    operator_pictures: str | os.PathLike[str] | None = None,
 ) -> Evaluation:
     """Runs ``episodes`` tasks of each kind ``tasks`` names (:data:`TASKS`) with the
     executor in a fresh ``env_name`` scene (``env_options``: its options; for the full
@@ -659,7 +693,11 @@ def evaluate(
     :class:`~nsil.errors.InputError`; they are kept and the run goes on after them. Each
     episode's layout and noise come from its index alone, so the resumed run's episodes are
     the ones an uninterrupted run would have had. The "start" event then carries
-    ``resumed``: how many were kept."""
+    ``resumed``: how many were kept.
+
+    ``operator_pictures``: a folder (the output folder's :data:`PICTURES`) where a snapshot
+    before and after every operator is written as its episode ends, each operator's
+    ``pictures`` naming them (what ``nsil serve`` shows)."""
     from nsil.execution.graph_executor import Executor, check_parts
 
     _check_request(tasks, episodes)
@@ -677,6 +715,7 @@ def evaluate(
             max_plans=max_plans,
             probe=env.detect,
         )
+        runner.pictures = operator_pictures is not None
 
         def act(start: str, goal: str, noise: int) -> tuple[Any, ...]:
             runner.seed = noise
@@ -689,7 +728,8 @@ def evaluate(
         return act
 
     return _evaluate(env_name, graph, acting, used, episodes=episodes, seed=seed, tasks=tasks,
-                     env_options=env_options, progress=progress, journal=journal)
+                     env_options=env_options, progress=progress, journal=journal,
+                     operator_pictures=operator_pictures)
 
 
 def _check_request(tasks: str, episodes: int) -> None:
@@ -756,6 +796,7 @@ def _evaluate(
     env_options: Mapping[str, Any] | None,
     progress: Progress | None,
     journal: str | os.PathLike[str] | None,
+    operator_pictures: str | os.PathLike[str] | None = None,
 ) -> Evaluation:
     """The episodes of :func:`evaluate`, each acted by what ``acting(env, states)`` makes
     (the callers have checked ``tasks`` and ``episodes``)."""
@@ -799,6 +840,8 @@ def _evaluate(
                 e: [round(float(x), 5) for x in seen[f"{e}_pos"]] for e in env.entities
             }
             success, plans, reason, ops, cause, seconds, advancement = act(start, goal, noise)
+            if operator_pictures is not None:
+                _keep_pictures(ops, i, Path(operator_pictures))
             result.episodes.append(
                 EpisodeResult(kind, start, goal, layout, noise, positions, success, plans,
                               reason, ops, cause, seconds, advancement)

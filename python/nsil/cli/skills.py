@@ -259,11 +259,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.method is not None:
+        if args.pictures:
+            from nsil.errors import InputError
+
+            raise InputError("--pictures keeps one evaluation's pictures; not with --method")
         return _cmd_compare(args)
     from nsil.asp.model import LearnedDomain
     from nsil.cli.progress import progress_bar
     from nsil.envs.options import from_pairs
-    from nsil.evaluate import JOURNAL, TASKS, check_output, evaluate
+    from nsil.evaluate import JOURNAL, PICTURES, TASKS, check_output, evaluate
     from nsil.explore import matcher
     from nsil.graph import Graph
     from nsil.skills.library import SkillLibrary
@@ -315,6 +319,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             max_plans=args.max_plans,
             progress=progress,
             journal=folder / JOURNAL,
+            operator_pictures=folder / PICTURES if args.pictures else None,
         )
     finally:
         if started:
@@ -417,6 +422,9 @@ def add_parsers(sub: Any) -> None:
     ev.add_argument("--max-plans", type=count(1, 100), default=4,
                     help="plans per task (replanning after a missed operator)")
     add_env_options(ev, "peg_jitter=0.1 (the full range)")
+    ev.add_argument("--pictures", action="store_true",
+                    help="keep a snapshot before and after every operator in OUT_DIR/pictures/ "
+                    "(what `nsil serve` shows)")
     ev.add_argument("-o", "--output", required=True,
                     help="folder for results.json and results.png; the episodes done so far "
                     "are kept in its partial.json, and a run stopped midway, started again "

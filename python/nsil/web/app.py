@@ -161,11 +161,12 @@ def create_app(
         """An operator's picture before (``start``) or after (``end``) it, as the report
         names it (a path relative to the report, which must stay inside the project)."""
         kind = project.outputs.get(id) or project.scan().get(id)
-        if kind != "episodes" or which not in ("start", "end"):
-            raise HTTPException(404, f"no solved tasks {id!r}")
+        if kind not in ("evaluation", "episodes") or which not in ("start", "end"):
+            raise HTTPException(404, f"no evaluation or solved tasks {id!r}")
         body = read(id, kind)
+        tasks = body.get("episodes") or body.get("tasks") or []
         try:
-            name = body["tasks"][task]["operators"][op]["pictures"][which == "end"]
+            name = tasks[task]["operators"][op]["pictures"][which == "end"]
         except (KeyError, IndexError, TypeError):
             raise HTTPException(404, "no such picture") from None
         if not isinstance(name, str) or not name.endswith(".png") or task < 0 or op < 0:
