@@ -112,16 +112,23 @@ def test_answers_through_the_api_build_the_detectors_graph_and_undo_rebuilds(
     assert again.asked == 0 and edges(got2["ex"].graph) == edges(expected)
 
 
-def test_two_tabs_answering_one_question_save_one_answer(
+def first_question(
     tmp_path: Path, client_for: Callable[..., TestClient]
-) -> None:
+) -> tuple[MatchingSession, TestClient, threading.Thread, int]:
+    """A build on the tiny dataset waiting on its first question, and that question's id."""
     session = MatchingSession(Journal(tmp_path / "m.json"))
     c = client_for(session)
     thread, _ = run_build(session)
     deadline = time.monotonic() + 30
     while c.get("/api/matching").json()["question"] is None and time.monotonic() < deadline:
         time.sleep(0.05)
-    qid = c.get("/api/matching").json()["question"]["id"]
+    return session, c, thread, int(c.get("/api/matching").json()["question"]["id"])
+
+
+def test_two_tabs_answering_one_question_save_one_answer(
+    tmp_path: Path, client_for: Callable[..., TestClient]
+) -> None:
+    session, c, thread, qid = first_question(tmp_path, client_for)
     codes: list[int] = []
     tabs = [threading.Thread(target=lambda: codes.append(c.post(
         "/api/matching/answer", headers=POST, json={"question": qid, "state": None}).status_code))
@@ -139,13 +146,7 @@ def test_two_tabs_answering_one_question_save_one_answer(
 def test_bad_answers_and_requests_are_refused(
     tmp_path: Path, client_for: Callable[..., TestClient]
 ) -> None:
-    session = MatchingSession(Journal(tmp_path / "m.json"))
-    c = client_for(session)
-    thread, _ = run_build(session)
-    deadline = time.monotonic() + 30
-    while c.get("/api/matching").json()["question"] is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    qid = c.get("/api/matching").json()["question"]["id"]
+    session, c, thread, qid = first_question(tmp_path, client_for)
     bad = [{"question": qid, "state": 99}, {"question": qid, "state": -1},
            {"question": qid, "state": "s0"}, {"question": qid, "extra": 1}, {"state": 0}]
     for body in bad:
