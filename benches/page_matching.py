@@ -67,14 +67,19 @@ def main() -> None:
            "--matcher", "page", "--port", "0", "-o", str(graph)]
     t0 = time.monotonic()
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    assert p.stdout is not None
-    line = p.stdout.readline()
-    found = re.search(r"http://\S+/", line)
-    if not found:
-        raise SystemExit(f"the command printed no address: {line}{p.communicate()[0]}")
-    person = Person(found.group(0), truth)
-    person.answer_until()
-    rest = p.communicate(timeout=120)[0]
+    try:
+        assert p.stdout is not None
+        line = p.stdout.readline()
+        found = re.search(r"http://\S+/", line)
+        if not found:
+            raise SystemExit(f"the command printed no address: {line}{p.communicate()[0]}")
+        person = Person(found.group(0), truth)
+        person.answer_until()
+        rest = p.communicate(timeout=120)[0]
+    finally:
+        if p.poll() is None:  # this bench failed: its command would wait for answers
+            p.kill()
+            p.wait()
     seconds = time.monotonic() - t0
     if p.returncode != 0:
         raise SystemExit(f"nsil explore failed: {line}{rest}")
