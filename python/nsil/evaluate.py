@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
@@ -58,11 +57,10 @@ TASKS = {"random": ("random",), "tower": ("tower",), "both": ("tower", "random")
 """``tasks=`` choices and the task kinds each runs (``both``: each kind ``episodes`` times)."""
 OUTPUTS = ("results.json", "results.png")
 JOURNAL = "partial.json"
-PICTURES = "pictures"
-"""The folder (in the output folder) of the operators' pictures, with ``operator_pictures``."""
-_PICTURE = re.compile(r"episode\d{3,}-op\d{3,}-(start|end)\.png")
 """The episodes finished so far, beside the outputs while an evaluation runs (the CLI's and
 the bench's ``journal``): a run stopped midway continues from it."""
+PICTURES = "pictures"
+"""The folder (in the output folder) of the operators' pictures, with ``operator_pictures``."""
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -365,13 +363,14 @@ def check_output(folder: str | os.PathLike[str]) -> Path:
     """``folder`` as an evaluation's output: absent, empty, or holding only what an earlier
     evaluation wrote (:data:`OUTPUTS`). Raises :class:`~nsil.errors.OutputError` otherwise."""
     from nsil import outputs
+    from nsil.execution.pictures import pattern
 
     def owned(p: Path) -> bool:
         names = {f.name for f in p.iterdir()}
-        pictures = p / PICTURES
+        pictures, kept = p / PICTURES, pattern("episode")
         if PICTURES in names and not (
             pictures.is_dir() and not pictures.is_symlink()
-            and all(_PICTURE.fullmatch(f.name) for f in pictures.iterdir())
+            and all(kept.fullmatch(f.name) for f in pictures.iterdir())
         ):
             return False
         return bool(names & {OUTPUTS[0], JOURNAL}) and names <= {*OUTPUTS, JOURNAL, PICTURES}
@@ -635,6 +634,7 @@ def _keep_pictures(ops: list[dict[str, Any]], episode: int, folder: Path) -> Non
     """Writes the operators' pictures of episode ``episode`` (from 0) into ``folder``
     (atomically, each) and names them, relative to the output folder, in ``pictures``."""
     from nsil._atomic import write_bytes
+    from nsil.execution.pictures import picture_files
 
     for j, op in enumerate(ops):
         pngs = op.pop("png", None)
@@ -642,8 +642,7 @@ def _keep_pictures(ops: list[dict[str, Any]], episode: int, folder: Path) -> Non
             continue
         folder.mkdir(parents=True, exist_ok=True)
         names = []
-        for which, png in zip(("start", "end"), pngs, strict=True):
-            name = f"episode{episode + 1:03d}-op{j + 1:03d}-{which}.png"
+        for name, png in picture_files("episode", episode, j, pngs):
             write_bytes(folder / name, png)
             names.append(f"{folder.name}/{name}")
         op["pictures"] = names

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -107,17 +106,16 @@ class SolveResult:
         }
 
 
-_PICTURE = re.compile(r"task\d{3,}-op\d{3,}-(start|end)\.png")
-
-
 def pictures_folder(report: Path) -> Path:
     """Where the operators' pictures of a solve report go: ``<report>-pictures/`` beside it,
     new, empty or holding only such pictures (checked before anything is written)."""
+    from nsil.execution.pictures import pattern
     from nsil.outputs import check_folder
 
+    names = pattern("task")
     return check_folder(
         report.with_name(report.stem + "-pictures"),
-        lambda p: all(_PICTURE.fullmatch(f.name) for f in p.iterdir()),
+        lambda p: all(names.fullmatch(f.name) for f in p.iterdir()),
         "folder of operator pictures (task001-op001-start.png, ...)",
     )
 
@@ -126,6 +124,7 @@ def write_report(result: SolveResult, report: Path, *, pictures: bool = False) -
     """Writes ``result`` to ``report`` (JSON), with its operators' pictures in
     :func:`pictures_folder` and their paths (relative to the report) in each operator's
     ``pictures``: all of it or nothing, stale pictures of an earlier run removed."""
+    from nsil.execution.pictures import pattern, picture_files
     from nsil.outputs import Outputs
 
     body = result.to_json()
@@ -140,12 +139,11 @@ def write_report(result: SolveResult, report: Path, *, pictures: bool = False) -
                     if run.pictures is None:
                         continue
                     names = []
-                    for which, png in zip(("start", "end"), run.pictures, strict=True):
-                        path = folder / f"task{t + 1:03d}-op{o + 1:03d}-{which}.png"
-                        out.put(path, png)
-                        names.append(os.path.relpath(path, target.parent))
+                    for name, png in picture_files("task", t, o, run.pictures):
+                        out.put(folder / name, png)
+                        names.append(os.path.relpath(folder / name, target.parent))
                     entry["pictures"] = names
-            out.remove_stale(folder, _PICTURE.pattern)
+            out.remove_stale(folder, pattern("task").pattern)
         out.put(target, json.dumps(body, indent=1) + "\n")
         out.commit()
 
