@@ -207,6 +207,13 @@ def test_outputs_are_shown_and_paths_from_the_browser_are_not_followed(
     ep = c.get("/api/episodes", params={"id": "robot/measured.json"}).json()
     assert len(ep["tasks"]) == 60 and all(t["operators"] for t in ep["tasks"])
     assert {r["what"] for r in ep["summary"]} >= {"tower", "random"}
+    # Files beside an output that link out of the project are neither read nor served.
+    (project / "learned" / "domain.pddl").unlink()
+    (project / "learned" / "domain.pddl").symlink_to(secret)
+    assert c.get("/api/domain", params={"id": "learned/learned.json"}).json()["pddl"] is None
+    (project / "robot" / "results.png").symlink_to(secret)
+    assert c.get("/api/episodes", params={"id": "robot/measured.json"}).json()["plot"] is False
+    assert c.get("/api/episodes/plot", params={"id": "robot/measured.json"}).status_code == 403
     assert c.get("/").headers["content-type"].startswith("text/html")
     assert "page.js" in c.get("/").text
     assert c.get("/static/page.js").status_code == 200

@@ -83,6 +83,31 @@ def create_app(
         except (OSError, ValueError) as e:
             raise HTTPException(422, f"{output}: {e}") from None
 
+    def beside(output: str, kind: str, name: str, *, shown: bool = True) -> Path | None:
+        """The file beside an output; one outside the project is refused (403) where the
+        file itself is asked for (``shown``), and counts as absent within another answer."""
+        try:
+            return project.beside(output, kind, name)
+        except KeyError:
+            if not shown:
+                return None
+            raise HTTPException(403, f"{name} lies outside the project") from None
+
+    def png(path: Path | None, missing: str) -> FileResponse:
+        if path is None:
+            raise HTTPException(404, missing)
+        return FileResponse(path, media_type="image/png")
+
+    def report(output: str) -> tuple[str, dict[str, Any], list[Any]]:
+        """An evaluation or solve report: its kind, content and tasks (an evaluation's
+        ``episodes``, a solve report's ``tasks``)."""
+        kind = project.kind(output)
+        if kind not in ("evaluation", "episodes"):
+            raise HTTPException(404, f"no evaluation or solved tasks {output!r}")
+        body = read(output, kind)
+        tasks = body.get("episodes") or body.get("tasks") or []
+        return kind, body, tasks if isinstance(tasks, list) else []
+
     @app.get("/api/outputs")
     def outputs() -> dict[str, Any]:
         found = project.scan()
@@ -110,22 +135,15 @@ def create_app(
         for n in body.get("nodes", []):
             if isinstance(n, dict) and str(n.get("id")) == node:
                 snap = (n.get("attrs") or {}).get("snapshot")
-                if not isinstance(snap, str) or not snap.endswith(".png"):
-                    break
-                try:
-                    path = project.inside(project.resolve(id, "graph").parent / snap)
-                except KeyError:
-                    raise HTTPException(403, "the picture lies outside the project") from None
-                if not path.is_file():
-                    break
-                return FileResponse(path, media_type="image/png")
+                if isinstance(snap, str) and snap.endswith(".png"):
+                    return png(beside(id, "graph", snap), f"no picture of node {node!r}")
         raise HTTPException(404, f"no picture of node {node!r}")
 
     @app.get("/api/domain")
     def domain(id: str) -> dict[str, Any]:
         body = read(id, "domain")
-        pddl = project.resolve(id, "domain").parent / "domain.pddl"
-        text = pddl.read_text() if pddl.is_file() and project.inside(pddl) else None
+        pddl = beside(id, "domain", "domain.pddl", shown=False)
+        text = pddl.read_text() if pddl is not None else None
         return {"id": id, "pddl": text, "predicates": body.get("predicates", []),
                 "actions": body.get("actions", []),
                 "instances": [{"objects": i.get("objects", []),
@@ -134,50 +152,32 @@ def create_app(
 
     @app.get("/api/episodes")
     def episodes(id: str) -> dict[str, Any]:
-        kind = project.outputs.get(id) or project.scan().get(id)
-        if kind not in ("evaluation", "episodes"):
-            raise HTTPException(404, f"no evaluation or solved tasks {id!r}")
-        body = read(id, kind)
-        tasks = body.get("episodes") or body.get("tasks") or []
-        plot = project.resolve(id, kind).with_name("results.png")
+        kind, body, tasks = report(id)
         return {"id": id, "format": body.get("format"),
                 "summary": body.get("summary") or body.get("rows") or [],
                 "failure_causes": body.get("failure_causes", {}),
                 "tasks": [_task(t) for t in tasks if isinstance(t, dict)],
-                "plot": plot.is_file()}
+                "plot": beside(id, kind, "results.png", shown=False) is not None}
 
     @app.get("/api/episodes/plot")
     def episodes_plot(id: str) -> FileResponse:
-        kind = project.outputs.get(id) or project.scan().get(id)
-        if kind not in ("evaluation", "episodes"):
-            raise HTTPException(404, f"no evaluation or solved tasks {id!r}")
-        plot = project.resolve(id, kind).with_name("results.png")
-        if not plot.is_file():
-            raise HTTPException(404, "no plot beside it")
-        return FileResponse(project.inside(plot), media_type="image/png")
+        kind, _, _ = report(id)
+        return png(beside(id, kind, "results.png"), "no plot beside it")
 
     @app.get("/api/episodes/picture")
     def episodes_picture(id: str, task: int, op: int, which: str) -> FileResponse:
         """An operator's picture before (``start``) or after (``end``) it, as the report
         names it (a path relative to the report, which must stay inside the project)."""
-        kind = project.outputs.get(id) or project.scan().get(id)
-        if kind not in ("evaluation", "episodes") or which not in ("start", "end"):
-            raise HTTPException(404, f"no evaluation or solved tasks {id!r}")
-        body = read(id, kind)
-        tasks = body.get("episodes") or body.get("tasks") or []
+        if which not in ("start", "end") or task < 0 or op < 0:
+            raise HTTPException(404, "no such picture")
+        kind, _, tasks = report(id)
         try:
             name = tasks[task]["operators"][op]["pictures"][which == "end"]
         except (KeyError, IndexError, TypeError):
             raise HTTPException(404, "no such picture") from None
-        if not isinstance(name, str) or not name.endswith(".png") or task < 0 or op < 0:
+        if not isinstance(name, str) or not name.endswith(".png"):
             raise HTTPException(404, "no such picture")
-        try:
-            path = project.inside(project.resolve(id, kind).parent / name)
-        except KeyError:
-            raise HTTPException(403, "the picture lies outside the project") from None
-        if not path.is_file():
-            raise HTTPException(404, "the picture is missing")
-        return FileResponse(path, media_type="image/png")
+        return png(beside(id, kind, name), "the picture is missing")
 
     def live() -> MatchingSession:
         if session is None:

@@ -69,6 +69,16 @@ class Project:
             raise KeyError("outside the project folder")
         return real
 
+    def kind(self, output: str) -> str | None:
+        """The kind of a listed output (scanning again if it is not listed yet)."""
+        return self.outputs.get(output) or self.scan().get(output)
+
+    def beside(self, output: str, kind: str, name: str) -> Path | None:
+        """The file ``name`` (relative to the listed output's folder, as the output names it)
+        if it is one; KeyError if it lies outside the project folder."""
+        path = self.inside(self.resolve(output, kind).parent / name)
+        return path if path.is_file() else None
+
     def read(self, output: str, kind: str) -> dict[str, Any]:
         body = json.loads(self.resolve(output, kind).read_text())
         assert isinstance(body, dict)
