@@ -19,7 +19,6 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 
 def main() -> None:
@@ -32,10 +31,8 @@ def main() -> None:
     from nsil._atomic import write_text
     from nsil.datasets import Dataset
     from nsil.envs import make
-    from nsil.envs.base import Config
     from nsil.explore import DetectorMatcher, ImageMatcher, explore, graph_from_dataset
-    from nsil.web.matching import picture_key
-    from nsil.web.person import Person
+    from nsil.web.person import Person, detector_truth, transitions
 
     out = Path(args.out) / args.env
     out.mkdir(parents=True, exist_ok=True)
@@ -51,12 +48,7 @@ def main() -> None:
         finally:
             env.close()
     data = Dataset(data_path)
-    truth = {picture_key(ep[f"{end}_png"]): Config.of(ep[end])
-             for ep in data for end in ("start", "end")}
-
-    def edges(g: Any) -> set[Any]:
-        conf = {n: Config.of(g.node_attrs(n)["detected"]) for n in g.nodes}
-        return {(conf[e.source], conf[e.target], e.label) for e in g.edges}
+    truth = detector_truth(data)
 
     detector = graph_from_dataset(data, DetectorMatcher()).graph
     image = graph_from_dataset(data, ImageMatcher()).graph
@@ -94,10 +86,10 @@ def main() -> None:
         "right_state_shown": sum(r < 4 for r in known), "of_known": len(known),
         "seconds": round(seconds, 1),
         "page_graph": [built.num_nodes, built.num_edges],
-        "page_equals_detector": edges(built) == edges(detector),
+        "page_equals_detector": transitions(built) == transitions(detector),
         "detector_graph": [detector.num_nodes, detector.num_edges],
         "image_graph": [image.num_nodes, image.num_edges],
-        "image_equals_detector": edges(image) == edges(detector),
+        "image_equals_detector": transitions(image) == transitions(detector),
     }
     write_text(out / "results.json", json.dumps(result, indent=1) + "\n")
     print(json.dumps(result, indent=1))

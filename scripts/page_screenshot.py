@@ -29,20 +29,18 @@ def main() -> None:
     from selenium.webdriver.support.ui import WebDriverWait
 
     from nsil.datasets import Dataset
-    from nsil.envs.base import Config
     from nsil.explore import finish, graph_from_dataset, save_snapshots
     from nsil.web.matching import (
         Journal,
         MatchingSession,
         PageMatcher,
         build_with_page,
-        picture_key,
     )
-    from nsil.web.person import Person
+    from nsil.web.person import Person, detector_truth
     from nsil.web.server import start
 
     data = Dataset(args.dataset)
-    truth = {picture_key(ep[f"{e}_png"]): Config.of(ep[e]) for ep in data for e in ("start", "end")}
+    truth = detector_truth(data)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:

@@ -183,7 +183,7 @@ def test_bad_arguments_are_refused_before_the_scene_loads(
 def test_random_tasks_lead_somewhere_the_graph_goes() -> None:
     """A start is a state with a way out, its goal one the edges reach from it (stacking
     cannot be undone, so not every pair is a task)."""
-    from nsil.evaluate import _states, _tasks
+    from nsil.evaluate import _tasks, detected_states
 
     g = Graph()
     for n in "abcd":
@@ -191,13 +191,13 @@ def test_random_tasks_lead_somewhere_the_graph_goes() -> None:
     g.add_edge("a", "b", "MOVE")
     g.add_edge("b", "c", "MOVE")
     rng = np.random.default_rng(0)
-    drawn = _tasks(["random"], 60, g, _states(g), None, rng)
+    drawn = _tasks(["random"], 60, g, detected_states(g), None, rng)
     assert {(s, t) for _, s, t in drawn} == {("a", "b"), ("a", "c"), ("b", "c")}
-    again = _tasks(["random"], 60, g, _states(g), None, np.random.default_rng(0))
+    again = _tasks(["random"], 60, g, detected_states(g), None, np.random.default_rng(0))
     assert again == drawn
     g.add_node("e")
     with pytest.raises(InputError, match="node e has no 'detected'"):
-        _states(g)
+        detected_states(g)
 
 
 # --- evaluating ----------------------------------------------------------------------------

@@ -23,8 +23,8 @@ from nsil.envs.base import Config
 from nsil.errors import OutputError
 from nsil.explore import DetectorMatcher, graph_from_dataset
 from nsil.web.app import create_app
-from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page, picture_key
-from nsil.web.person import Person
+from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page
+from nsil.web.person import Person, detector_truth, transitions
 from nsil.web.server import start
 
 DATA = Path(__file__).parent / "data"
@@ -37,17 +37,7 @@ POST = {"X-Nsil": "1"}
 
 def truth() -> dict[str, Config]:
     """What the detector read in each of the tiny dataset's pictures (by picture key)."""
-    out = {}
-    for ep in Dataset(TINY):
-        for end in ("start", "end"):
-            out[picture_key(ep[f"{end}_png"])] = Config.of(ep[end])
-    return out
-
-
-def edges(g: Any) -> set[tuple[Config, Config, str]]:
-    """A graph's transitions by the configurations of their ends (node names aside)."""
-    conf = {n: Config.of(g.node_attrs(n)["detected"]) for n in g.nodes}
-    return {(conf[e.source], conf[e.target], e.label) for e in g.edges}
+    return detector_truth(Dataset(TINY))
 
 
 def run_build(session: MatchingSession) -> tuple[threading.Thread, dict[str, Any]]:
@@ -100,7 +90,7 @@ def test_answers_through_the_api_build_the_detectors_graph_and_undo_rebuilds(
     assert "error" not in got, got.get("error")
     built = got["ex"].graph
     assert session.restarts == 1
-    assert built.num_nodes == expected.num_nodes and edges(built) == edges(expected)
+    assert built.num_nodes == expected.num_nodes and transitions(built) == transitions(expected)
     saved = json.loads((tmp_path / "graph-matching.json").read_text())
     assert saved["format"] == "nsil-matching"
     assert len(saved["answers"]) == person.answered - 1  # all but the one taken back
@@ -109,7 +99,7 @@ def test_answers_through_the_api_build_the_detectors_graph_and_undo_rebuilds(
     again = MatchingSession(Journal(tmp_path / "graph-matching.json"))
     t2, got2 = run_build(again)
     t2.join(20)
-    assert again.asked == 0 and edges(got2["ex"].graph) == edges(expected)
+    assert again.asked == 0 and transitions(got2["ex"].graph) == transitions(expected)
 
 
 def first_question(
@@ -224,7 +214,7 @@ def test_outputs_are_shown_and_paths_from_the_browser_are_not_followed(
 def test_cli_explores_a_dataset_through_the_page(tmp_path: Path) -> None:
     """``nsil explore --from-dataset X --matcher page``: answered over HTTP, it writes the
     detector's graph; run again, it asks nothing and writes it again."""
-    expected = edges(graph_from_dataset(Dataset(TINY), DetectorMatcher()).graph)
+    expected = transitions(graph_from_dataset(Dataset(TINY), DetectorMatcher()).graph)
     out = tmp_path / "graph.json"
     for run in range(2):
         cmd = [sys.executable, "-m", "nsil", "explore", "--from-dataset", str(TINY),
@@ -241,7 +231,7 @@ def test_cli_explores_a_dataset_through_the_page(tmp_path: Path) -> None:
         assert (person.answered > 0) == (run == 0)
     from nsil.graph import Graph
 
-    assert edges(Graph.load(out)) == expected
+    assert transitions(Graph.load(out)) == expected
     assert json.loads(out.with_name("graph-matching.json").read_text())["answers"]
 
 

@@ -21,8 +21,9 @@ import pytest
 from nsil.datasets import Dataset
 from nsil.explore import DetectorMatcher, graph_from_dataset, save_snapshots
 from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page, picture_key
+from nsil.web.person import transitions
 from nsil.web.server import start
-from test_web import TINY, edges, truth
+from test_web import TINY, truth
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
@@ -115,7 +116,7 @@ def test_a_person_builds_the_graph_in_the_browser(tmp_path: Path, browser: Any) 
         assert "of 6" in progress and "rebuilt 1x" in progress, progress
         worker.join(10)
         expected = graph_from_dataset(Dataset(TINY), DetectorMatcher()).graph
-        assert edges(got["graph"]) == edges(expected)
+        assert transitions(got["graph"]) == transitions(expected)
         # The graph view draws the written graph, a picture per state.
         browser.find_element(By.ID, "tab-graph").click()
         wait.until(lambda d: len(d.find_elements(By.CSS_SELECTOR, "#graph-svg .node"))

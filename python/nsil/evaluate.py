@@ -500,8 +500,9 @@ def combine(
     return Combined(given, evs, dict(info or {}))
 
 
-def _states(graph: Graph) -> dict[str, Config]:
-    """Each node's detected configuration (what a reset arranges)."""
+def detected_states(graph: Graph) -> dict[str, Config]:
+    """Each node's detected configuration (what a reset arranges); InputError for a node
+    without one."""
     from nsil.envs.base import Config
 
     out = {}
@@ -807,7 +808,7 @@ def _evaluate(
     options = scene_options(env_name, env_options, "evaluation seed")
     full = with_defaults(env_name, options)
     seeds = Seeds.derive(seed)
-    states = _states(graph)
+    states = detected_states(graph)
     kinds = TASKS[tasks]
     tower = tower_task(env_name, full) if "tower" in kinds else None
     plan = _tasks(kinds, episodes, graph, states, tower, np.random.default_rng(seeds.task))

@@ -13,11 +13,33 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
-from collections.abc import Callable, Hashable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from nsil.web.matching import picture_key
+
+if TYPE_CHECKING:
+    from nsil.envs.base import Config
+    from nsil.graph import Graph
+
+
+def detector_truth(episodes: Iterable[Mapping[str, Any]]) -> dict[str, Config]:
+    """What the detector read in each picture recorded episodes start and end with, by
+    picture key: what the stand-in knows."""
+    from nsil.envs.base import Config
+
+    return {picture_key(ep[f"{end}_png"]): Config.of(ep[end])
+            for ep in episodes for end in ("start", "end")}
+
+
+def transitions(graph: Graph) -> set[tuple[Config, Config, str]]:
+    """A graph's transitions by the detected configurations of their ends: two graphs
+    with the same set have the same states and moves, whatever their nodes are named."""
+    from nsil.evaluate import detected_states
+
+    states = detected_states(graph)
+    return {(states[e.source], states[e.target], e.label) for e in graph.edges}
 
 
 @dataclass
