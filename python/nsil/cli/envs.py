@@ -90,17 +90,17 @@ def _cmd_explore(args: argparse.Namespace) -> int:
     with Outputs() as out:
         target = out.file(args.output)
         pictures = check_snapshots(target.with_name(target.stem + "-snapshots"))
+        data = Dataset(args.from_dataset) if args.from_dataset is not None else None
+
+        def build(m: Any) -> Any:
+            return graph_from_dataset(data, m) if data is not None else _explore_env(args, m)
+
         if args.matcher == "page":
-            return _explore_with_page(args, out, target, pictures)
+            return _explore_with_page(args, out, target, pictures, build, data)
         kw: dict[str, Any] = {}
         if args.matcher == "ask":
             kw["folder"] = args.pairs
-        m = matcher(args.matcher, **kw)
-        if args.from_dataset is not None:
-            ex = graph_from_dataset(Dataset(args.from_dataset), m)
-        else:
-            ex = _explore_env(args, m)
-        g = _write_graph(ex, out, target, pictures)
+        g = _write_graph(build(matcher(args.matcher, **kw)), out, target, pictures)
     print(_wrote(target, g, pictures))
     return 0
 
@@ -120,35 +120,30 @@ def _wrote(target: Path, g: Any, pictures: Path) -> str:
             f"node pictures in {pictures}/")
 
 
-def _explore_with_page(args: argparse.Namespace, out: Any, target: Path, pictures: Path) -> int:
-    """``--matcher page``: the questions go to the browser page (:mod:`nsil.web`); the
-    answers are kept in ``<graph>-matching.json`` beside the graph, so a run started again
-    asks only what was never answered."""
-    from nsil.datasets import Dataset
+def _explore_with_page(
+    args: argparse.Namespace, out: Any, target: Path, pictures: Path, build: Any, data: Any
+) -> int:
+    """``--matcher page``: ``build(matcher)`` (from the dataset ``data``, or exploring) asks
+    the browser page (:mod:`nsil.web`); the answers are kept in ``<graph>-matching.json``
+    beside the graph, so a run started again asks only what was never answered."""
     from nsil.errors import InputError
-    from nsil.explore import graph_from_dataset
     from nsil.web.matching import Journal, MatchingSession, PageMatcher, build_with_page
     from nsil.web.server import start
 
-    if args.from_dataset is None and args.dataset is not None:
+    if data is None and args.dataset is not None:
         raise InputError(
             "--matcher page with --dataset: an undone answer explores again, and would record "
             "every demonstration twice; record first (--dataset, another matcher) and match "
             "the recording with --from-dataset X.zarr --matcher page"
         )
     journal = Journal(target.with_name(target.stem + "-matching.json"))
-    data = Dataset(args.from_dataset) if args.from_dataset is not None else None
     total = 2 * data.successes() if data is not None else None
     session = MatchingSession(journal, total=total)
     m = PageMatcher(session)
     running = start(target.parent, host=args.host, port=args.port, session=session)
     print(f"matching page: {running.url} (answers kept in {journal.path})", flush=True)
     try:
-        if data is not None:
-            ex = build_with_page(session, lambda: graph_from_dataset(data, m))
-        else:
-            ex = build_with_page(session, lambda: _explore_env(args, m))
-        g = _write_graph(ex, out, target, pictures)
+        g = _write_graph(build_with_page(session, lambda: build(m)), out, target, pictures)
         session.finish(_wrote(target, g, pictures))
         time.sleep(1.0)  # the page's next poll shows it done
     finally:
