@@ -267,7 +267,7 @@ def test_nsil_serve_prints_its_address_and_a_token_where_not_local(tmp_path: Pat
         finally:
             p.send_signal(signal.SIGINT)
             _, err = p.communicate(timeout=20)
-        assert p.returncode in (0, 130), err
+        assert p.returncode == 130, err  # interrupted, as every command reports it
         assert "Traceback" not in err
 
 

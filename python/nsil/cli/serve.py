@@ -12,11 +12,9 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
     running = start(args.folder, host=args.host, port=args.port)
     print(f"serving {args.folder} at {running.url} (Ctrl-C stops)", flush=True)
-    try:
+    try:  # Ctrl-C ends it as it ends every command (exit status 130)
         while running.thread.is_alive():
             time.sleep(0.5)
-    except KeyboardInterrupt:
-        print("stopped")
     finally:
         running.stop()
     return 0
