@@ -148,7 +148,7 @@ class MatchingSession:
     def status(self) -> dict[str, Any]:
         """What the page shows, as JSON."""
         with self._lock:
-            q = self.question if self.question is not None and not self.question.answered else None
+            q = self._open()
             return {
                 "answered": len(self.journal.answers),
                 "asked": self.asked,
@@ -169,8 +169,8 @@ class MatchingSession:
         """The open question's snapshot (``"question"``) or known state ``index``'s; with
         ``question``, only while that question is the open one."""
         with self._lock:
-            q = self.question
-            if q is None or q.answered or (question is not None and q.id != question):
+            q = self._open(question)
+            if q is None:
                 raise KeyError("that question is no longer open")
             if which == "question":
                 return q.snapshot.png
@@ -203,8 +203,8 @@ class MatchingSession:
         A stale question (answered from another tab, or taken back) raises KeyError; a
         state the question does not offer raises ValueError."""
         with self._lock:
-            q = self.question
-            if q is None or q.id != question or q.answered:
+            q = self._open(question)
+            if q is None:
                 raise KeyError("that question is no longer open (answered from another tab?)")
             if state is not None and not 0 <= state < len(q.known):
                 raise ValueError(f"the question offers states 0 to {len(q.known) - 1}")
@@ -213,6 +213,14 @@ class MatchingSession:
             q.answer, q.answered = state, True
             self.asked += 1
             self._lock.notify_all()
+
+    def _open(self, question: int | None = None) -> Question | None:
+        """The question waiting for its answer (if ``question`` is given: only if it is
+        that one); the caller holds the lock."""
+        q = self.question
+        if q is None or q.answered or (question is not None and q.id != question):
+            return None
+        return q
 
     def undo(self) -> bool:
         """Takes back the latest answer; the build starts over. False if none was given."""
@@ -269,6 +277,14 @@ class PageMatcher(Matcher):
 
     def __init__(self, session: MatchingSession) -> None:
         self.session = session
+        self._keys: dict[bytes, str] = {}
+        """Picture keys by picture: every question compares against every known state."""
+
+    def _key(self, png: bytes) -> str:
+        key = self._keys.get(png)
+        if key is None:
+            key = self._keys[png] = picture_key(png)
+        return key
 
     def find(self, s: Snapshot, known: Sequence[Snapshot]) -> int | None:
         """A known state with the very same picture is that state (nobody could tell them
@@ -276,8 +292,8 @@ class PageMatcher(Matcher):
         sess = self.session
         sess.checkpoint()
         sess.saw()
-        key = picture_key(s.png)
-        keys = [picture_key(k.png) for k in known]
+        key = self._key(s.png)
+        keys = [self._key(k.png) for k in known]
         answered, same = sess.journal.lookup(key)
         found: int | None
         if key in keys:
