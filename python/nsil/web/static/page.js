@@ -34,12 +34,12 @@ async function api(path, body) {
 const q = (params) => new URLSearchParams(params).toString();
 
 // ---- views -------------------------------------------------------------------------
-function show(view) {
+function show(view, reload = true) {
   for (const v of ["matching", "graph", "episodes"]) {
     $("view-" + v).hidden = v !== view;
     $("tab-" + v).classList.toggle("on", v === view);
   }
-  if (view !== "matching") loadOutputs();
+  if (reload && view !== "matching") loadOutputs();
 }
 for (const b of document.querySelectorAll("nav button")) {
   b.addEventListener("click", () => show(b.dataset.view));
@@ -148,6 +148,7 @@ async function loadOutputs() {
   fill($("graph-pick"), "graph", false);
   fill($("domain-pick"), "domain", true);
   fill($("episodes-pick"), null, false, ["evaluation", "episodes"]);
+  return r;
 }
 
 function fill(select, kind, optional, kinds) {
@@ -300,8 +301,7 @@ $("episodes-pick").addEventListener("change", async () => {
 
 // ---- start ---------------------------------------------------------------------------
 (async () => {
-  const r = await api("/api/outputs");
-  $("project").textContent = "project: " + r.root;
-  show(r.matching ? "matching" : "graph");
+  const r = await loadOutputs();
+  show(r.matching ? "matching" : "graph", false);
   poll();
 })();
