@@ -62,7 +62,8 @@ def start(
         token = secrets.token_urlsafe(18)
     folder = Path(root)
     if not folder.is_dir():
-        raise InputError("the project folder does not exist", path=str(folder))
+        why = "is not a folder" if folder.exists() else "does not exist"
+        raise InputError(f"the project folder {why}", path=str(folder))
     # Local: the Host header must name this server (filled in once the port is known).
     # Elsewhere the token guards it, and the host may be any name the machine has.
     allowed: list[str] | None = [] if is_local(host) else None
