@@ -306,6 +306,24 @@ def test_interactive_matcher_asks_with_both_pictures(hanoi23, tmp_path: Path) ->
     assert len(questions) == 2 and (tmp_path / "pairs" / "pair-0001.png").exists()
 
 
+def test_a_scene_asked_for_twice_is_rendered_once(hanoi23, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import nsil.envs.render as render
+
+    calls: list[int] = []
+    real = render.render_rgb
+    monkeypatch.setattr(render, "render_rgb", lambda *a, **k: calls.append(1) or real(*a, **k))
+    hanoi23.reset(hanoi23.initial_config())
+    first = hanoi23.snapshot()
+    assert hanoi23.snapshot() == first and len(calls) == 1
+    assert len(hanoi23.snapshot(size=64)) != len(first) and len(calls) == 2
+    # Anything that moves (a control step) or another layout is a new picture.
+    hanoi23.step(np.zeros(hanoi23.actions.dim))
+    hanoi23.snapshot()
+    hanoi23.reset(hanoi23.initial_config())
+    hanoi23.snapshot()
+    assert len(calls) == 4
+
+
 @pytest.mark.slow
 def test_explored_nut_assembly_is_its_reference_state_graph() -> None:
     env = make("nut-assembly", seed=0)

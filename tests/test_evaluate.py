@@ -338,6 +338,11 @@ def test_a_stopped_evaluation_goes_on_from_its_journal(
                                           "pictures/episode001-op001-end.png"]
     assert len(list((shown / "pictures").iterdir())) == 2 * len(ops)
     assert (shown / ops[0]["pictures"][1]).read_bytes().startswith(b"\x89PNG")
+    # Saving again drops the pictures no episode names (a longer earlier run's), not others.
+    stale = shown / "pictures" / "episode009-op001-start.png"
+    stale.write_bytes(b"old")
+    Evaluation.load(shown).save(shown)
+    assert not stale.exists() and len(list((shown / "pictures").iterdir())) == 2 * len(ops)
     (shown / "pictures" / "notes.txt").write_text("mine")  # not an evaluation's any more
     with pytest.raises(OutputError):
         check_output(shown)

@@ -173,10 +173,20 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
                 "1",
                 "--json",
                 str(tmp_path / "run.json"),
+                "--pictures",
             ]
         )
-        ran = json.loads((tmp_path / "run.json").read_text())
-        assert len(ran) == 1 and status == (0 if ran[0]["success"] else 1)
+        report = json.loads((tmp_path / "run.json").read_text())
+        assert report["format"] == "nsil-solve" and len(report["tasks"]) == 1
+        ran = report["tasks"]
+        assert status == (0 if ran[0]["success"] else 1) and ran[0]["goal"] == goal
+        assert ran[0]["start"] in graph.nodes and ran[0]["operators"]
+        # Every operator's pictures, before and after, beside the report (what the page shows).
+        for op in ran[0]["operators"]:
+            names = op["pictures"]
+            assert len(names) == 2
+            for name in names:
+                assert (tmp_path / name).read_bytes().startswith(b"\x89PNG")
         _check_finetune(again, data.path, learned, tmp_path, capsys)
         # A miss names the operator and where the scene went instead.
         if not ran[0]["success"]:

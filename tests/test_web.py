@@ -271,6 +271,23 @@ def test_nsil_serve_prints_its_address_and_a_token_where_not_local(tmp_path: Pat
         assert "Traceback" not in err
 
 
+def test_a_port_in_use_is_one_line(tmp_path: Path) -> None:
+    """A taken port or an address of no machine: one line naming it, exit status 2."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        for host, why in (("127.0.0.1", "in use"), ("no-such-host.invalid", "cannot serve")):
+            p = subprocess.run([sys.executable, "-m", "nsil", "serve", str(tmp_path), "--port",
+                                str(port), "--host", host], capture_output=True, text=True,
+                               timeout=60)
+            lines = p.stderr.strip().splitlines()
+            assert p.returncode == 2 and len(lines) == 1 and why in lines[0], p.stderr
+            assert "cannot serve on" in lines[0] and p.stdout == ""
+
+
 def test_identical_pictures_are_one_state_and_a_damaged_journal_is_named(tmp_path: Path) -> None:
     from nsil.errors import InputError
     from nsil.explore import Snapshot

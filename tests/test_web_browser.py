@@ -8,6 +8,7 @@ README's test command sets it, after installing chromium), where a missing brows
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import threading
@@ -125,6 +126,10 @@ def test_a_person_builds_the_graph_in_the_browser(tmp_path: Path, browser: Any) 
         assert len(pictures) == expected.num_nodes
         browser.find_elements(By.CSS_SELECTOR, "#graph-svg .node")[0].click()
         wait.until(lambda d: "State s0" in d.find_element(By.ID, "graph-node").text)
+        # The chosen state's transitions are the ones drawn out.
+        edges = json.loads((tmp_path / "graph.json").read_text())["edges"]
+        near = browser.find_elements(By.CSS_SELECTOR, "#graph-svg .edge.near")
+        assert len(near) == sum("s0" in (e["source"], e["target"]) for e in edges) > 0
         if os.environ.get("NSIL_SCREENSHOT"):
             browser.save_screenshot(os.environ["NSIL_SCREENSHOT"])
     finally:

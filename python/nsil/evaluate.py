@@ -389,7 +389,7 @@ def _save(
     causes: Counter[str],
     title: str,
 ) -> list[Path]:
-
+    from nsil.execution.pictures import pattern
     from nsil.outputs import Outputs
 
     out_dir = check_output(folder)
@@ -398,6 +398,15 @@ def _save(
         picture = out.file(out_dir / OUTPUTS[1])
         out.put(report, json.dumps(doc, indent=1, allow_nan=False) + "\n")
         out.put(picture, _plot(rows, causes, title))
+        # Pictures no saved episode names (an earlier, longer run's, or one with
+        # --pictures when this one had none) go with this commit.
+        named = {out_dir / n for ep in doc.get("episodes", []) for op in ep.get("operators", [])
+                 for n in op.get("pictures", [])}
+        kept = out_dir / PICTURES
+        if kept.is_dir() and "episodes" in doc:
+            for f in kept.iterdir():
+                if f not in named and pattern("episode").fullmatch(f.name):
+                    out.remove(f)
         return out.commit()
 
 

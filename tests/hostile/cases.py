@@ -1102,8 +1102,11 @@ def heavy_cases() -> Iterable[Case]:
         ("json-folder", ("--json", "notes"), "data-loss"),
         ("json-fifo", ("--json", "pipe"), "data-loss"),
         ("json-inside-a-file", ("--json", "sentinel.txt/r.json"), "data-loss"),
+        ("pictures-without-json", ("--pictures",), "traceback"),
+        ("pictures-folder-a-file", ("--json", "r.json", "--pictures"), "data-loss"),
     ]:
-        setup = fifo("pipe") if name == "json-fifo" else None
+        setup = {"json-fifo": fifo("pipe"),
+                 "pictures-folder-a-file": write("r-pictures", "mine")}.get(name)
         yield cli(cls, f"run-{name}", *RUN, *extra, setup=setup, check=no_run, **H)
     yield cli("traceback", "run-task-unknown", *RUN[:-1], "nowhere", check=no_run, **H)
     yield cli("traceback", "run-graph-bad", *RUN[:4], "--graph", "g.json", *RUN[6:],

@@ -145,21 +145,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from nsil import envs
-    from nsil._atomic import write_text
     from nsil.asp.model import LearnedDomain
-    from nsil.envs.options import from_pairs
+    from nsil.envs.options import from_pairs, with_defaults
     from nsil.errors import InputError
     from nsil.execution import Executor
+    from nsil.execution.solving import Solved, SolveResult, pictures_folder, write_report
     from nsil.explore import matcher
     from nsil.graph import Graph
     from nsil.outputs import check_file
     from nsil.skills.library import SkillLibrary
 
+    if args.pictures and args.json is None:
+        raise InputError("--pictures goes with --json REPORT (they are written beside it)")
     report = check_file(args.json) if args.json is not None else None
+    if report is not None and args.pictures:
+        pictures_folder(report)  # refused before anything runs
     graph = Graph.load(args.graph)
     if args.task not in graph:
         raise InputError(f"--task must be a node of {args.graph}, not {args.task!r}")
-    env = envs.make(args.env, seed=args.seed, **from_pairs(args.env, args.set))
+    options = from_pairs(args.env, args.set)
+    env = envs.make(args.env, seed=args.seed, **options)
     runner = Executor(
         env,
         LearnedDomain.load(args.domain),
@@ -169,13 +174,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         pictures=Path(args.graph).parent,
         seed=args.seed,
     )
-    results: list[dict[str, Any]] = []
-    successes = 0
+    runner.pictures = args.pictures
+    result = SolveResult(args.env, with_defaults(args.env, options), args.seed)
     for i in range(args.episodes):
         env.rng = np.random.default_rng(args.seed * 1000 + i)
         env.reset(env.initial_config())
         t0 = time.monotonic()
-        ep = runner.solve(args.task)
+        start = runner.observe()  # the node the scene shows, for the report
+        ep = runner.solve(args.task, start=start)
         ops = " ".join(
             f"{o.label}({','.join(o.args)}){'' if o.success else '!'}" for o in ep.operators
         )
@@ -184,13 +190,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"{time.monotonic() - t0:.1f} s, {ep.plans} plan(s): {ops}"
             + ("" if ep.success else f" [{ep.failed_step or ep.reason}]")
         )
-        results.append({"success": ep.success, "failed": ep.failed_step, "reason": ep.reason})
-        successes += ep.success
-    rate = successes / max(1, len(results))
-    print(f"success {successes}/{len(results)} ({100 * rate:.0f} %)")
+        result.tasks.append(Solved(start or "no known state", args.task, ep))
+    print(result.summary())
     if report is not None:
-        write_text(report, json.dumps(results, indent=1) + "\n")
-    return 0 if rate > 0 else 1
+        write_report(result, report, pictures=args.pictures)
+        print(f"wrote {report}" + (f" and its pictures in {pictures_folder(report)}/"
+                                   if args.pictures else ""))
+    return 0 if result.successes else 1
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -384,7 +390,11 @@ def add_parsers(sub: Any) -> None:
     ru.add_argument("--matcher", choices=["detector", "image"], default="detector")
     add_env_options(ru, "peg_jitter=0.1")
     ru.add_argument("--seed", type=seed, default=0)
-    ru.add_argument("--json", help="also write the per-episode results here")
+    ru.add_argument("--json", metavar="REPORT",
+                    help="also write the episodes here (what `nsil serve` shows)")
+    ru.add_argument("--pictures", action="store_true",
+                    help="with --json: keep a snapshot before and after every operator in "
+                    "REPORT-pictures/ beside it")
     ru.set_defaults(func=_cmd_run)
 
     ev = sub.add_parser(

@@ -67,7 +67,17 @@ def png_bytes(rgb: NDArray[Any]) -> bytes:
 
 
 def render_png(env: Any, size: int = 128, camera: str = SNAPSHOT_CAMERA) -> bytes:
-    return png_bytes(render_rgb(env, size, camera))
+    """A PNG snapshot. The last one is kept with the scene it shows (the simulator state and
+    the geoms' colours): asked again before anything moved, as an operator's end picture and
+    the image matcher's look at the same scene are, it is not rendered twice."""
+    model, _ = env.mujoco()
+    key = (size, camera, np.asarray(env.state()).tobytes(), model.geom_rgba.tobytes())
+    last = getattr(env, "_last_png", None)
+    if last is not None and last[0] == key:
+        return bytes(last[1])
+    png = png_bytes(render_rgb(env, size, camera))
+    env._last_png = (key, png)
+    return png
 
 
 def decode_png(data: bytes) -> NDArray[Any]:

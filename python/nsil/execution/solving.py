@@ -55,10 +55,11 @@ class Solved:
             "searches": ep.searches,
             "operators": [
                 {"label": o.label, "args": list(o.args), "success": o.success, "steps": o.steps,
-                 "limited": o.limited}
+                 "limited": o.limited, "expected": o.expected, "reached": o.reached}
                 for o in ep.operators
             ],
             "misses": ep.misses,
+            "failed": ep.failed_step,
             "reason": ep.reason,
             "seconds": round(ep.seconds, 3),
         }

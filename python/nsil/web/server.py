@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ipaddress
 import secrets
+import socket
 import threading
 import time
 from dataclasses import dataclass
@@ -27,6 +28,24 @@ def is_local(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
+
+
+def _bind(host: str, port: int) -> socket.socket:
+    """The server's socket, bound here so that a port in use or an address not this
+    machine's is one clear error (the server itself would log its own first)."""
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(host, port,
+                                                             type=socket.SOCK_STREAM)[0]
+    except socket.gaierror as e:
+        raise InputError(f"cannot serve on {host!r}: {e.strerror}") from None
+    sock = socket.socket(family, kind, proto)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind(address)
+    except OSError as e:
+        sock.close()
+        raise InputError(f"cannot serve on {host}:{port}: {e.strerror}") from None
+    return sock
 
 
 @dataclass
@@ -68,18 +87,20 @@ def start(
     # Elsewhere the token guards it, and the host may be any name the machine has.
     allowed: list[str] | None = [] if is_local(host) else None
     app = create_app(folder, session=session, token=token, hosts=allowed)
+    sock = _bind(host, port)
     config = uvicorn.Config(app, host=host, port=port, log_level="warning", access_log=False,
                             lifespan="off")
     server = uvicorn.Server(config)
-    thread = threading.Thread(target=server.run, name="nsil-serve", daemon=True)
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, name="nsil-serve",
+                              daemon=True)
     thread.start()
     deadline = time.monotonic() + 20
     while not server.started:
         if not thread.is_alive() or time.monotonic() > deadline:
-            raise InputError(f"could not serve on {host}:{port} (in use, or not this "
-                             "machine's address?)")
+            sock.close()
+            raise InputError(f"could not serve on {host}:{port}")
         time.sleep(0.02)
-    bound = server.servers[0].sockets[0].getsockname()[1]
+    bound = sock.getsockname()[1]
     if allowed is not None:
         allowed.extend(f"{n}:{bound}" for n in sorted({host, "localhost", LOCAL}))
     shown = "localhost" if is_local(host) else host

@@ -194,9 +194,30 @@ function layers(g) {
   return depth;
 }
 
+function ordered(columns, g) {
+  // Each column after the first sorted by the mean place of its nodes' neighbours in the
+  // column before (the barycentre heuristic): fewer crossings than the file's order.
+  const near = new Map(g.nodes.map((n) => [n.id, []]));
+  for (const e of g.edges) { near.get(e.source)?.push(e.target); near.get(e.target)?.push(e.source); }
+  const keys = [...columns.keys()].sort((a, b) => a - b);
+  for (let k = 1; k < keys.length; k++) {
+    const before = new Map(columns.get(keys[k - 1]).map((id, i) => [id, i]));
+    const centre = (id) => {
+      const places = near.get(id).filter((m) => before.has(m)).map((m) => before.get(m));
+      return places.length ? places.reduce((a, b) => a + b, 0) / places.length : Infinity;
+    };
+    const ids = columns.get(keys[k]);
+    const score = new Map(ids.map((id) => [id, centre(id)]));
+    ids.sort((a, b) => score.get(a) - score.get(b) || ids.indexOf(a) - ids.indexOf(b));
+  }
+}
+
+$("graph-fit").addEventListener("change", () => drawGraph());
+
 function drawGraph() {
   const svg = $("graph-svg");
   svg.replaceChildren();
+  svg.classList.remove("focused");
   if (!graph) return;
   const depth = layers(graph);
   const columns = new Map();
@@ -205,11 +226,16 @@ function drawGraph() {
     if (!columns.has(d)) columns.set(d, []);
     columns.get(d).push(n.id);
   }
+  ordered(columns, graph);
   const cols = Math.max(...columns.keys()) + 1;
   const rows = Math.max(...[...columns.values()].map((c) => c.length));
   const W = 90, H = 70;
   const width = Math.max(900, cols * (W + 40)), height = Math.max(560, rows * (H + 24));
   svg.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  // Fitted, a big graph shrinks to the box; else it keeps its size and the box scrolls.
+  const fit = $("graph-fit").checked;
+  svg.setAttribute("width", fit ? 898 : width);
+  svg.setAttribute("height", fit ? 558 : height);
   const at = new Map();
   for (const [d, ids] of columns) {
     ids.forEach((id, i) => at.set(id, [20 + d * (width - 40 - W) / Math.max(1, cols - 1),
@@ -227,7 +253,7 @@ function drawGraph() {
     const m = [(a[0] + 2 * c[0] + b[0]) / 4, (a[1] + 2 * c[1] + b[1]) / 4];
     const c1 = [(a[0] + c[0]) / 2, (a[1] + c[1]) / 2], c2 = [(c[0] + b[0]) / 2, (c[1] + b[1]) / 2];
     const path = el("svg:path", { class: "edge", "marker-mid": "url(#arrow)",
-      d: `M ${a} Q ${c1} ${m} Q ${c2} ${b}` });
+      d: `M ${a} Q ${c1} ${m} Q ${c2} ${b}`, "data-source": e.source, "data-target": e.target });
     path.append(el("svg:title", { text: `${e.source} → ${e.target}: ${e.label}(${(e.entities || []).join(", ")})` }));
     svg.append(path);
   }
@@ -249,6 +275,11 @@ function drawGraph() {
 function showNode(id) {
   chosen = id;
   for (const g of document.querySelectorAll("#graph-svg .node")) g.classList.toggle("chosen", g.dataset.node === id);
+  // The chosen state's transitions stand out; the others fade (a big graph is a thicket).
+  $("graph-svg").classList.add("focused");
+  for (const p of document.querySelectorAll("#graph-svg .edge")) {
+    p.classList.toggle("near", p.dataset.source === id || p.dataset.target === id);
+  }
   const n = graph.nodes.find((m) => m.id === id);
   const box = $("graph-node");
   box.replaceChildren(el("h3", { text: `State ${id}` + (n.init ? " (initial)" : "") }));
