@@ -1,7 +1,8 @@
 //! Planner scaling (`cargo bench`): Towers of Hanoi with 3 pegs from 3 discs up to the
-//! largest solved within the limit, then blocksworld (4 operators, seeded random instances)
-//! and gripper; then optimal search (A* with LM-cut) on the same families, up to where it
-//! stops within the limit. One run per task (they take seconds to minutes, so repeated sampling would
+//! largest solved within the limit, with the default search (the portfolio) and with FF's
+//! alone; then blocksworld (4 operators, seeded random instances; at 40 blocks ten seeds
+//! and their median) and gripper; then optimal search (A* with LM-cut) on the same
+//! families, up to where it stops within the limit. One run per task (they take seconds to minutes, so repeated sampling would
 //! only measure patience); every plan is validated. Set `NSIL_BENCH_LIMIT` (seconds, default
 //! 60) and `NSIL_BENCH_HANOI_MAX` (default 20) to change the bounds.
 
@@ -18,14 +19,14 @@ fn env(name: &str, default: u64) -> u64 {
         .unwrap_or(default)
 }
 
-/// Plans one task; prints a row and returns whether it was solved.
+/// Plans one task; prints a row and returns its seconds if it was solved.
 fn row(
     name: &str,
     domain: &str,
     problem: &str,
     (limit, search): (Duration, SearchMode),
     optimal: Option<usize>,
-) -> bool {
+) -> Option<f64> {
     let d = parse_domain(domain).expect("generated domains parse");
     let p = parse_problem(problem, &d).expect("generated problems parse");
     let options = Options {
@@ -49,11 +50,11 @@ fn row(
                 if valid { "yes" } else { "NO" }
             );
             assert!(valid, "{name}: the planner returned an invalid plan");
-            true
+            Some(secs)
         }
         Err(PlanError::Timeout { .. }) => {
             println!("{name:<16} {:>9}", format!(">{}s", limit.as_secs()));
-            false
+            None
         }
         Err(e) => panic!("{name}: {e}"),
     }
@@ -68,16 +69,13 @@ fn main() {
         "{:<16} {:>9} {:>8} {:>9} {:>7} {:>11} {:>11} {:>7} {:>6}",
         "task", "seconds", "length", "optimal", "by", "expanded", "evaluated", "ops", "valid"
     );
-    let ff = (limit, SearchMode::Ff);
-    for n in 3..=hanoi_max {
-        if !row(
-            &format!("hanoi-{n}"),
-            HANOI_DOMAIN,
-            &hanoi_problem(n),
-            ff,
-            Some((1 << n) - 1),
-        ) {
-            break;
+    let default = (limit, SearchMode::Portfolio);
+    for (search, mark) in [(default, ""), ((limit, SearchMode::Ff), " ff")] {
+        for n in 3..=hanoi_max {
+            let (name, p) = (format!("hanoi-{n}{mark}"), hanoi_problem(n));
+            if row(&name, HANOI_DOMAIN, &p, search, Some((1 << n) - 1)).is_none() {
+                break;
+            }
         }
     }
     for n in [10, 20, 30, 40] {
@@ -89,8 +87,23 @@ fn main() {
             &format!("blocksworld-{n}"),
             BLOCKSWORLD_DOMAIN,
             &p,
-            ff,
+            default,
             None,
+        );
+    }
+    if !quick {
+        let mut times: Vec<f64> = (0..10)
+            .map(|seed| {
+                let p = blocksworld_problem(40, seed);
+                let name = format!("blocksworld-40/{seed}");
+                row(&name, BLOCKSWORLD_DOMAIN, &p, default, None).unwrap_or(f64::INFINITY)
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        println!(
+            "blocksworld-40: median of 10 seeds {:.3} s, slowest {:.3} s",
+            (times[4] + times[5]) / 2.0,
+            times[9]
         );
     }
     for n in [10, 20, 50, 100] {
@@ -99,7 +112,7 @@ fn main() {
             &format!("gripper-{n}"),
             GRIPPER_DOMAIN,
             &gripper_problem(n),
-            ff,
+            default,
             optimal,
         );
     }
@@ -107,25 +120,27 @@ fn main() {
     let astar = (limit, SearchMode::Optimal);
     for n in 3..=hanoi_max {
         let (name, p) = (format!("hanoi-{n}*"), hanoi_problem(n));
-        if !row(&name, HANOI_DOMAIN, &p, astar, Some((1 << n) - 1)) {
+        if row(&name, HANOI_DOMAIN, &p, astar, Some((1 << n) - 1)).is_none() {
             break;
         }
     }
     for n in (6..=if quick { 8 } else { 20 }).step_by(2) {
         let (name, p) = (format!("blocksworld-{n}*"), blocksworld_problem(n, 1));
-        if !row(&name, BLOCKSWORLD_DOMAIN, &p, astar, None) {
+        if row(&name, BLOCKSWORLD_DOMAIN, &p, astar, None).is_none() {
             break;
         }
     }
     for n in [2, 4, 6, 8, 10, 12] {
         let optimal = Some(3 * n - usize::from(n % 2 == 0));
-        if !row(
+        if row(
             &format!("gripper-{n}*"),
             GRIPPER_DOMAIN,
             &gripper_problem(n),
             astar,
             optimal,
-        ) {
+        )
+        .is_none()
+        {
             break;
         }
     }

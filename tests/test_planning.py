@@ -46,9 +46,14 @@ KITCHEN_PROBLEM = """
 def test_hanoi_plans_are_optimal_and_valid(n: int) -> None:
     domain, problem = _core.benchmark_task("hanoi", n)
     t0 = time.perf_counter()
-    p = nsil.plan(domain, problem)
+    p = nsil.plan(domain, problem, search="ff")
     wall = time.perf_counter() - t0
     assert p.length == len(p) == 2**n - 1
+    # The default races it against breadth-first search, which wins on Hanoi (shortest
+    # plans too), the same every run.
+    raced = nsil.plan(domain, problem)
+    assert raced.search == "bfs" and raced.actions == nsil.plan(domain, problem).actions
+    assert nsil.validate(domain, problem, raced) == 2**n - 1
     # Added-goal deletion gets stuck on Hanoi from 3 discs on; plain hill-climbing solves it.
     assert p.search == ("ehc" if n >= 3 else "ehc+agd")
     assert nsil.validate(domain, problem, p) == 2**n - 1
@@ -81,7 +86,7 @@ def test_optimal_search_finds_shortest_plans_and_takes_only_admissible_heuristic
     longer = 0
     for seed in range(8):
         domain, problem = _core.benchmark_task("blocksworld", 6, seed=seed)
-        ff = nsil.plan(domain, problem)
+        ff = nsil.plan(domain, problem, search="ff")
         best = nsil.plan(domain, problem, search="optimal")
         hmax = nsil.plan(domain, problem, search="optimal", heuristic="max")
         assert best.search == hmax.search == "astar"

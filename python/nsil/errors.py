@@ -179,8 +179,9 @@ class PlanningTimeout(PlanningError, TimeLimitExceeded):
 
 
 class SearchFailed(PlanningError):
-    """An incomplete search (enforced hill-climbing alone) gave up; the task may still be
-    solvable with ``search="ff"``, which falls back to complete best-first search."""
+    """An incomplete search gave up (enforced hill-climbing alone, or breadth-first search
+    at its memory bound); the task may still be solvable with the default search, whose FF
+    half falls back to complete best-first search."""
 
 
 class InvalidPlan(NsilError, ValueError):

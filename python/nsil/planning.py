@@ -25,7 +25,7 @@ from nsil.graph import Graph
 
 __all__ = ["Action", "Plan", "plan", "shortest_plan", "state_graph", "validate"]
 
-Search = Literal["ff", "ehc", "gbfs", "optimal"]
+Search = Literal["portfolio", "ff", "ehc", "gbfs", "bfs", "optimal"]
 Heuristic = Literal["ff", "add", "max", "lmcut"]
 
 
@@ -168,15 +168,18 @@ def plan(
     domain: str | os.PathLike[str],
     problem: str | os.PathLike[str],
     *,
-    search: Search = "ff",
+    search: Search = "portfolio",
     heuristic: Heuristic | None = None,
     timeout: float | None = None,
 ) -> Plan:
     """Finds a plan for ``problem`` in ``domain`` (each a path or PDDL text: text when it
     starts with ``(`` or ``;`` and names no file).
 
-    ``search`` is ``"ff"`` (hill-climbing, then best-first if it gets stuck: complete),
-    ``"ehc"`` (hill-climbing only), ``"gbfs"`` (best-first only) or ``"optimal"`` (A*: a
+    ``search`` is ``"portfolio"`` (the default: ``"ff"`` and ``"bfs"`` raced on two
+    threads, the one needing less work wins; the same plan every run), ``"ff"``
+    (hill-climbing, then best-first if it gets stuck: complete), ``"ehc"`` (hill-climbing
+    only), ``"gbfs"`` (best-first only), ``"bfs"`` (blind breadth-first: a shortest plan,
+    fast where few states are reachable, up to 4 GiB of them) or ``"optimal"`` (A*: a
     shortest plan, affordable on small tasks only). ``heuristic`` is ``"ff"`` (relaxed plans,
     with helpful actions; the default) or ``"add"``, and for optimal search one that never
     overestimates: ``"lmcut"`` (its default) or ``"max"``. ``timeout`` is in seconds for the
@@ -208,7 +211,7 @@ def plan(
 
 def shortest_plan(domain: str, problem: str, optimal_seconds: float) -> Plan:
     """A shortest plan if optimal search finds one within ``optimal_seconds`` (0: do not
-    try), else the FF search's: what an executor acts, since every extra step of a plan is
+    try), else the default search's: what an executor acts, since every extra step of a plan is
     another chance for a skill to miss. Raises :class:`nsil.errors.Unsolvable` like
     :func:`plan`."""
     from nsil.errors import PlanningTimeout

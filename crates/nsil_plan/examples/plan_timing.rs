@@ -1,5 +1,5 @@
 //! Plans generated benchmark tasks and prints time, length and work:
-//! `cargo run --release -p nsil_plan --example plan_timing -- hanoi 3 12 [ff|ehc|gbfs]`.
+//! `cargo run --release -p nsil_plan --example plan_timing -- hanoi 3 12 [portfolio|ff|ehc|gbfs|bfs]`.
 
 use std::time::Instant;
 
@@ -31,7 +31,9 @@ fn main() {
         let search = match args.get(3).map(String::as_str) {
             Some("ehc") => nsil_plan::SearchMode::Ehc,
             Some("gbfs") => nsil_plan::SearchMode::Gbfs,
-            _ => nsil_plan::SearchMode::Ff,
+            Some("bfs") => nsil_plan::SearchMode::Bfs,
+            Some("ff") => nsil_plan::SearchMode::Ff,
+            _ => nsil_plan::SearchMode::Portfolio,
         };
         let options = Options {
             search,

@@ -30,6 +30,7 @@ pub mod limit;
 pub mod parse;
 pub mod pddl;
 pub mod planner;
+pub mod portfolio;
 pub mod search;
 pub mod state;
 pub mod state_space;

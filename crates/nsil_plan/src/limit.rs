@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 pub struct Limit {
     deadline: Option<Instant>,
     timeout: Option<Duration>,
-    cancel: Option<Arc<AtomicBool>>,
+    cancel: Vec<Arc<AtomicBool>>,
 }
 
 impl Limit {
@@ -29,13 +29,14 @@ impl Limit {
         Limit {
             deadline,
             timeout: deadline.and(timeout),
-            cancel: None,
+            cancel: Vec::new(),
         }
     }
 
-    /// The same limit, also expiring once `flag` is set.
+    /// The same limit, also expiring once `flag` is set (besides any flag it had: a
+    /// portfolio member stops when the caller cancels or when it has lost the race).
     pub fn with_cancel(mut self, flag: Arc<AtomicBool>) -> Self {
-        self.cancel = Some(flag);
+        self.cancel.push(flag);
         self
     }
 
@@ -49,11 +50,9 @@ impl Limit {
         self.timeout.map_or(f64::INFINITY, |t| t.as_secs_f64())
     }
 
-    /// Whether the cancel flag was raised.
+    /// Whether a cancel flag was raised.
     pub fn cancelled(&self) -> bool {
-        self.cancel
-            .as_ref()
-            .is_some_and(|c| c.load(Ordering::Relaxed))
+        self.cancel.iter().any(|c| c.load(Ordering::Relaxed))
     }
 
     /// Whether the computation must stop now: the flag is raised or the deadline passed.

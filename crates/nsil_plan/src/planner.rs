@@ -12,6 +12,10 @@
 //!
 //! [`SearchMode::Optimal`] is A* with LM-cut instead: shortest plans, for tasks small enough
 //! to afford them (every extra step of a plan a robot executes is another chance to fail).
+//!
+//! The default, [`SearchMode::Portfolio`], races FF's stages against blind breadth-first
+//! search on two threads ([`crate::portfolio`]): the one done with less work wins, by a
+//! rule that does not depend on timing, so the same task always gets the same plan.
 
 use std::time::{Duration, Instant};
 
@@ -20,6 +24,8 @@ use crate::ground::{ground, GroundError};
 use crate::limit::Limit;
 use crate::parse::{parse_domain_within, parse_problem_within, ParseError};
 use crate::pddl::{Domain, Problem};
+use crate::portfolio;
+use crate::search::bfs::{self, Stopped};
 use crate::search::{astar, ehc, gbfs, Engine, HeuristicKind, Outcome, Stats};
 use crate::task::Task;
 use crate::validate::Step;
@@ -37,6 +43,12 @@ pub enum SearchMode {
     /// A* with an admissible heuristic (LM-cut unless told otherwise): a shortest plan, at
     /// a cost that grows much faster with the task than the other modes'.
     Optimal,
+    /// Blind breadth-first search: a shortest plan, fast where the reachable state space
+    /// is small (it may hold all of it; at most [`Options::max_states`] states).
+    Bfs,
+    /// [`SearchMode::Ff`] and [`SearchMode::Bfs`] raced on two threads; the one that needs
+    /// less work wins ([`crate::portfolio`]). The default.
+    Portfolio,
 }
 
 impl SearchMode {
@@ -60,14 +72,32 @@ pub struct Options {
     /// Wall-clock limit for the whole call: parsing (for [`plan`]), grounding and search.
     /// One too large to represent is no limit.
     pub timeout: Option<Duration>,
+    /// The most states breadth-first search keeps ([`SearchMode::Bfs`], and the portfolio's
+    /// member, which gives up there and leaves the race to FF's); `None`: as many as fit in
+    /// [`BFS_MEMORY`] bytes.
+    pub max_states: Option<usize>,
+}
+
+/// The memory breadth-first search may fill with states by default (4 GiB; Hanoi 16,
+/// all 43 million states, takes about 2).
+pub const BFS_MEMORY: usize = 4 << 30;
+
+impl Options {
+    /// The most states breadth-first search keeps on `task`.
+    pub fn states_for(&self, task: &Task) -> usize {
+        // Per state: its words, its parent link (8), about 13 bytes of table.
+        self.max_states
+            .unwrap_or(BFS_MEMORY / (task.words() * 8 + 21))
+    }
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
-            search: SearchMode::Ff,
+            search: SearchMode::Portfolio,
             heuristic: None,
             timeout: None,
+            max_states: None,
         }
     }
 }
@@ -78,9 +108,11 @@ pub struct Plan {
     /// The steps in order.
     pub steps: Vec<Step>,
     /// Which search found it: `"ehc+agd"` (hill-climbing with added-goal deletion),
-    /// `"ehc"` (plain hill-climbing), `"gbfs"` or `"astar"` (optimal).
+    /// `"ehc"` (plain hill-climbing), `"gbfs"`, `"astar"` (optimal) or `"bfs"` (blind
+    /// breadth-first, shortest).
     pub search: &'static str,
-    /// Work done by all searches run (a failed EHC included).
+    /// Work done by all searches run (a failed EHC included); for the portfolio, the
+    /// winner's (the loser's depends on when it was stopped).
     pub stats: Stats,
     /// Ground facts and operators of the task.
     pub facts: usize,
@@ -193,54 +225,54 @@ pub fn plan_parsed_within(
     })?;
     let ground_seconds = start.elapsed().as_secs_f64();
     let t_search = Instant::now();
-    let mut engine = Engine::new(&task, heuristic, limit).map_err(|_| grounding_timeout())?;
-    let timeout = |engine: &Engine| PlanError::Timeout {
-        seconds: limit.seconds(),
-        stage: "search",
-        stats: engine.stats,
+    let (concluded, stats) = match options.search {
+        SearchMode::Portfolio => {
+            portfolio::race(&task, heuristic, limit, options.states_for(&task))
+                .map_err(|e| e.into_error(limit))?
+        }
+        SearchMode::Bfs => {
+            let mut stats = Stats::default();
+            let outcome = bfs::search(&task, limit, options.states_for(&task), &mut stats, None);
+            let timeout = |stats| PlanError::Timeout {
+                seconds: limit.seconds(),
+                stage: "search",
+                stats,
+            };
+            match outcome {
+                Ok(o) => (Concluded::of(o, "bfs"), stats),
+                Err(Stopped::Timeout(_)) => return Err(timeout(stats)),
+                Err(Stopped::Full { states }) => {
+                    return Err(PlanError::Incomplete(format!(
+                        "breadth-first search gave up at {states} states (its memory bound)"
+                    )))
+                }
+            }
+        }
+        mode => {
+            let mut engine =
+                Engine::new(&task, heuristic, limit).map_err(|_| grounding_timeout())?;
+            let concluded = heuristic_search(&mut engine, mode).map_err(|e| match e {
+                Failure::Timeout => PlanError::Timeout {
+                    seconds: limit.seconds(),
+                    stage: "search",
+                    stats: engine.stats,
+                },
+                Failure::Incomplete(why) => PlanError::Incomplete(why),
+            })?;
+            (concluded, engine.stats)
+        }
     };
-    let mut found: Option<(Vec<u32>, &'static str)> = None;
-    if matches!(options.search, SearchMode::Ff | SearchMode::Ehc) {
-        if engine.is_goal(&engine.initial()) {
-            found = Some((Vec::new(), "ehc"));
-        } else if let Some(p) = ehc::search(&mut engine, true).map_err(|_| timeout(&engine))? {
-            found = Some((p, "ehc+agd"));
-        } else if let Some(p) = ehc::search(&mut engine, false).map_err(|_| timeout(&engine))? {
-            found = Some((p, "ehc"));
-        } else if options.search == SearchMode::Ehc {
-            return Err(PlanError::Incomplete(
-                "enforced hill-climbing got stuck (it is incomplete); search \"ff\" falls back to complete best-first search".into(),
-            ));
-        }
-    }
-    if found.is_none() {
-        let (outcome, which) = if options.search == SearchMode::Optimal {
-            (astar::search(&mut engine), "astar")
-        } else {
-            (gbfs::search(&mut engine), "gbfs")
-        };
-        match outcome.map_err(|_| timeout(&engine))? {
-            Outcome::Plan(p) => found = Some((p, which)),
-            Outcome::DeadEnd => {
-                return Err(PlanError::Unsolvable(
-                    "the goal is unreachable from the initial state even ignoring deletes".into(),
-                ))
-            }
-            Outcome::Exhausted { states } => {
-                return Err(PlanError::Unsolvable(format!(
-                "complete search exhausted all {states} reachable states without reaching the goal"
-            )))
-            }
-        }
-    }
-    let (ops, which) = found.expect("set above");
+    let (ops, which) = match concluded {
+        Concluded::Plan(ops, which) => (ops, which),
+        Concluded::Unsolvable(why) => return Err(PlanError::Unsolvable(why)),
+    };
     Ok(Plan {
         steps: ops
             .iter()
             .map(|&o| step(domain, problem, &task, o))
             .collect(),
         search: which,
-        stats: engine.stats,
+        stats,
         facts: task.facts.len(),
         operators: task.ops.len(),
         ground_seconds,
@@ -248,6 +280,72 @@ pub fn plan_parsed_within(
     })
 }
 
+/// What a complete search concluded: a plan (and which search found it) or that there is
+/// none (and how that is known).
+pub(crate) enum Concluded {
+    Plan(Vec<u32>, &'static str),
+    Unsolvable(String),
+}
+
+impl Concluded {
+    /// A complete search's outcome, named `which` if it is a plan.
+    pub(crate) fn of(outcome: Outcome, which: &'static str) -> Self {
+        match outcome {
+            Outcome::Plan(p) => Concluded::Plan(p, which),
+            Outcome::DeadEnd => Concluded::Unsolvable(
+                "the goal is unreachable from the initial state even ignoring deletes".into(),
+            ),
+            Outcome::Exhausted { states } => Concluded::Unsolvable(format!(
+                "complete search exhausted all {states} reachable states without reaching the goal"
+            )),
+        }
+    }
+}
+
+/// Why a heuristic search ended without concluding.
+pub(crate) enum Failure {
+    Timeout,
+    Incomplete(String),
+}
+
+/// The heuristic modes ([`SearchMode::Ff`], [`SearchMode::Ehc`], [`SearchMode::Gbfs`],
+/// [`SearchMode::Optimal`]) on a prepared engine.
+pub(crate) fn heuristic_search(
+    engine: &mut Engine,
+    mode: SearchMode,
+) -> Result<Concluded, Failure> {
+    let timeout = |_| Failure::Timeout;
+    if matches!(
+        mode,
+        SearchMode::Ff | SearchMode::Ehc | SearchMode::Portfolio
+    ) {
+        if engine.is_goal(&engine.initial()) {
+            return Ok(Concluded::Plan(Vec::new(), "ehc"));
+        }
+        if let Some(p) = ehc::search(engine, true).map_err(timeout)? {
+            return Ok(Concluded::Plan(p, "ehc+agd"));
+        }
+        if let Some(p) = ehc::search(engine, false).map_err(timeout)? {
+            return Ok(Concluded::Plan(p, "ehc"));
+        }
+        if mode == SearchMode::Ehc {
+            return Err(Failure::Incomplete(
+                "enforced hill-climbing got stuck (it is incomplete); search \"ff\" falls back to complete best-first search".into(),
+            ));
+        }
+    }
+    if mode == SearchMode::Optimal {
+        Ok(Concluded::of(
+            astar::search(engine).map_err(timeout)?,
+            "astar",
+        ))
+    } else {
+        Ok(Concluded::of(
+            gbfs::search(engine).map_err(timeout)?,
+            "gbfs",
+        ))
+    }
+}
 /// Operator `o` of `task` as a plan step (schema name and object names).
 pub(crate) fn step(domain: &Domain, problem: &Problem, task: &Task, o: u32) -> Step {
     let op = &task.ops[o as usize];

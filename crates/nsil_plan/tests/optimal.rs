@@ -16,6 +16,7 @@ fn optimal(heuristic: HeuristicKind) -> Options {
         search: SearchMode::Optimal,
         heuristic: Some(heuristic),
         timeout: Some(Duration::from_secs(60)),
+        max_states: None,
     }
 }
 

@@ -25,6 +25,7 @@ fn all_modes() -> Vec<Options> {
                 search,
                 heuristic: Some(heuristic),
                 timeout: Some(Duration::from_secs(60)),
+                max_states: None,
             });
         }
     }
@@ -33,6 +34,7 @@ fn all_modes() -> Vec<Options> {
             search: SearchMode::Optimal,
             heuristic: Some(heuristic),
             timeout: Some(Duration::from_secs(60)),
+            max_states: None,
         });
     }
     v
@@ -42,19 +44,70 @@ fn all_modes() -> Vec<Options> {
 fn added_goal_deletion_solves_blocksworld_without_a_long_plateau() {
     // Without added-goal deletion, hill-climbing on this task sat in one breadth-first
     // plateau for more than a minute; with it, it evaluates a few thousand states.
+    let p = solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(20, 1), &ff());
+    assert_eq!(p.search, "ehc+agd");
+    assert!(p.stats.evaluated < 100_000, "{:?}", p.stats);
+}
+
+#[test]
+fn the_portfolio_takes_the_search_that_needs_less_work() {
+    // Hanoi: breadth-first search, with shortest plans; blocksworld: FF's hill-climbing.
+    for n in 1..=8 {
+        let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &Options::default());
+        assert_eq!(
+            (p.search, p.steps.len()),
+            ("bfs", (1 << n) - 1),
+            "hanoi {n}"
+        );
+    }
     let p = solve(
         BLOCKSWORLD_DOMAIN,
         &blocksworld_problem(20, 1),
         &Options::default(),
     );
     assert_eq!(p.search, "ehc+agd");
-    assert!(p.stats.evaluated < 100_000, "{:?}", p.stats);
+    assert_eq!(
+        p.steps,
+        solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(20, 1), &ff()).steps
+    );
+    // Where breadth-first search reaches its bound, FF's search goes on alone ...
+    let bounded = Options {
+        max_states: Some(50),
+        ..Options::default()
+    };
+    let p = solve(HANOI_DOMAIN, &hanoi_problem(6), &bounded);
+    assert_eq!((p.search, p.steps.len()), ("ehc", 63));
+    // ... and breadth-first search alone says it gave up, and why.
+    let alone = Options {
+        search: SearchMode::Bfs,
+        ..bounded
+    };
+    match plan(HANOI_DOMAIN, &hanoi_problem(6), &alone) {
+        Err(PlanError::Incomplete(why)) => assert!(why.contains("50 states"), "{why}"),
+        other => panic!("{other:?}"),
+    }
+    let p = solve(
+        HANOI_DOMAIN,
+        &hanoi_problem(6),
+        &Options {
+            search: SearchMode::Bfs,
+            ..ff()
+        },
+    );
+    assert_eq!((p.search, p.steps.len()), ("bfs", 63));
+}
+
+fn ff() -> Options {
+    Options {
+        search: SearchMode::Ff,
+        ..Options::default()
+    }
 }
 
 #[test]
 fn hanoi_plans_are_valid_and_optimal_with_ehc() {
     for n in 1..=7 {
-        let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &Options::default());
+        let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &ff());
         assert_eq!(p.steps.len(), (1 << n) - 1, "hanoi {n}");
         // From 3 discs on, every useful move undoes a goal for a while: added-goal deletion
         // prunes the whole first plateau and plain hill-climbing finds the plan.
@@ -230,4 +283,36 @@ fn planning_is_deterministic() {
             assert_eq!(again.stats, first.stats);
         }
     }
+}
+
+#[test]
+fn breadth_first_search_keeps_one_state_of_each_symmetric_pair() {
+    use nsil_plan::search::symmetry::Symmetries;
+    let task = |d: &str, p: &str| {
+        let dd = parse_domain(d).unwrap();
+        let pp = parse_problem(p, &dd).unwrap();
+        nsil_plan::ground::ground(&dd, &pp, &nsil_plan::Limit::none())
+            .ok()
+            .unwrap()
+    };
+    // Hanoi: the two pegs the tower does not end on; its states number 3^n, half searched.
+    let hanoi = task(HANOI_DOMAIN, &hanoi_problem(5));
+    let sym = Symmetries::find(&hanoi, &nsil_plan::Limit::none()).expect("a symmetry");
+    assert_eq!(sym.swaps, vec![("peg1".to_owned(), "peg2".to_owned())]);
+    let alone = Options {
+        search: SearchMode::Bfs,
+        ..Options::default()
+    };
+    let p = solve(HANOI_DOMAIN, &hanoi_problem(5), &alone);
+    assert_eq!(p.steps.len(), 31);
+    assert!(p.stats.expanded < 3u64.pow(5) / 2 + 10, "{:?}", p.stats);
+    // Random blocksworld goals tell every block apart: nothing to swap.
+    let bw = task(BLOCKSWORLD_DOMAIN, &blocksworld_problem(8, 1));
+    assert!(Symmetries::find(&bw, &nsil_plan::Limit::none()).is_none());
+    // Gripper's balls all go to one room: disjoint pairs of them, at most three.
+    let gripper = task(GRIPPER_DOMAIN, &gripper_problem(6));
+    let sym = Symmetries::find(&gripper, &nsil_plan::Limit::none()).expect("symmetries");
+    assert_eq!(sym.elements(), 8);
+    let p = solve(GRIPPER_DOMAIN, &gripper_problem(6), &alone);
+    assert_eq!(p.steps.len(), 17);
 }

@@ -38,7 +38,7 @@ pub(crate) struct PlanResult {
 /// Plans; returns a [`PlanResult`]. `timeout` bounds the whole call, parsing included.
 /// Interruptible (Ctrl-C).
 #[pyfunction]
-#[pyo3(signature = (domain, problem, domain_path=None, problem_path=None, search="ff", heuristic=None, timeout=None))]
+#[pyo3(signature = (domain, problem, domain_path=None, problem_path=None, search="portfolio", heuristic=None, timeout=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn plan(
     py: Python<'_>,
@@ -57,11 +57,13 @@ pub(crate) fn plan(
             "ehc" => nsil_plan::SearchMode::Ehc,
             "gbfs" => nsil_plan::SearchMode::Gbfs,
             "optimal" => nsil_plan::SearchMode::Optimal,
+            "bfs" => nsil_plan::SearchMode::Bfs,
+            "portfolio" => nsil_plan::SearchMode::Portfolio,
             other => {
                 return Err(input_error(
                     py,
                     &format!(
-                        "search must be \"ff\", \"ehc\", \"gbfs\" or \"optimal\", not {other:?}"
+                        "search must be \"portfolio\", \"ff\", \"ehc\", \"gbfs\", \"bfs\" or \"optimal\", not {other:?}"
                     ),
                 ))
             }
@@ -86,6 +88,7 @@ pub(crate) fn plan(
             search,
             heuristic,
             timeout: None, // `limit` is the limit
+            max_states: None,
         };
         let result = interruptible(py, move |cancel| {
             nsil_plan::plan_within(domain, problem, &options, &limit.with_cancel(cancel))

@@ -44,9 +44,11 @@ def add_parsers(sub: Any) -> None:
     pl.add_argument("domain", help="PDDL domain file")
     pl.add_argument("problem", help="PDDL problem file")
     pl.add_argument("-o", "--output", help="also write the plan (IPC format) to this file")
-    pl.add_argument("--search", choices=["ff", "ehc", "gbfs", "optimal"], default="ff",
-                    help="ff: hill-climbing then best-first (default); ehc; gbfs; "
-                         "optimal: A* for a shortest plan (small tasks)")
+    pl.add_argument("--search", choices=["portfolio", "ff", "ehc", "gbfs", "bfs", "optimal"],
+                    default="portfolio",
+                    help="portfolio: ff and bfs raced, the one needing less work wins "
+                         "(default); ff: hill-climbing then best-first; ehc; gbfs; bfs: "
+                         "breadth-first, shortest plans; optimal: A* for a shortest plan")
     pl.add_argument("--heuristic", choices=["ff", "add", "max", "lmcut"],
                     help="default ff; for --search optimal lmcut (or max)")
     pl.add_argument("--timeout", type=seconds, metavar="SECONDS",

@@ -4,17 +4,23 @@
 //! the statistics.
 
 pub mod astar;
+pub mod bfs;
 pub mod ehc;
 pub mod gbfs;
+pub mod successors;
+pub mod symmetry;
 
 use crate::heuristic::add::AddHeuristic;
 use crate::heuristic::ff::FfHeuristic;
 use crate::heuristic::lmcut::LmCutHeuristic;
 use crate::heuristic::max::MaxHeuristic;
-use crate::heuristic::{state_facts, Index, Value};
+use crate::heuristic::{Index, Value};
 use crate::limit::Limit;
 use crate::state;
-use crate::task::{FactId, Task};
+use crate::task::Task;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use successors::Successors;
 
 /// One thread's share of a batch: value slots, helpful-action lists, states.
 type Job<'a> = (
@@ -27,6 +33,11 @@ const PARALLEL_BATCH: usize = 16;
 
 /// At most this many threads evaluate a batch.
 const MAX_THREADS: usize = 8;
+
+/// What one heuristic evaluation counts for, in expansions of blind search: the exchange
+/// rate of a portfolio's race (an h_FF evaluation costs about ten times an expansion of
+/// breadth-first search on Hanoi and blocksworld). See [`Engine::work`].
+pub const EVALUATION_WORK: u64 = 10;
 
 /// Which heuristic guides the search.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -118,20 +129,31 @@ pub struct Engine<'t> {
     /// Extra evaluators for [`Engine::evaluate_batch`]'s worker threads.
     workers: Vec<Evaluator>,
     heuristic: HeuristicKind,
-    /// Operators indexed by their first precondition (operators without any are in `always`).
-    first_pre: Vec<Vec<u32>>,
-    always: Vec<u32>,
+    successors: Successors,
     goal_mask: Vec<u64>,
     /// Work done so far.
     pub stats: Stats,
     limit: Limit,
-    facts: Vec<FactId>,
+    /// Kept up to date with [`Engine::work`], for a portfolio's referee.
+    published: Option<Arc<AtomicU64>>,
 }
 
 impl<'t> Engine<'t> {
     /// Prepares search on `task`; every search on it stops once `limit` expires, and so
     /// does the preparation (linear in the task, but millions of operators take a while).
+    /// Batches are evaluated on every core (up to 8).
     pub fn new(task: &'t Task, heuristic: HeuristicKind, limit: &Limit) -> Result<Self, Timeout> {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Self::with_threads(task, heuristic, limit, cores)
+    }
+
+    /// As [`Engine::new`], evaluating batches on at most `threads` threads.
+    pub fn with_threads(
+        task: &'t Task,
+        heuristic: HeuristicKind,
+        limit: &Limit,
+        threads: usize,
+    ) -> Result<Self, Timeout> {
         let index = Index::within(task, limit).ok_or(Timeout)?;
         let make = || match heuristic {
             HeuristicKind::Ff => Evaluator::Ff(Box::new(FfHeuristic::new(task))),
@@ -140,7 +162,7 @@ impl<'t> Engine<'t> {
             HeuristicKind::LmCut => Evaluator::LmCut(Box::new(LmCutHeuristic::new(task))),
         };
         let eval = make();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(MAX_THREADS));
+        let threads = threads.clamp(1, MAX_THREADS);
         let mut workers = Vec::with_capacity(threads);
         for _ in 1..threads {
             if limit.expired() {
@@ -148,27 +170,35 @@ impl<'t> Engine<'t> {
             }
             workers.push(make());
         }
-        let mut first_pre = vec![Vec::new(); task.facts.len()];
-        let mut always = Vec::new();
-        for (i, op) in task.ops.iter().enumerate() {
-            match op.pre.first() {
-                Some(&p) => first_pre[p as usize].push(i as u32),
-                None => always.push(i as u32),
-            }
-        }
         Ok(Engine {
             task,
             index,
             eval,
             workers,
             heuristic,
-            first_pre,
-            always,
+            successors: Successors::new(task),
             goal_mask: state::from_facts(task.words(), &task.goal),
             stats: Stats::default(),
             limit: limit.clone(),
-            facts: Vec::new(),
+            published: None,
         })
+    }
+
+    /// The work done so far in expansions of blind search: evaluations times
+    /// [`EVALUATION_WORK`] plus expansions. Deterministic for a given task and search.
+    pub fn work(&self) -> u64 {
+        self.stats.evaluated * EVALUATION_WORK + self.stats.expanded
+    }
+
+    /// Keeps `to` up to date with [`Engine::work`] (at every evaluation or batch).
+    pub fn publish_work(&mut self, to: Arc<AtomicU64>) {
+        self.published = Some(to);
+    }
+
+    fn publish(&self) {
+        if let Some(w) = &self.published {
+            w.store(self.work(), Ordering::Relaxed);
+        }
     }
 
     /// The initial state.
@@ -195,6 +225,7 @@ impl<'t> Engine<'t> {
         helpful: Option<&mut Vec<u32>>,
     ) -> Result<Value, Timeout> {
         self.stats.evaluated += 1;
+        self.publish();
         if self.limit.expired() {
             return Err(Timeout);
         }
@@ -227,6 +258,7 @@ impl<'t> Engine<'t> {
         let w = self.task.words();
         assert!(values.len() >= count && helpful.len() >= count);
         self.stats.evaluated += count as u64;
+        self.publish();
         if self.limit.expired() {
             return Err(Timeout);
         }
@@ -290,34 +322,12 @@ impl<'t> Engine<'t> {
 
     /// The operators applicable in `s`.
     pub fn applicable(&mut self, s: &[u64], out: &mut Vec<u32>) {
-        out.clear();
-        out.extend_from_slice(&self.always);
-        let mut facts = std::mem::take(&mut self.facts);
-        state_facts(s, &mut facts);
-        for &f in &facts {
-            for &o in &self.first_pre[f as usize] {
-                if self.task.ops[o as usize].pre[1..]
-                    .iter()
-                    .all(|&p| state::has(s, p))
-                {
-                    out.push(o);
-                }
-            }
-        }
-        self.facts = facts;
+        self.successors.applicable(self.task, s, out);
     }
 
     /// The successor of `s` by operator `o`, written into `out`.
     pub fn apply(&self, s: &[u64], o: u32, out: &mut Vec<u64>) {
-        out.clear();
-        out.extend_from_slice(s);
-        let op = &self.task.ops[o as usize];
-        for &d in &op.del {
-            state::clear(out, d);
-        }
-        for &a in &op.add {
-            state::set(out, a);
-        }
+        successors::apply(self.task, s, o, out);
     }
 }
 
