@@ -49,11 +49,9 @@ def test_hanoi_plans_are_optimal_and_valid(n: int) -> None:
     p = nsil.plan(domain, problem, search="ff")
     wall = time.perf_counter() - t0
     assert p.length == len(p) == 2**n - 1
-    # The default races it against breadth-first search, which wins on Hanoi (shortest
-    # plans too), the same every run.
-    raced = nsil.plan(domain, problem)
-    assert raced.search == "bfs" and raced.actions == nsil.plan(domain, problem).actions
-    assert nsil.validate(domain, problem, raced) == 2**n - 1
+    # The default races it against breadth-first search once it has had a head start, in
+    # which FF's search finishes tasks this small: the same plan.
+    assert nsil.plan(domain, problem).actions == p.actions
     # Added-goal deletion gets stuck on Hanoi from 3 discs on; plain hill-climbing solves it.
     assert p.search == ("ehc" if n >= 3 else "ehc+agd")
     assert nsil.validate(domain, problem, p) == 2**n - 1
@@ -70,6 +68,14 @@ def test_hanoi_plans_are_optimal_and_valid(n: int) -> None:
     # Both stages were timed, in seconds, within the call that ran them.
     assert p.ground_seconds > 0 and p.search_seconds > 0 and p.seconds <= wall
     assert f"{p.expanded} expanded, {p.evaluated} evaluated" in p.summary()
+
+
+def test_the_default_search_takes_breadth_first_searchs_shortest_plan_on_hanoi_11() -> None:
+    domain, problem = _core.benchmark_task("hanoi", 11)
+    raced = nsil.plan(domain, problem)
+    assert raced.search == "bfs" and raced.length == 2**11 - 1
+    assert nsil.validate(domain, problem, raced) == raced.length
+    assert nsil.plan(domain, problem, search="bfs").actions == raced.actions
 
 
 @pytest.mark.parametrize(("family", "size"), [("blocksworld", 8), ("gripper", 6)])

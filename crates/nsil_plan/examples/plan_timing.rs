@@ -37,6 +37,9 @@ fn main() {
         };
         let options = Options {
             search,
+            max_states: std::env::var("MAX_STATES")
+                .ok()
+                .and_then(|s| s.parse().ok()),
             ..Options::default()
         };
         match plan(&d, &p, &options) {

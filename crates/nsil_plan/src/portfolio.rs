@@ -6,13 +6,15 @@
 //! 1.3 * 3^(n-1) states on plateaus (about 12 us each), while breadth-first search expands
 //! all 3^n states at well under a microsecond each and returns a shortest plan.
 //!
-//! The outcome does not depend on timing. Work is counted, not timed: an expansion of
-//! breadth-first search is one unit, a heuristic evaluation
-//! [`EVALUATION_WORK`](crate::search::EVALUATION_WORK) units
-//! ([`Engine::work`]). The member whose conclusion (a plan, or a proof that there is none)
+//! The outcome does not depend on timing. Work is counted, not timed, in units of about a
+//! tenth of a microsecond: a heuristic evaluation counts by the task's size
+//! ([`evaluation_work`](crate::search::evaluation_work)), a state breadth-first search
+//! generates by its words ([`generation_work`](crate::search::generation_work)). The member whose conclusion (a plan, or a proof that there is none)
 //! took less work wins, FF's on a tie. A member is stopped only once its work has passed
 //! the other's finished work, so it could not have concluded with less: the same task gets
 //! the same plan on any machine, and takes about the winner's time on two cores.
+//! FF's search runs alone for its first [`HEAD_START`] units, which settles most tasks
+//! before a second thread starts.
 //! Breadth-first search keeps at most [`crate::Options::max_states`] states; where it gives
 //! up, FF's search goes on alone.
 
@@ -35,6 +37,11 @@ enum End {
     /// The limit expired, or it lost.
     Stopped,
 }
+
+/// The work FF's search does alone before breadth-first search joins (about a tenth of a
+/// second): most tasks, the small ones an executor plans among them, are done by then, at
+/// FF's speed and with FF's plan; breadth-first search's work counts from here.
+pub const HEAD_START: u64 = 1 << 20;
 
 /// Why the race returned no conclusion.
 pub(crate) enum RaceError {
@@ -103,24 +110,42 @@ pub(crate) fn race(
             };
             finish(0, end, engine.stats);
         });
-        scope.spawn(|| {
+        let breadth_first = || {
             let mine = limit.clone().with_cancel(lanes[1].stop.clone());
             let mut stats = Stats::default();
             let end = match bfs::search(task, &mine, max_states, &mut stats, Some(&lanes[1].work)) {
-                Ok(outcome) => End::Concluded(Concluded::of(outcome, "bfs"), stats.expanded),
+                Ok(outcome) => End::Concluded(
+                    Concluded::of(outcome, "bfs"),
+                    HEAD_START + bfs::work(task, &stats),
+                ),
                 Err(Stopped::Timeout(_)) => End::Stopped,
                 Err(Stopped::Full { states }) => End::GaveUp(format!(
                     "breadth-first search gave up at {states} states (its memory bound)"
                 )),
             };
             finish(1, end, stats);
-        });
-        // The referee: stops a member once its work passed the other's conclusion.
+        };
+        let work = |k: usize| lanes[k].work.load(Ordering::Relaxed) + [0, HEAD_START][k];
         let mut state = done.lock().expect("no member panics holding it");
-        while state.iter().any(Option::is_none) {
+        let mut started = false;
+        loop {
+            if !started {
+                if state[0].is_some() {
+                    // FF's search concluded (or the limit expired) within its head start.
+                    state[1] = Some((End::Stopped, Stats::default()));
+                    break;
+                }
+                if work(0) >= HEAD_START {
+                    started = true;
+                    scope.spawn(breadth_first);
+                }
+            } else if state.iter().all(Option::is_some) {
+                break;
+            }
+            // The referee: stops a member once its work passed the other's conclusion.
             for (x, y) in [(0, 1), (1, 0)] {
                 if let Some((End::Concluded(_, w), _)) = &state[x] {
-                    if state[y].is_none() && lanes[y].work.load(Ordering::Relaxed) >= *w {
+                    if started && state[y].is_none() && work(y) >= *w {
                         lanes[y].stop.store(true, Ordering::Relaxed);
                     }
                 }

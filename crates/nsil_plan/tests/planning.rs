@@ -51,8 +51,13 @@ fn added_goal_deletion_solves_blocksworld_without_a_long_plateau() {
 
 #[test]
 fn the_portfolio_takes_the_search_that_needs_less_work() {
-    // Hanoi: breadth-first search, with shortest plans; blocksworld: FF's hill-climbing.
+    // Small tasks are FF's within its head start; from Hanoi 10 on breadth-first search
+    // wins, with shortest plans; blocksworld stays FF's.
     for n in 1..=8 {
+        let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &Options::default());
+        assert_eq!(p.steps, solve(HANOI_DOMAIN, &hanoi_problem(n), &ff()).steps);
+    }
+    for n in [10, 11] {
         let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &Options::default());
         assert_eq!(
             (p.search, p.steps.len()),
@@ -75,8 +80,8 @@ fn the_portfolio_takes_the_search_that_needs_less_work() {
         max_states: Some(50),
         ..Options::default()
     };
-    let p = solve(HANOI_DOMAIN, &hanoi_problem(6), &bounded);
-    assert_eq!((p.search, p.steps.len()), ("ehc", 63));
+    let p = solve(HANOI_DOMAIN, &hanoi_problem(10), &bounded);
+    assert_eq!((p.search, p.steps.len()), ("ehc", 1023));
     // ... and breadth-first search alone says it gave up, and why.
     let alone = Options {
         search: SearchMode::Bfs,

@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::successors::{apply, Successors};
 use super::symmetry::Symmetries;
-use super::{path, Outcome, Stats, Timeout};
+use super::{generation_work, path, Outcome, Stats, Timeout};
 use crate::limit::Limit;
 use crate::state::{self, Registry};
 use crate::task::Task;
@@ -33,15 +33,21 @@ pub enum Stopped {
     },
 }
 
+/// The work of a breadth-first search of `task` that did `stats`, in the units of a
+/// portfolio's race: [`generation_work`] per generated state.
+pub fn work(task: &Task, stats: &Stats) -> u64 {
+    stats.generated * generation_work(task)
+}
+
 /// Searches breadth-first from the initial state, keeping at most `max_states` states.
-/// `stats` counts the work; `work`, if given, is kept up to date with the expansions (for a
-/// portfolio's referee), every 1,024 of them.
+/// `stats` counts the work; `work`, if given, is kept up to date with [`work`] (for a
+/// portfolio's referee), every 1,024 expansions.
 pub fn search(
     task: &Task,
     limit: &Limit,
     max_states: usize,
     stats: &mut Stats,
-    work: Option<&AtomicU64>,
+    published: Option<&AtomicU64>,
 ) -> Result<Outcome, Stopped> {
     let words = task.words();
     let goal = state::from_facts(words, &task.goal);
@@ -83,8 +89,8 @@ pub fn search(
         cur.clear();
         cur.extend_from_slice(reg.get(id as u32));
         stats.expanded += 1;
-        if let Some(w) = work.filter(|_| stats.expanded % 1024 == 0) {
-            w.store(stats.expanded, Ordering::Relaxed);
+        if let Some(w) = published.filter(|_| stats.expanded % 1024 == 0) {
+            w.store(work(task, stats), Ordering::Relaxed);
         }
         successors.applicable(task, &cur, &mut ops);
         for &o in &ops {
