@@ -2,10 +2,11 @@
 
 Planners (each instance under a wall-clock limit, 60 s by default):
 
-- nsil: the ``nsil plan`` command (FF strategy: enforced hill-climbing, then best-first),
-  twice: ``nsil-1core`` pinned to one core (``taskset -c 0``: its search then evaluates on
-  one thread, as the peers do) and ``nsil`` with every core (it evaluates large batches of
-  states on up to all of them).
+- nsil: the ``nsil plan`` command with its default search (the portfolio: FF's strategy,
+  enforced hill-climbing then best-first, raced against blind breadth-first search), twice:
+  ``nsil-1core`` pinned to one core (``taskset -c 0``: its two searches then share it, and
+  the FF half evaluates on one thread, as the peers do) and ``nsil`` with every core; and
+  ``nsil-ff-1core``, ``nsil plan --search ff`` pinned to one core (FF's strategy alone).
 - Fast Downward (the driver shipped by PyPI's ``up-fast-downward``): ``--alias lama-first``,
   and enforced hill-climbing with h_FF, ``ehc(ff())`` (with preferred-operator pruning it has
   no fallback and gives up on Hanoi from 4 discs).
@@ -107,12 +108,12 @@ def checked(
 Planner = Callable[[Path, Path, Path, float], Result]
 
 
-def nsil_planner(pin: bool) -> Planner:
+def nsil_planner(pin: bool, search: str = "portfolio") -> Planner:
     def run(domain: Path, problem: Path, work: Path, limit: float) -> Result:
         plan_file = work / "nsil_plan"
         plan_file.unlink(missing_ok=True)
         cmd = [sys.executable, "-m", "nsil", "plan", str(domain), str(problem), "-q",
-               "-o", str(plan_file), "--timeout", str(limit)]
+               "-o", str(plan_file), "--timeout", str(limit), "--search", search]
         dt, note = run_subprocess(cmd, work, limit, pin=pin)
         return checked(domain, problem, dt, read_plan(plan_file), note)
 
@@ -170,6 +171,7 @@ def pyperplan_planner(domain: Path, problem: Path, work: Path, limit: float) -> 
 PLANNERS = {
     "nsil-1core": nsil_planner(pin=True),
     "nsil": nsil_planner(pin=False),
+    "nsil-ff-1core": nsil_planner(pin=True, search="ff"),
     "fd-lama-first": fd_planner(["--alias", "lama-first"]),
     "fd-ehc-ff": fd_planner(["--evaluator", "h=ff()", "--search", "ehc(h)"]),
     "pyperplan": pyperplan_planner,
