@@ -1,0 +1,5 @@
+(define (problem learned-0) (:domain learned)
+  (:requirements :negative-preconditions)
+  (:objects disk1 disk2 disk3 peg1 peg2 peg3)
+  (:init (p1 disk1 disk1) (p1 disk1 disk3) (p1 disk1 peg1) (p1 disk1 peg2) (p1 disk1 peg3) (p1 disk2 peg1) (p1 disk2 peg2) (p1 disk2 peg3) (p1 disk3 peg2) (p1 disk3 peg3) (p1 peg2 peg2) (p1 peg3 peg3))
+  (:goal (and (p1 disk1 disk1) (p1 disk1 disk3) (p1 disk1 peg1) (p1 disk1 peg2) (p1 disk1 peg3) (p1 disk2 peg1) (p1 disk2 peg2) (p1 disk2 peg3) (p1 disk3 peg2) (p1 disk3 peg3) (p1 peg2 peg2) (p1 peg3 peg3) (not (p1 disk1 disk2)) (not (p1 disk2 disk2)) (not (p1 disk2 disk3)) (not (p1 disk3 disk3)) (not (p1 disk3 peg1)) (not (p1 peg1 peg1)))))
