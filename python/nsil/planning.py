@@ -47,7 +47,8 @@ class Plan:
     actions: tuple[Action, ...]
     search: str
     """Which search found it: ``"ehc+agd"`` (hill-climbing with FF's added-goal deletion),
-    ``"ehc"`` (plain hill-climbing), ``"gbfs"`` (best-first) or ``"astar"`` (optimal)."""
+    ``"ehc"`` (plain hill-climbing), ``"gbfs"`` (best-first), ``"bfs"`` (breadth-first,
+    shortest) or ``"astar"`` (optimal); for the portfolio, the winner."""
     expanded: int
     """States expanded, by all searches run (a failed hill-climbing included)."""
     evaluated: int
