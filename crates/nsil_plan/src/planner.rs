@@ -242,9 +242,7 @@ pub fn plan_parsed_within(
                 Ok(o) => (Concluded::of(o, "bfs"), stats),
                 Err(Stopped::Timeout(_)) => return Err(timeout(stats)),
                 Err(Stopped::Full { states }) => {
-                    return Err(PlanError::Incomplete(format!(
-                        "breadth-first search gave up at {states} states (its memory bound)"
-                    )))
+                    return Err(PlanError::Incomplete(bfs::gave_up(states)))
                 }
             }
         }
@@ -309,16 +307,13 @@ pub(crate) enum Failure {
 }
 
 /// The heuristic modes ([`SearchMode::Ff`], [`SearchMode::Ehc`], [`SearchMode::Gbfs`],
-/// [`SearchMode::Optimal`]) on a prepared engine.
+/// [`SearchMode::Optimal`]) on a prepared engine (the portfolio runs the first).
 pub(crate) fn heuristic_search(
     engine: &mut Engine,
     mode: SearchMode,
 ) -> Result<Concluded, Failure> {
     let timeout = |_| Failure::Timeout;
-    if matches!(
-        mode,
-        SearchMode::Ff | SearchMode::Ehc | SearchMode::Portfolio
-    ) {
+    if matches!(mode, SearchMode::Ff | SearchMode::Ehc) {
         if engine.is_goal(&engine.initial()) {
             return Ok(Concluded::Plan(Vec::new(), "ehc"));
         }
@@ -346,6 +341,7 @@ pub(crate) fn heuristic_search(
         ))
     }
 }
+
 /// Operator `o` of `task` as a plan step (schema name and object names).
 pub(crate) fn step(domain: &Domain, problem: &Problem, task: &Task, o: u32) -> Step {
     let op = &task.ops[o as usize];

@@ -119,9 +119,7 @@ pub(crate) fn race(
                     HEAD_START + bfs::work(task, &stats),
                 ),
                 Err(Stopped::Timeout(_)) => End::Stopped,
-                Err(Stopped::Full { states }) => End::GaveUp(format!(
-                    "breadth-first search gave up at {states} states (its memory bound)"
-                )),
+                Err(Stopped::Full { states }) => End::GaveUp(bfs::gave_up(states)),
             };
             finish(1, end, stats);
         };

@@ -38,6 +38,12 @@ pub fn from_facts(words: usize, facts: &[FactId]) -> Vec<u64> {
     s
 }
 
+/// Whether every fact set in `mask` is set in `state` (a goal test, with the goal as a mask).
+#[inline]
+pub fn covers(state: &[u64], mask: &[u64]) -> bool {
+    state.iter().zip(mask).all(|(w, m)| w & m == *m)
+}
+
 /// Index of a state in a [`Registry`].
 pub type StateId = u32;
 

@@ -33,6 +33,11 @@ pub enum Stopped {
     },
 }
 
+/// Why a search that stopped [`Stopped::Full`] at `states` states gave up, for messages.
+pub fn gave_up(states: usize) -> String {
+    format!("breadth-first search gave up at {states} states (its memory bound)")
+}
+
 /// The work of a breadth-first search of `task` that did `stats`, in the units of a
 /// portfolio's race: [`generation_work`] per generated state.
 pub fn work(task: &Task, stats: &Stats) -> u64 {
@@ -51,7 +56,7 @@ pub fn search(
 ) -> Result<Outcome, Stopped> {
     let words = task.words();
     let goal = state::from_facts(words, &task.goal);
-    let is_goal = |s: &[u64]| s.iter().zip(&goal).all(|(w, m)| w & m == *m);
+    let is_goal = |s: &[u64]| state::covers(s, &goal);
     let init = state::from_facts(words, &task.init);
     if is_goal(&init) {
         return Ok(Outcome::Plan(Vec::new()));

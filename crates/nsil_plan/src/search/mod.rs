@@ -220,7 +220,7 @@ impl<'t> Engine<'t> {
 
     /// Whether `s` satisfies the goal.
     pub fn is_goal(&self, s: &[u64]) -> bool {
-        s.iter().zip(&self.goal_mask).all(|(w, m)| w & m == *m)
+        state::covers(s, &self.goal_mask)
     }
 
     /// The limit searches on this engine stop at.
