@@ -128,12 +128,20 @@ pub(crate) fn race(
         let mut started = false;
         loop {
             if !started {
-                if state[0].is_some() {
-                    // FF's search concluded (or the limit expired) within its head start.
+                // FF's search done within its head start (or the limit expired): nothing to
+                // race. Done past it (between two looks of the referee), breadth-first
+                // search still gets its turn, up to FF's work, as if it had started in time.
+                let within = match &state[0] {
+                    Some((End::Concluded(_, w), _)) => Some(*w <= HEAD_START),
+                    Some((End::Stopped, _)) => Some(true),
+                    Some((End::GaveUp(_), _)) => Some(false),
+                    None => None,
+                };
+                if within == Some(true) {
                     state[1] = Some((End::Stopped, Stats::default()));
                     break;
                 }
-                if work(0) >= HEAD_START {
+                if within.is_some() || work(0) >= HEAD_START {
                     started = true;
                     scope.spawn(breadth_first);
                 }
