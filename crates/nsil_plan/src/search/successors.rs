@@ -2,6 +2,8 @@
 //! One index for every search (the heuristic searches through [`super::Engine`], blind
 //! breadth-first search directly, as it needs no heuristic).
 
+use rustc_hash::FxHashMap;
+
 use crate::heuristic::state_facts;
 use crate::state;
 use crate::task::{FactId, Task};
@@ -80,29 +82,32 @@ impl Successors {
     }
 }
 
+/// Groups made under one fact at most; the operators left form one last group. Each group
+/// costs a pass over the rest, so a fact with thousands of operators and as many distinct
+/// preconditions would otherwise take quadratic time to index.
+const MAX_GROUPS: usize = 16;
+
 /// The operators `ops` filed under `fact`, grouped: repeatedly, those sharing the
-/// precondition most of the rest share (ties by fact id), until none is shared.
+/// precondition most of the rest share (ties by fact id), until none is shared (or
+/// [`MAX_GROUPS`] are made).
 fn groups(task: &Task, fact: FactId, mut ops: Vec<u32>) -> Vec<Group> {
     let mut out = Vec::new();
+    let mut count: FxHashMap<FactId, u32> = FxHashMap::default();
     while !ops.is_empty() {
-        let mut count: Vec<(FactId, u32)> = Vec::new();
+        count.clear();
         for &o in &ops {
             for &p in &task.ops[o as usize].pre {
-                if p == fact {
-                    continue;
-                }
-                match count.iter_mut().find(|(q, _)| *q == p) {
-                    Some((_, n)) => *n += 1,
-                    None => count.push((p, 1)),
+                if p != fact {
+                    *count.entry(p).or_insert(0) += 1;
                 }
             }
         }
         let best = count
             .iter()
-            .copied()
+            .map(|(&p, &n)| (p, n))
             .max_by_key(|&(p, n)| (n, std::cmp::Reverse(p)));
         match best {
-            Some((p, n)) if n > 1 || ops.len() == 1 => {
+            Some((p, n)) if out.len() + 1 < MAX_GROUPS && (n > 1 || ops.len() == 1) => {
                 let (with, rest): (Vec<u32>, Vec<u32>) = ops
                     .iter()
                     .partition(|&&o| task.ops[o as usize].pre.contains(&p));

@@ -209,15 +209,25 @@ fn swap(
     (a, b): (u32, u32),
     (na, nb): (&str, &str),
 ) -> Option<(Vec<FactId>, Vec<u32>)> {
-    let mut facts = Vec::with_capacity(task.facts.len());
-    for name in &task.facts {
-        facts.push(*fact_id.get(renamed(name, na, nb).as_str())?);
-    }
-    let mut goal: Vec<FactId> = task.goal.iter().map(|&g| facts[g as usize]).collect();
+    // The goal first: it tells most pairs apart (every block of a random blocksworld goal)
+    // at the cost of renaming a few facts, not all of them.
+    let image = |f: FactId| {
+        fact_id
+            .get(renamed(&task.facts[f as usize], na, nb).as_str())
+            .copied()
+    };
+    let mut goal = task
+        .goal
+        .iter()
+        .map(|&g| image(g))
+        .collect::<Option<Vec<FactId>>>()?;
     goal.sort_unstable();
     if goal != task.goal {
         return None;
     }
+    let facts = (0..task.facts.len() as FactId)
+        .map(image)
+        .collect::<Option<Vec<FactId>>>()?;
     let mut ops = Vec::with_capacity(task.ops.len());
     let mut args = Vec::new();
     let mapped = |list: &[FactId]| {
