@@ -402,10 +402,10 @@ def _save(
         # --pictures when this one had none) go with this commit.
         named = {out_dir / n for ep in doc.get("episodes", []) for op in ep.get("operators", [])
                  for n in op.get("pictures", [])}
-        kept = out_dir / PICTURES
+        kept, ours = out_dir / PICTURES, pattern("episode")
         if kept.is_dir() and "episodes" in doc:
             for f in kept.iterdir():
-                if f not in named and pattern("episode").fullmatch(f.name):
+                if f not in named and ours.fullmatch(f.name):
                     out.remove(f)
         return out.commit()
 
