@@ -40,6 +40,8 @@ def test_attributes_mark_init_goal_atoms_and_arguments() -> None:
         (reference.forklift(2, 2), 16, 32, {"move", "load", "unload"}),
         (reference.nut_assembly(2, 2), 4, 8, {"move"}),
         (reference.kitchen(), 24, 97, {"move", "turnon", "turnoff", "wait"}),
+        (reference.kitchen(1, 2), 64, 449, {"move", "turnon", "turnoff", "wait"}),
+        (reference.kitchen(2, 8), 200, 2801, {"move", "turnon", "turnoff", "wait"}),
         (reference.blocksworld(3), 22, 42, {"pick-up", "put-down", "stack", "unstack"}),
         (reference.gripper(2), 28, 104, {"move", "pick", "drop"}),
     ],

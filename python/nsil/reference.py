@@ -201,14 +201,21 @@ _KITCHEN = """\
 """
 
 
-def kitchen() -> tuple[str, str]:
+def kitchen(bread_places: int = 0, pot_places: int = 0) -> tuple[str, str]:
     """The kitchen: bread on the table, pot on the table, stove off; goal: cooked bread in
     the serving area. The bread goes between table, pot and serving area, the pot between
-    table and stove."""
-    objects = ["bread", "serving-area", "table"]
+    table and stove (the paper's 24 states). ``bread_places`` and ``pot_places`` add
+    places (``shelf1``, ... and ``hob1``, ...) that hold only the bread or only the pot:
+    bigger graphs of the same domain, ``4 (3 + bread_places) (2 + pot_places)`` states,
+    for the learner's scaling (1 and 2: 64 states; 2 and 8: 200)."""
+    if bread_places < 0 or pot_places < 0:
+        raise ValueError(f"places are counted from 0, not {bread_places} and {pot_places}")
+    shelves = [f"shelf{k}" for k in range(1, bread_places + 1)]
+    hobs = [f"hob{k}" for k in range(1, pot_places + 1)]
+    objects = ["bread", "serving-area", "table", *shelves, *hobs]
     init = ["(on bread table)", "(on pot table)"]
-    init += [f"(holds {p} bread)" for p in ("table", "pot", "serving-area")]
-    init += [f"(holds {p} pot)" for p in ("table", "stove")]
+    init += [f"(holds {p} bread)" for p in ("table", "pot", "serving-area", *shelves)]
+    init += [f"(holds {p} pot)" for p in ("table", "stove", *hobs)]
     goal = ["(cooked bread)", "(on bread serving-area)"]
     return _KITCHEN, _problem("kitchen", "kitchen", objects, init, goal)
 

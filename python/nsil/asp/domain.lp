@@ -5,6 +5,8 @@
 %   rank(G,E,I,R): position R of parameter I of edge E in a fixed order (symmetry breaking).
 %   hint(E,I,O): parameter I of edge E is object O (optional).
 %   const(O): object O (numbered alike in every graph) may appear as a constant.
+%   sampled, core(N): only part of the graphs is given (nsil.asp.sample); every
+%   applicable binding must be an edge only at the core nodes, whose edges are all there.
 % Signature, one per solve call (nsil.asp.signature enumerates them by cost):
 %   arity(L,K) for each label; pred(P), parity(P,A) for each predicate;
 %   constants(L): label L's preconditions may name constants.
@@ -97,15 +99,16 @@ deleted(E,P,OT) :- edge(E,_,L,_), del(L,P,T), gt(E,T,OT).
 :- edge(E,N1,_,N2), egraph(E,G), otup(G,P,OT), fluent(P),
    not added(E,P,OT), not deleted(E,P,OT), val(N2,P,OT), not val(N1,P,OT).
 
-% Every applicable binding at a node is one of its edges, and no two edges share one.
-viol(N,L,B) :- node(G,N), bind(G,L,B), pre(L,P,T,1), bt(B,T,OT), not holds(N,P,OT).
-viol(N,L,B) :- node(G,N), bind(G,L,B), pre(L,P,T,0), bt(B,T,OT), holds(N,P,OT).
-viol(N,L,B) :- node(G,N), bind(G,L,B), neq(L,I,J), barg(B,I,X), barg(B,J,X).
+% Every applicable binding at a (core) node is one of its edges, and no two edges share one.
+core(N) :- node(_,N), not sampled.
+viol(N,L,B) :- core(N), node(G,N), bind(G,L,B), pre(L,P,T,1), bt(B,T,OT), not holds(N,P,OT).
+viol(N,L,B) :- core(N), node(G,N), bind(G,L,B), pre(L,P,T,0), bt(B,T,OT), holds(N,P,OT).
+viol(N,L,B) :- core(N), node(G,N), bind(G,L,B), neq(L,I,J), barg(B,I,X), barg(B,J,X).
 covered(N,L,B) :- edge(E,N,L,_), egb(E,B).
-:- node(G,N), bind(G,L,B), not viol(N,L,B), not covered(N,L,B), not missing(N,L,B).
+:- core(N), node(G,N), bind(G,L,B), not viol(N,L,B), not covered(N,L,B), not missing(N,L,B).
 % With max_missing(K), up to K applicable bindings may lack their edge (noisy exploration:
 % a transition never recorded), at a cost above everything else.
-{ missing(N,L,B) } :- max_missing(_), node(G,N), bind(G,L,B).
+{ missing(N,L,B) } :- max_missing(_), core(N), node(G,N), bind(G,L,B).
 :- missing(N,L,B), viol(N,L,B).
 :- missing(N,L,B), covered(N,L,B).
 :- max_missing(K), #count { N,L,B : missing(N,L,B) } > K.

@@ -6,9 +6,10 @@ graph, in the order of that graph's entity list. :class:`Problem` keeps the mapp
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
+from nsil.asp.sample import Sample
 from nsil.asp.signature import Signature
 from nsil.errors import GraphError
 from nsil.graph import Graph
@@ -69,37 +70,62 @@ class Problem:
         self.edge_of: dict[int, tuple[int, int]] = {}
         # Edge number -> (graph number, label index), for the per-signature facts.
         self.edge_label: dict[int, tuple[int, int]] = {}
+        # Edge number -> (source node number, target node number).
+        self.edge_ends: dict[int, tuple[int, int]] = {}
+        self.root_node: dict[int, int] = {}
+        """Graph number -> its root's node number."""
         label_index = {label: i for i, label in enumerate(self.labels)}
-        base: list[str] = []
+        self._graph_facts: list[str] = []
+        self._node_facts: dict[int, str] = {}
+        self._edge_facts: dict[int, str] = {}
         n = e = 0
         for gi, d in enumerate(self.data, start=1):
-            base.append(f"graph({gi}).")
+            lines = [f"graph({gi})."]
             ids: dict[str, int] = {}
             for node in d.graph.nodes:
                 n += 1
                 ids[node] = n
                 self.node_of[n] = (gi - 1, node)
-                base.append(f"node({gi},{n}).")
-            base += [f"obj({gi},{o})." for o in range(1, len(d.objects) + 1)]
+                self._node_facts[n] = f"node({gi},{n})."
+            self.root_node[gi] = ids[d.root]
+            lines += [f"obj({gi},{o})." for o in range(1, len(d.objects) + 1)]
             if gi == 1:
-                base += [f"const({o})." for o in range(1, d.constants + 1)]
+                lines += [f"const({o})." for o in range(1, d.constants + 1)]
             if any(d.hints):
-                base.append(f"named({gi}).")
+                lines.append(f"named({gi}).")
+            self._graph_facts += lines
             for k, edge in enumerate(d.graph.edges):
                 e += 1
                 self.edge_of[e] = (gi - 1, k)
                 lab = label_index[edge.label]
                 self.edge_label[e] = (gi, lab)
-                base.append(
-                    f"edge({e},{ids[edge.source]},{lab},{ids[edge.target]}). egraph({e},{gi})."
-                )
+                src, tgt = ids[edge.source], ids[edge.target]
+                self.edge_ends[e] = (src, tgt)
+                facts = [f"edge({e},{src},{lab},{tgt}). egraph({e},{gi})."]
                 for i, o in enumerate(d.hints[k] if d.hints else [], start=1):
-                    base.append(f"hint({e},{i},{o}).")
-        self.base = "\n".join(base)
+                    facts.append(f"hint({e},{i},{o}).")
+                self._edge_facts[e] = " ".join(facts)
+        self.base = self._base(self._node_facts, self._edge_facts)
 
-    def facts(self, sig: Signature) -> str:
-        """The base facts plus the signature's, and the parameter ranks for symmetry breaking."""
-        out = [self.base]
+    def _base(self, nodes: Iterable[int], edges: Iterable[int]) -> str:
+        return "\n".join(
+            [
+                *self._graph_facts,
+                *(self._node_facts[n] for n in nodes),
+                *(self._edge_facts[e] for e in edges),
+            ]
+        )
+
+    def facts(self, sig: Signature, sample: Sample | None = None) -> str:
+        """The base facts plus the signature's, and the parameter ranks for symmetry
+        breaking; with ``sample``, only its part of the graphs (ranked among themselves)."""
+        if sample is None:
+            out = [self.base]
+            edges: Iterable[int] = self.edge_label
+        else:
+            out = [self._base(sorted(sample.nodes), sorted(sample.edges)), "sampled."]
+            out += [f"core({n})." for n in sorted(sample.core)]
+            edges = sorted(sample.edges)
         for lab, k in enumerate(sig.action_arities):
             out.append(f"arity({lab},{k}).")
             if sig.constants:
@@ -107,7 +133,8 @@ class Problem:
         for p, a in enumerate(sig.predicate_arities, start=1):
             out.append(f"pred({p}). parity({p},{a}).")
         rank: dict[int, int] = {}
-        for e, (gi, lab) in self.edge_label.items():
+        for e in edges:
+            gi, lab = self.edge_label[e]
             for i in range(1, sig.action_arities[lab] + 1):
                 rank[gi] = rank.get(gi, 0) + 1
                 out.append(f"rank({gi},{e},{i},{rank[gi]}).")

@@ -23,6 +23,7 @@ from typing import Any
 from nsil.asp.instance import GraphData, Problem, check_reachable, root_of
 from nsil.asp.limits import MAX_PREDICATES, MAX_THREADS
 from nsil.asp.model import Instance, LearnedDomain, LearnStats, Predicate, Schema, action_name
+from nsil.asp.sample import Sample, ladder
 from nsil.asp.signature import (
     Signature,
     action_arity_bound,
@@ -42,9 +43,17 @@ def _encoding() -> str:
     return resources.files("nsil.asp").joinpath("domain.lp").read_text(encoding="utf-8")
 
 
+PIN_RULES = """
+:- pre(L,P,T,S), not given_pre(L,P,T,S). :- given_pre(L,P,T,S), not pre(L,P,T,S).
+:- add(L,P,T), not given_add(L,P,T). :- given_add(L,P,T), not add(L,P,T).
+:- del(L,P,T), not given_del(L,P,T). :- given_del(L,P,T), not del(L,P,T).
+:- neq(L,I,J), not given_neq(L,I,J). :- given_neq(L,I,J), not neq(L,I,J).
+:- static(P), not given_static(P). :- given_static(P), not static(P).
+"""
+"""Constraints that hold a model's schemas to the ``given_*`` facts beside them."""
+
 FEWEST_ATOMS = "#minimize { 1@0,N,P,T : val(N,P,T) ; 1@0,G,P,T : sval(G,P,T) }."
 """The objective, below every other, that makes valuations canonical (schemas pinned)."""
-
 
 
 
@@ -121,12 +130,37 @@ def _names(values: list[object], what: str) -> list[str]:
     return out
 
 
-def _solve(program: str, threads: int, seconds: float, progress: Progress | None) -> Outcome:
+def _solve(
+    program: str, threads: int, seconds: float, progress: Progress | None, *, first: bool = False
+) -> Outcome:
     def on_model(cost: list[int], models: int) -> None:
         if progress:
             progress({"event": "model", "cost": cost, "models": models})
 
-    return solve(program, threads, seconds, on_model)
+    return solve(program, threads, seconds, on_model, first=first)
+
+
+def _decide(
+    head: str,
+    problem: Problem,
+    sig: Signature,
+    parts: Sequence[Sample],
+    threads: int,
+    deadline: float,
+    progress: Progress | None,
+) -> tuple[Outcome, int]:
+    """Whether signature ``sig`` admits a model of the whole problem, and its best one.
+
+    Each part (smallest first) may refute it at the cost of one model; only a signature
+    every part admits is solved, and optimised, on the whole (a part's optimum is a lower
+    bound, but its schemas seldom hold on the whole: tried, the kitchen's fell back every
+    time). Also returns how many nodes the part that refuted had (0: the whole decided)."""
+    for part in parts:
+        left = deadline - time.monotonic()
+        tried = _solve(head + problem.facts(sig, part), threads, left, None, first=True)
+        if tried.status in ("unsat", "timeout"):
+            return tried, len(part.nodes)
+    return _solve(head + problem.facts(sig), threads, deadline - time.monotonic(), progress), 0
 
 
 def _graph_data(
@@ -222,6 +256,7 @@ def learn_domain(
     max_objects: int = 8,
     name: str = "learned",
     progress: Progress | None = None,
+    sample: bool = True,
 ) -> LearnedDomain:
     """Learns the simplest STRIPS domain whose instances induce ``graphs`` (one instance
     each), up to isomorphism.
@@ -243,7 +278,9 @@ def learn_domain(
     with them merged. ``max_missing`` tolerates transitions that were never recorded: up to
     that many applicable bindings may lack their edge; they are reported in
     ``stats.missing``, and verification then checks that the induced graph is the input
-    graph plus exactly those transitions.
+    graph plus exactly those transitions. With ``sample`` (default), each signature is
+    first tried on a part of the graphs around their initial nodes (:mod:`nsil.asp.sample`),
+    which refutes most signatures at a fraction of the grounding; the result is the same.
 
     Raises :class:`nsil.errors.DomainNotFound` when no signature within the bounds has a
     model (``proven`` tells whether all were refuted or time ran out) and
@@ -277,6 +314,7 @@ def learn_domain(
         max_missing=max_missing,
         name=name,
         progress=progress,
+        sample=sample,
     )
     if not anonymous:
         return _learn(gs, per_graph, start, timeout, **settings)  # type: ignore[arg-type]
@@ -327,11 +365,13 @@ def _learn(
     max_missing: int,
     name: str,
     progress: Progress | None,
+    sample: bool,
 ) -> LearnedDomain:
     """The signature search for known objects (see :func:`learn_domain`)."""
     data = _graph_data(gs, per_graph, hints)
     labels = sorted({e.label for g in gs for e in g.edges})
     problem = Problem(data, labels)
+    parts = ladder(problem) if sample else []
 
     # Per graph: at least the hinted entities, and enough bindings over its objects for
     # its busiest node.
@@ -380,10 +420,13 @@ def _learn(
         t0 = time.monotonic()
         extra = f"\nmax_merged({max_merged})." if max_merged > 0 else ""
         extra += f"\nmax_missing({max_missing})." if max_missing > 0 else ""
-        out = _solve(encoding + "\n" + problem.facts(sig) + extra, threads, left, progress)
-        stats.log.append(
-            {"signature": desc, "outcome": out.status, "seconds": round(time.monotonic() - t0, 3)}
-        )
+        head = encoding + "\n" + extra + "\n"
+        deadline = start + timeout
+        out, part = _decide(head, problem, sig, parts, threads, deadline, progress)
+        entry: dict[str, Any] = {"signature": desc, "outcome": out.status}
+        if part:
+            entry["part"] = part
+        stats.log.append(entry | {"seconds": round(time.monotonic() - t0, 3)})
         if out.status == "unsat":
             stats.signatures_refuted += 1
             continue
@@ -619,19 +662,7 @@ def _pinned(learned: LearnedDomain, labels: list[str], objects: list[str]) -> st
     for i, pred in enumerate(learned.predicates, start=1):
         if pred.static:
             facts.append(f"given_static({i}).")
-    facts += [
-        ":- pre(L,P,T,S), not given_pre(L,P,T,S).",
-        ":- given_pre(L,P,T,S), not pre(L,P,T,S).",
-        ":- add(L,P,T), not given_add(L,P,T).",
-        ":- given_add(L,P,T), not add(L,P,T).",
-        ":- del(L,P,T), not given_del(L,P,T).",
-        ":- given_del(L,P,T), not del(L,P,T).",
-        ":- neq(L,I,J), not given_neq(L,I,J).",
-        ":- given_neq(L,I,J), not neq(L,I,J).",
-        ":- static(P), not given_static(P).",
-        ":- given_static(P), not static(P).",
-    ]
-    return "\n".join(facts)
+    return "\n".join([*facts, PIN_RULES])
 
 
 def fit_instance(

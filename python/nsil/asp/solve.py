@@ -26,23 +26,23 @@ POLL = 0.05
 @dataclass
 class Outcome:
     """How a solve ended: ``status`` is ``"unsat"``, ``"optimal"``, ``"model"`` (time ran out
-    with a model) or ``"timeout"`` (time ran out without one)."""
+    with a model), ``"sat"`` (a model, when only one was asked for) or ``"timeout"`` (time
+    ran out without one)."""
 
     status: str
     symbols: list[Any] | None
     models: int
 
 
-def _child(program: str, threads: int, out: Any) -> None:
+def _child(program: str, threads: int, first: bool, out: Any) -> None:
     """Grounds and solves ``program``, sending ``("model", [text, ...], cost)`` for each
     model and ``("done", unsatisfiable)`` at the end, or ``("error", text)``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and kills us
     try:
         import clingo
 
-        ctl = clingo.Control(
-            ["--warn=none", f"--parallel-mode={max(1, threads)}", "--opt-mode=opt"]
-        )
+        mode = ["--opt-mode=ignore", "--models=1"] if first else ["--opt-mode=opt"]
+        ctl = clingo.Control(["--warn=none", f"--parallel-mode={max(1, threads)}", *mode])
         ctl.add("base", [], program)
         ctl.ground([("base", [])])
 
@@ -62,16 +62,19 @@ def solve(
     threads: int,
     seconds: float,
     on_model: Callable[[list[int], int], None] | None = None,
+    *,
+    first: bool = False,
 ) -> Outcome:
     """The best model of ``program`` found within ``seconds``: clingo optimises in a child
     process that is killed at the deadline. ``on_model(cost, models)`` is called for each
-    model as it arrives."""
+    model as it arrives. With ``first``, the first model ends the solve (no optimisation:
+    whether there is a model)."""
     import clingo
 
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     ctx: Any = multiprocessing.get_context(method)
     receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_child, args=(program, threads, send), daemon=True)
+    child = ctx.Process(target=_child, args=(program, threads, first, send), daemon=True)
     deadline = time.monotonic() + max(0.0, seconds)
     child.start()
     send.close()
@@ -114,5 +117,5 @@ def solve(
     if best is None:
         return Outcome("timeout", None, 0)
     symbols = [clingo.parse_term(s) for s in best]
-    return Outcome("optimal" if finished else "model", symbols, models)
-
+    status = ("sat" if first else "optimal") if finished else "model"
+    return Outcome(status, symbols, models)
