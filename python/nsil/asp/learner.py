@@ -141,7 +141,8 @@ def _solve(
 
 
 def _decide(
-    head: str,
+    encoding: str,
+    extra: str,
     problem: Problem,
     sig: Signature,
     parts: Sequence[Sample],
@@ -152,15 +153,17 @@ def _decide(
     """Whether signature ``sig`` admits a model of the whole problem, and its best one.
 
     Each part (smallest first) may refute it at the cost of one model; only a signature
-    every part admits is solved, and optimised, on the whole (a part's optimum is a lower
-    bound, but its schemas seldom hold on the whole: tried, the kitchen's fell back every
-    time). Also returns how many nodes the part that refuted had (0: the whole decided)."""
+    every part admits is solved, and optimised, on the whole (optimising on a part first,
+    whose optimum bounds the whole's, was slower on the kitchens: docs/architecture.md).
+    Also returns how many nodes the part that refuted had (0: the whole decided)."""
     for part in parts:
         left = deadline - time.monotonic()
-        tried = _solve(head + problem.facts(sig, part), threads, left, None, first=True)
+        program = encoding + "\n" + problem.facts(sig, part) + extra
+        tried = _solve(program, threads, left, None, first=True)
         if tried.status in ("unsat", "timeout"):
             return tried, len(part.nodes)
-    return _solve(head + problem.facts(sig), threads, deadline - time.monotonic(), progress), 0
+    program = encoding + "\n" + problem.facts(sig) + extra
+    return _solve(program, threads, deadline - time.monotonic(), progress), 0
 
 
 def _graph_data(
@@ -420,9 +423,8 @@ def _learn(
         t0 = time.monotonic()
         extra = f"\nmax_merged({max_merged})." if max_merged > 0 else ""
         extra += f"\nmax_missing({max_missing})." if max_missing > 0 else ""
-        head = encoding + "\n" + extra + "\n"
         deadline = start + timeout
-        out, part = _decide(head, problem, sig, parts, threads, deadline, progress)
+        out, part = _decide(encoding, extra, problem, sig, parts, threads, deadline, progress)
         entry: dict[str, Any] = {"signature": desc, "outcome": out.status}
         if part:
             entry["part"] = part
