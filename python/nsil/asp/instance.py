@@ -123,9 +123,9 @@ class Problem:
             out = [self.base]
             edges: Iterable[int] = self.edge_label
         else:
-            out = [self._base(sorted(sample.nodes), sorted(sample.edges)), "sampled."]
-            out += [f"core({n})." for n in sorted(sample.core)]
             edges = sorted(sample.edges)
+            out = [self._base(sorted(sample.nodes), edges), "sampled."]
+            out += [f"core({n})." for n in sorted(sample.core)]
         for lab, k in enumerate(sig.action_arities):
             out.append(f"arity({lab},{k}).")
             if sig.constants:

@@ -411,6 +411,7 @@ def _learn(
         objects=objects,
         constants=constants and data[0].constants > 0,
     )
+    deadline = start + timeout
     for sig in sigs:
         left = timeout - (time.monotonic() - start)
         if left <= 0:
@@ -423,7 +424,6 @@ def _learn(
         t0 = time.monotonic()
         extra = f"\nmax_merged({max_merged})." if max_merged > 0 else ""
         extra += f"\nmax_missing({max_missing})." if max_missing > 0 else ""
-        deadline = start + timeout
         out, part = _decide(encoding, extra, problem, sig, parts, threads, deadline, progress)
         entry: dict[str, Any] = {"signature": desc, "outcome": out.status}
         if part:

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-__all__ = ["Sample", "around_roots", "ladder"]
+__all__ = ["Sample", "ladder"]
 
 MIN_CORE = 8
 """The smallest part's core, in nodes per graph; each next part's core is twice as big."""
@@ -46,47 +46,43 @@ class _Numbered(Protocol):
 def ladder(problem: _Numbered) -> list[Sample]:
     """Parts of growing size, each inside the next: cores of :data:`MIN_CORE`, twice that,
     ... nodes per graph, while below :data:`MAX_SHARE` of the biggest graph (none for
-    graphs of fewer than ``2 * MIN_CORE`` nodes)."""
+    graphs of fewer than ``2 * MIN_CORE`` nodes).
+
+    A core is made of balls in breadth-first order around each graph's root and, for each
+    label, around the first node (from the root) one of whose edges has it (so that every
+    action is seen acting: a ball around the root alone can miss the kitchen's WAIT)."""
     sizes: dict[int, int] = {}
     for gi, _ in problem.node_of.values():
         sizes[gi] = sizes.get(gi, 0) + 1
     biggest = max(sizes.values(), default=0)
-    out = []
-    core = MIN_CORE
-    while core < MAX_SHARE * biggest:
-        part = around_roots(problem, core)
-        if part is not None:
-            out.append(part)
-        core *= 2
-    return out
-
-
-def around_roots(problem: _Numbered, core_size: int) -> Sample | None:
-    """Per graph, a core of about ``core_size`` nodes: balls in breadth-first order around
-    its root and, for each label, the first node (from the root) one of whose edges has it
-    (so that every action is seen acting: a ball around the root alone can miss the
-    kitchen's WAIT), with their successors; ``None`` when the part would keep every node."""
     out_edges: dict[int, list[int]] = {}
     acts: dict[int, set[int]] = {}
     for e, (src, _) in problem.edge_ends.items():
         out_edges.setdefault(src, []).append(e)
         acts.setdefault(src, set()).add(problem.edge_label[e][1])
-    core: set[int] = set()
+    seeds: list[list[int]] = []
     for gi, root in problem.root_node.items():
-        order = _breadth_first(root, len(problem.node_of), out_edges, problem.edge_ends)
-        seeds = [root]
+        order = _breadth_first(root, sizes[gi - 1], out_edges, problem.edge_ends)
+        mine = [root]
         for label in sorted({lab for g, lab in problem.edge_label.values() if g == gi}):
             first = next(n for n in order if label in acts.get(n, ()))
-            if first not in seeds:
-                seeds.append(first)
-        ball = max(2, core_size // len(seeds))
-        for seed in seeds:
-            core.update(_breadth_first(seed, ball, out_edges, problem.edge_ends))
-    nodes = core | {problem.edge_ends[e][1] for n in core for e in out_edges.get(n, [])}
-    if len(nodes) == len(problem.node_of):
-        return None
-    edges = {e for e, (a, b) in problem.edge_ends.items() if a in nodes and b in nodes}
-    return Sample(frozenset(core), frozenset(nodes), frozenset(edges))
+            if first not in mine:
+                mine.append(first)
+        seeds.append(mine)
+    out = []
+    core_size = MIN_CORE
+    while core_size < MAX_SHARE * biggest:
+        core: set[int] = set()
+        for mine in seeds:
+            ball = max(2, core_size // len(mine))
+            for seed in mine:
+                core.update(_breadth_first(seed, ball, out_edges, problem.edge_ends))
+        nodes = core | {problem.edge_ends[e][1] for n in core for e in out_edges.get(n, [])}
+        if len(nodes) < len(problem.node_of):
+            edges = {e for e, (a, b) in problem.edge_ends.items() if a in nodes and b in nodes}
+            out.append(Sample(frozenset(core), frozenset(nodes), frozenset(edges)))
+        core_size *= 2
+    return out
 
 
 def _breadth_first(
