@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -187,6 +189,17 @@ def test_a_step_attends_to_the_objects_it_brings_the_hand_to(stack_demos) -> Non
     assert lead[1].leads == [6] * len(stack_demos)
     assert [len(o) for o in lead[1].stretches()] == [b[1][1] - b[1][0] for b in seg.bounds]
     assert lead[2].leads == lead[3].leads == [0] * len(stack_demos)
+    # Fine-tuning reads demonstrations through the views the trained steps fixed, not
+    # through views inferred again: here the move across is told to see all three cubes
+    # and to drive z too, and its data follow; a kept list of another length is refused.
+    wider = [dataclasses.replace(sd, focus=[0, 1, 2], free=[0, 1, 2]) for sd in steps]
+    _, kept = step_data(move, episodes, keys, kept=wider)
+    assert kept[0].focus == [0, 1, 2] and kept[0].free == [0, 1, 2]
+    assert kept[0].episodes[0][0].shape[1] == 3 * 2 + 2
+    assert kept[0].episodes[0][1].shape[1] == 3
+    assert [sd.focus for sd in kept[1:]] == [sd.focus for sd in wider[1:]]
+    with pytest.raises(ValueError, match="segment into 8 steps, the trained skill has 7"):
+        step_data(move, episodes, keys, kept=wider[:7])
     # Synthetic: object 1 ends 5 cm apart across demonstrations, object 0 at one offset.
     runs = []
     for end in (0.0, 0.05, -0.05):

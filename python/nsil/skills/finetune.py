@@ -72,23 +72,15 @@ def finetune_skills(
         old = library.skills[label]
         eps = chosen[label]
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
-        _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions,
-                            see_all=any(st.sees_all for st in old.steps))
-        if len(data) != len(old.steps):
-            raise DatasetError(
-                f"the {label} demonstrations segment into {len(data)} steps, the skills have "
-                f"{len(old.steps)}: they are not demonstrations of the same skill",
-                path=where,
-            )
+        try:
+            _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions,
+                                see_all=any(st.sees_all for st in old.steps), kept=old.steps)
+        except ValueError as e:
+            raise DatasetError(f"{e}: they are not demonstrations of the same skill",
+                               path=where) from None
         new_steps = list(old.steps)
         for k in sorted(set(wanted)):
             st, sd = old.steps[k - 1], data[k - 1]
-            if (sd.free, sd.focus, sd.anchor) != (st.free, st.focus, st.anchor):
-                raise DatasetError(
-                    f"{label} step {k} of these demonstrations drives {sd.free} and sees "
-                    f"{sd.focus}; the trained step drives {st.free} and sees {st.focus}",
-                    path=where,
-                )
             if sd.faces != st.faces:
                 raise DatasetError(
                     f"{label} step {k} was trained on demonstrations "

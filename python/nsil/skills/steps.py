@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +32,20 @@ from nsil.skills.oracle import (
     scene_objects,
 )
 from nsil.skills.segment import Segmentation, Step, segment
+
+
+class KeptView(Protocol):
+    """What a trained step fixed about its view (a :class:`~nsil.skills.library.TrainedStep`):
+    fine-tuning reads new demonstrations through it instead of inferring it again."""
+
+    free: list[int]
+    held: dict[int, float]
+    focus: list[int]
+    anchor: int | None
+    turns: bool
+    axes: tuple[int, ...]
+    faces: bool
+    local: bool
 
 
 @dataclass
@@ -242,6 +256,7 @@ def step_data(
     overlap: int = 0,
     layout: ActionLayout = PANDA,
     see_all: bool = False,
+    kept: Sequence[KeptView] | None = None,
     **segment_options: Any,
 ) -> tuple[Segmentation, list[StepData]]:
     """``episodes``: dataset episodes of ``schema``'s label (``obs``, ``actions``,
@@ -255,11 +270,24 @@ def step_data(
     (docs/experiment-notes.md).
 
     ``see_all`` (H-IL's low level, alpha without gamma): every step sees every object of
-    the scene (the binding's first), with no focus on its own."""
+    the scene (the binding's first), with no focus on its own.
+
+    ``kept`` (a trained skill's steps, one per step the episodes segment into): every step
+    is read through the view its trained step fixed (focus, carried object, driven and held
+    dimensions, axes) rather than one inferred from ``episodes``. Fine-tuning needs this: a
+    few demonstrations recorded on another scene must not change what a trained policy
+    sees, and inferring the view from so few can (a 4x3 showing among five 3x3
+    demonstrations widened a step's focus). ``faces`` still comes from the data, so that a
+    caller can tell demonstrations without the boxes' sizes from the trained ones."""
     if not episodes:
         raise ValueError(f"no demonstrations of {schema.label}")
     actions = [np.asarray(ep["actions"], dtype=float) for ep in episodes]
     seg = segment(actions, **segment_options)
+    if kept is not None and len(kept) != len(seg.steps):
+        raise ValueError(
+            f"the {schema.label} demonstrations segment into {len(seg.steps)} steps, the "
+            f"trained skill has {len(kept)}"
+        )
     bindings = [list(ep["entities"]) for ep in episodes]
     others = scene_objects(obs_keys) if see_all else []
     views = [View.of(schema, b, obs_keys, others=others) for b in bindings]
@@ -276,18 +304,27 @@ def step_data(
         driven = [a for a in map(layout.axis, step.pattern.driving) if a is not None]
         axes = driven or list(AXES)
         own = [obs[i][cuts[i][0] : cuts[i][1]] for i in used]
-        n = len(views[0].objects)
-        chosen = list(range(n)) if see_all else focus(own, n, axes=axes, frames=frames)
-        anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
-        if anchor is not None and len(chosen) > 1 and anchor in chosen:
-            chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
-        free, held, seen = _acting_axes(step, own, chosen, anchor, actions, cuts, used, layout)
-        eps, leads = [], []
-        local = tool_frame(layout)
-        spin = local or turns(free, layout)
-        faces = anchor is not None and all(
+        sized = all(
             f"{o}{HALF}" in ep["obs"] for ep, b in zip(episodes, bindings, strict=True) for o in b
         )
+        if kept is not None:
+            st = kept[k]
+            chosen, anchor = list(st.focus), st.anchor
+            free, held, seen = list(st.free), dict(st.held), tuple(st.axes)
+            local, spin, faces = st.local, st.turns, st.faces and sized
+        else:
+            n = len(views[0].objects)
+            chosen = list(range(n)) if see_all else focus(own, n, axes=axes, frames=frames)
+            anchor = carried(own, len(views[0].objects)) if step.pattern.moving else None
+            if anchor is not None and len(chosen) > 1 and anchor in chosen:
+                chosen = [j for j in chosen if j != anchor]  # its offset from itself is nothing
+            free, held, seen = _acting_axes(
+                step, own, chosen, anchor, actions, cuts, used, layout
+            )
+            local = tool_frame(layout)
+            spin = local or turns(free, layout)
+            faces = anchor is not None and sized
+        eps, leads = [], []
         for i in used:
             b, ep, a, (lo, hi) = bindings[i], episodes[i], actions[i], cuts[i]
             start = lo - _lead(seg, i, k, lo, overlap)
