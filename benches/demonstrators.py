@@ -4,10 +4,13 @@ the forklift's MuJoCo warehouse).
 Each trial resets the environment into a random legal configuration, picks a random skill
 application the demonstrator may perform there, runs it with the paper's action noise
 (mean 0.5, standard deviation 0.3 of the command) and checks the configuration it reached
-with the detector. Prints a table, writes JSON and a bar chart.
+with the detector. Prints a table, writes JSON and a bar chart. ``--robots`` runs every
+robosuite setup once per arm (:data:`nsil.envs.arms.ARMS`); the warehouse has its forklift.
 
     python benches/demonstrators.py                       # 50 trials per skill
     python benches/demonstrators.py --trials 10 --only hanoi-3x3
+    python benches/demonstrators.py --trials 20 --robots Panda,UR5e,Kinova3,IIWA \
+        --only stack,hanoi-3x3,nut-assembly-2x2,kitchen
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ import numpy as np
 
 from nsil.demos import Noise, demonstrate
 from nsil.envs import make
+from nsil.envs.arms import ARMS, DEFAULT
+from nsil.envs.options import OPTIONS
 
 SETUPS: dict[str, tuple[str, dict[str, Any]]] = {
     "stack": ("stack", {}),
@@ -35,11 +40,15 @@ SETUPS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 
 
-def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
+def run(name: str, trials: int, seed: int, robot: str | None = None) -> list[dict[str, Any]]:
+    """One setup's rows (one per skill); ``robot``: the arm (None: the environment's own,
+    the forklift's or the default arm)."""
     from rich.progress import Progress
 
     kind, cfg = SETUPS[name]
-    env = make(kind, seed=seed, **cfg)
+    arm = {"robot": robot} if robot is not None else {}
+    env = make(kind, seed=seed, **cfg, **arm)
+    shown = robot or ("forklift" if "robot" not in OPTIONS[kind] else DEFAULT)
     rng = np.random.default_rng(seed)
     rows = []
     for label in env.labels:
@@ -47,7 +56,7 @@ def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
         t0 = time.monotonic()
         env.steps, env.step_seconds = 0, 0.0
         with Progress() as bar:
-            task = bar.add_task(f"{name} {label}", total=trials)
+            task = bar.add_task(f"{name} {label} ({shown})", total=trials)
             for i in range(trials):
                 skills = []
                 while not skills:  # a configuration where the skill applies
@@ -67,6 +76,7 @@ def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
         rows.append(
             {
                 "setup": name,
+                "robot": shown,
                 "skill": label,
                 "trials": trials,
                 "successes": ok,
@@ -83,19 +93,33 @@ def run(name: str, trials: int, seed: int) -> list[dict[str, Any]]:
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """One group of bars per setup and skill, one bar per arm in it."""
     from nsil._atomic import write_bytes
     from nsil.plots import png
 
+    groups = list(dict.fromkeys(f"{r['setup']}\n{r['skill']}" for r in rows))
+    arms = list(dict.fromkeys(r.get("robot", DEFAULT) for r in rows))
+    width = 0.8 / len(arms)
+
     def draw(ax: Any) -> None:
-        names = [f"{r['setup']}\n{r['skill']}" for r in rows]
-        ax.bar(names, [100 * r["rate"] for r in rows], color="#4c72b0")
+        for j, arm in enumerate(arms):
+            xs, ys = [], []
+            for r in rows:
+                if r.get("robot", DEFAULT) == arm:
+                    xs.append(
+                        groups.index(f"{r['setup']}\n{r['skill']}")
+                        + (j - (len(arms) - 1) / 2) * width
+                    )
+                    ys.append(100 * r["rate"])
+            ax.bar(xs, ys, width=width, label=arm)
+        ax.set_xticks(range(len(groups)), groups)
         ax.axhline(95, color="#c44e52", linestyle="--", linewidth=1, label="target 95 %")
         ax.set_ylim(0, 100)
         ax.set_ylabel("success (%)")
         ax.set_title(f"scripted skills, {rows[0]['trials']} trials each")
-        ax.legend(loc="lower right")
+        ax.legend(loc="lower right", fontsize="small")
 
-    write_bytes(path, png(draw, figsize=(1.2 + 1.1 * len(rows), 3.2), dpi=120))
+    write_bytes(path, png(draw, figsize=(1.5 + 1.2 * len(groups), 3.4), dpi=120))
 
 
 def main() -> None:
@@ -105,15 +129,31 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--only", help="comma-separated setups: " + ", ".join(SETUPS))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--robots",
+        help="comma-separated arms for the robosuite setups: "
+        + ", ".join(ARMS)
+        + f" (default: {DEFAULT})",
+    )
     ap.add_argument("--out", default="bench-results", help="folder for JSON and the plot")
     args = ap.parse_args()
     names = args.only.split(",") if args.only else list(SETUPS)
-    rows = [r for n in names for r in run(n, args.trials, args.seed)]
-    print("\n| setup | skill | success | mean steps | max steps | control steps/s |")
-    print("|---|---|---|---|---|---|")
+    if unknown := [n for n in names if n not in SETUPS]:
+        ap.error(f"unknown setup(s) {', '.join(unknown)}; choose from {', '.join(SETUPS)}")
+    robots = args.robots.split(",") if args.robots else [DEFAULT]
+    if unknown := [r for r in robots if r not in ARMS]:
+        ap.error(f"unknown robot(s) {', '.join(unknown)}; choose from {', '.join(ARMS)}")
+    rows = [
+        r
+        for n in names
+        for robot in (robots if "robot" in OPTIONS[SETUPS[n][0]] else [None])
+        for r in run(n, args.trials, args.seed, robot)
+    ]
+    print("\n| setup | robot | skill | success | mean steps | max steps | control steps/s |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
         print(
-            f"| {r['setup']} | {r['skill']} | {r['successes']}/{r['trials']} "
+            f"| {r['setup']} | {r['robot']} | {r['skill']} | {r['successes']}/{r['trials']} "
             f"({100 * r['rate']:.0f} %) | {r['mean_steps']:.0f} | {r['max_steps']} | "
             f"{r['steps_per_second']:.0f} |"
         )

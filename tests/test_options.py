@@ -41,8 +41,15 @@ def test_every_environment_declares_its_options_once() -> None:
         own = {k: p.default for k, p in params.items() if k not in ("self", "kw", "seed")}
         declared = {k: o.default for k, o in OPTIONS[name].items() if k in own}
         assert own == declared, name  # the class's defaults are the declared ones
-        assert set(OPTIONS[name]) == {*own, "seed", "control_freq"}
+        arm = {"robot"} if name not in ("forklift", "pallet-storage") else set()
+        assert set(OPTIONS[name]) == {*own, "seed", "control_freq", *arm}
         assert all(o.help for o in OPTIONS[name].values())
+    # The arm is the base class's, as the control rate is: its default is the declared one.
+    from nsil.envs.base import Env
+
+    base = inspect.signature(Env.__init__).parameters
+    assert base["robot"].default == OPTIONS["stack"]["robot"].default == "Panda"
+    assert base["control_freq"].default == OPTIONS["stack"]["control_freq"].default
 
 
 @pytest.mark.parametrize(
@@ -61,7 +68,7 @@ def test_every_environment_declares_its_options_once() -> None:
         ("hanoi", {"peg_jitter": "0.05"}, OptionTypeError, "peg_jitter"),
         ("hanoi", {"disk": 3}, OptionError, "hanoi has no option 'disk'; did you mean disks?"),
         ("stack", {"cubes": 6}, OptionError, "stack option cubes: must be an integer from 2"),
-        ("stack", {"disks": 3}, OptionError, "(it has cubes, seed, control_freq)"),
+        ("stack", {"disks": 3}, OptionError, "(it has cubes, robot, seed, control_freq)"),
         ("nut-assembly", {"nuts": 4}, OptionError, "nuts: must be an integer from 1 to 3"),
         ("nut-assembly", {"pegs": 1}, OptionError, "pegs: must be an integer from 2 to 3"),
         ("kitchen", {"cook_seconds": 5.5}, OptionError,

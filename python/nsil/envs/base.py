@@ -18,6 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nsil.actions import ActionLayout
+from nsil.envs.arms import ARMS, hand
+from nsil.envs.arms import DEFAULT as DEFAULT_ARM
 
 HALF = "_half"
 """Key suffix of an entity's box half extents (m) in an observation (``disk1_half``): what a
@@ -81,11 +83,14 @@ class Env:
     """The fixed frames its observations have a pose of (:data:`FRAMES`; none in a scene
     without a table)."""
 
-    def __init__(self, seed: int | None = None, control_freq: int = 20) -> None:
+    def __init__(
+        self, seed: int | None = None, control_freq: int = 20, robot: str = DEFAULT_ARM
+    ) -> None:
         from nsil.envs.robosuite_setup import make_scene
 
         self.rng = np.random.default_rng(seed)
-        self.scene = make_scene(self.scene_spec(), control_freq=control_freq)
+        self.arm = ARMS[robot]
+        self.scene = make_scene(self.scene_spec(), control_freq=control_freq, robot=robot)
         self.scene.reset()
         self.steps = 0
         self.step_seconds = 0.0
@@ -211,9 +216,14 @@ class Env:
             pos, quat = self.scene.pose(e)
             obs[f"{e}_pos"], obs[f"{e}_quat"], obs[f"{e}{HALF}"] = pos, quat, halves[e]
         obs.update(self.extra_obs())
-        obs["eef_pos"] = np.array(raw["robot0_eef_pos"])
-        obs["eef_quat"] = np.array(raw["robot0_eef_quat"])
-        obs["gripper_qpos"] = np.array(raw["robot0_gripper_qpos"])
+        pads = None if self.arm.as_recorded else self.scene.finger_pads()
+        obs["eef_pos"], obs["eef_quat"], obs["gripper_qpos"] = hand(
+            self.arm,
+            raw["robot0_eef_pos"],
+            raw["robot0_eef_quat"],
+            raw["robot0_gripper_qpos"],
+            pads,
+        )
         self._last = obs
         return obs
 

@@ -104,13 +104,13 @@ class BlocksEnv(Env):
         (the arm's reset pose, 1.01 m, is below a 4-disk tower's top)."""
         super()._settle(steps)
         home = self.carry_height()
-        z = float(self.scene._get_observations(force_update=True)["robot0_eef_pos"][2])
+        z = float(self._observe(self.scene._get_observations(force_update=True))["eef_pos"][2])
         for _ in range(60):
             if z >= home - 0.01:
                 break
             up = self.actions.still(grip=-1.0)
             up[self.actions.translation[2]] = min(1.0, 10.0 * (home - z))
-            z = float(self.scene.step(up)[0]["robot0_eef_pos"][2])
+            z = float(self._observe(self.scene.step(up)[0])["eef_pos"][2])
 
     def grasp_offset(self, name: str) -> NDArray[Any]:
         """Where the gripper holds a box, relative to its centre (a cube: the centre)."""

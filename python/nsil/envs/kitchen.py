@@ -29,6 +29,8 @@ POT_INNER = 0.068
 POT_WALL = 0.006
 POT_HALF_H = 0.03
 POT_HANDLE = (0.035, 0.008, 0.006)
+FINGER = 0.012
+"""How far (m) a finger reaches beyond its pad's centre, to the side and below."""
 STOVE_HALF = (0.08, 0.08, 0.01)
 SERVING_HALF = (0.07, 0.07, 0.005)
 BUTTON_HALF = (0.02, 0.02, 0.012)
@@ -168,6 +170,18 @@ class KitchenEnv(BlocksEnv):
             floor: NDArray[Any] = pos + np.array([0.0, 0.0, -POT_HALF_H + POT_WALL])
             return floor
         return super().top(name)
+
+    def release_height(self, name: str, target: str) -> float:
+        """Into the pot, bread is let go just above its floor unless the open fingers
+        (:attr:`~nsil.envs.arms.Arm.open_half`, plus a finger's thickness and the carry's
+        miss) would not fit inside its walls: a Robotiq hand, opening down there, wedges
+        against them and carries the pot off. Then it is let go with its bottom above
+        the rim and drops in."""
+        low = super().release_height(name, target)
+        if target != "pot" or self.arm.open_half + FINGER + 0.015 < POT_INNER:
+            return low
+        pos, _ = self.scene.pose("pot")
+        return max(low, float(pos[2] + POT_HALF_H + self.half(name)[2] + FINGER))
 
     def highest(self, carried: str) -> float:
         tops = [TABLE_OFFSET[2] + 2 * POT_HALF_H + 0.01, TABLE_OFFSET[2] + 0.03]

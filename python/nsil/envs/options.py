@@ -13,6 +13,7 @@ import difflib
 from collections.abc import Mapping
 from typing import Any
 
+from nsil.envs.arms import ROBOT
 from nsil.errors import OptionError
 from nsil.options import Option, check_all, key_values
 
@@ -37,12 +38,17 @@ COMMON = _options(
 """Options every environment has (:class:`nsil.envs.base.Env`). 500 Hz is one physics step
 (2 ms) per control step; above it a step would not advance the simulation."""
 
+ARM = _options(ROBOT)
+"""The robosuite scenes' arm (:mod:`nsil.envs.arms`); the warehouse has a forklift."""
+
 _JITTER = Option(
     "jitter", float, 0.1, "how far (m) each storage zone moves at every reset", low=0.0, high=0.3
 )
 
 OPTIONS: dict[str, dict[str, Option]] = {
-    "stack": _options(Option("cubes", int, 3, "cubes on the table", low=2, high=5)) | COMMON,
+    "stack": _options(Option("cubes", int, 3, "cubes on the table", low=2, high=5))
+    | ARM
+    | COMMON,
     "hanoi": _options(
         Option("disks", int, 3, "disks (cubes of distinct sizes)", low=1, high=7),
         Option("pegs", int, 3, "pegs (platforms)", low=2, high=5),
@@ -55,11 +61,13 @@ OPTIONS: dict[str, dict[str, Option]] = {
             high=0.1,
         ),
     )
+    | ARM
     | COMMON,
     "nut-assembly": _options(
         Option("nuts", int, 2, "nuts with a handle", low=1, high=3),
         Option("pegs", int, 2, "tall pegs", low=2, high=3),
     )
+    | ARM
     | COMMON,
     "kitchen": _options(
         Option(
@@ -71,6 +79,7 @@ OPTIONS: dict[str, dict[str, Option]] = {
             low=6.0,
         ),
     )
+    | ARM
     | COMMON,
     "forklift": _options(_JITTER) | COMMON,
     "pallet-storage": _options(

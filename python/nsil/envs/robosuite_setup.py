@@ -1,5 +1,5 @@
 """Creating robosuite scenes headless: the rendering backend and logging set before the
-first import of robosuite or mujoco, the Panda's BASIC composite controller (OSC_POSE
+first import of robosuite or mujoco, the arm's BASIC composite controller (OSC_POSE
 delta actions)."""
 
 from __future__ import annotations
@@ -38,7 +38,10 @@ def prepare() -> None:
             h.setLevel(logging.ERROR)
 
 
-def make_scene(spec: Any, control_freq: int = 20) -> Any:
+def make_scene(spec: Any, control_freq: int = 20, robot: str = "Panda") -> Any:
+    """A :class:`~nsil.envs.scene.BoxScene` of ``spec`` with arm ``robot`` (one of
+    :data:`nsil.envs.arms.ARMS`) under its BASIC controller (robosuite's configuration
+    for that arm)."""
     prepare()
     from robosuite.controllers import load_composite_controller_config
 
@@ -46,7 +49,8 @@ def make_scene(spec: Any, control_freq: int = 20) -> Any:
 
     return BoxScene(
         spec,
-        controller_configs=load_composite_controller_config(controller="BASIC"),
+        robot=robot,
+        controller_configs=load_composite_controller_config(controller="BASIC", robot=robot),
         has_renderer=False,
         has_offscreen_renderer=False,
         use_camera_obs=False,

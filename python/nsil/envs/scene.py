@@ -131,14 +131,16 @@ def _composite(box: Box) -> Any:
 
 
 class BoxScene(ManipulationEnv):  # type: ignore[misc]
-    """A Panda at a table with the given boxes. Object placement is left to the caller
-    (:meth:`place`), so a reset can put the scene into any configuration."""
+    """An arm (the Panda unless ``robot`` says another of :data:`nsil.envs.arms.ARMS`) at a
+    table with the given boxes. Object placement is left to the caller (:meth:`place`), so
+    a reset can put the scene into any configuration."""
 
-    def __init__(self, spec: SceneSpec, **kwargs: Any) -> None:
+    def __init__(self, spec: SceneSpec, robot: str = "Panda", **kwargs: Any) -> None:
         self.spec = spec
         self.objects: dict[str, BoxObject] = {}
         self.box = {b.name: b for b in spec.boxes}
-        super().__init__(robots="Panda", **kwargs)
+        self._pads: tuple[list[int], list[int]] | None = None
+        super().__init__(robots=robot, **kwargs)
 
     def _load_model(self) -> None:
         super()._load_model()
@@ -178,6 +180,21 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
 
     def _reset_internal(self) -> None:
         super()._reset_internal()
+        self._pads = None
+
+    def finger_pads(self) -> tuple[NDArray[Any], NDArray[Any]]:
+        """The world positions of the centres of the gripper's two finger pads (the mean
+        of a side's pads on a hand with several)."""
+        if self._pads is None:
+            pads = self.robots[0].gripper["right"].important_geoms
+            ids = self.sim.model.geom_name2id
+            self._pads = (
+                [ids(n) for n in pads["left_fingerpad"]],
+                [ids(n) for n in pads["right_fingerpad"]],
+            )
+        xpos = self.sim.data.geom_xpos
+        left, right = (np.mean([xpos[i] for i in side], axis=0) for side in self._pads)
+        return left, right
 
     def reward(self, action: Any = None) -> float:
         return 0.0
