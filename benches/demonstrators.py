@@ -11,6 +11,7 @@ robosuite setup once per arm (:data:`nsil.envs.arms.ARMS`); the warehouse has it
     python benches/demonstrators.py --trials 10 --only hanoi-3x3
     python benches/demonstrators.py --trials 20 --robots Panda,UR5e,Kinova3,IIWA \
         --only stack,hanoi-3x3,nut-assembly-2x2,kitchen
+    python benches/demonstrators.py --combine RUN_A RUN_B --out BOTH   # runs in one table
 """
 
 from __future__ import annotations
@@ -123,8 +124,6 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def main() -> None:
-    from nsil._atomic import write_bytes
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--only", help="comma-separated setups: " + ", ".join(SETUPS))
@@ -135,8 +134,22 @@ def main() -> None:
         + ", ".join(ARMS)
         + f" (default: {DEFAULT})",
     )
+    ap.add_argument(
+        "--combine",
+        nargs="+",
+        metavar="FOLDER",
+        help="put these runs' demonstrators.json in one table and plot instead",
+    )
     ap.add_argument("--out", default="bench-results", help="folder for JSON and the plot")
     args = ap.parse_args()
+    if args.combine:
+        rows = [
+            r
+            for f in args.combine
+            for r in json.loads((Path(f) / "demonstrators.json").read_text())
+        ]
+        report(rows, Path(args.out))
+        return
     names = args.only.split(",") if args.only else list(SETUPS)
     if unknown := [n for n in names if n not in SETUPS]:
         ap.error(f"unknown setup(s) {', '.join(unknown)}; choose from {', '.join(SETUPS)}")
@@ -149,17 +162,24 @@ def main() -> None:
         for robot in (robots if "robot" in OPTIONS[SETUPS[n][0]] else [None])
         for r in run(n, args.trials, args.seed, robot)
     ]
+    report(rows, Path(args.out))
+
+
+def report(rows: list[dict[str, Any]], out: Path) -> None:
+    """Prints the table and writes ``out``/demonstrators.{json,png}."""
+    from nsil._atomic import write_bytes
+
     print("\n| setup | robot | skill | success | mean steps | max steps | control steps/s |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         print(
-            f"| {r['setup']} | {r['robot']} | {r['skill']} | {r['successes']}/{r['trials']} "
+            f"| {r['setup']} | {r.get('robot', DEFAULT)} | {r['skill']} | "
+            f"{r['successes']}/{r['trials']} "
             f"({100 * r['rate']:.0f} %) | {r['mean_steps']:.0f} | {r['max_steps']} | "
             f"{r['steps_per_second']:.0f} |"
         )
         for f in r["failures"]:
             print(f"    failed: {f}")
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_bytes(out / "demonstrators.json", json.dumps(rows, indent=1).encode())
     plot(rows, out / "demonstrators.png")
