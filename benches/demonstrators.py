@@ -118,9 +118,9 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
         ax.set_ylim(0, 100)
         ax.set_ylabel("success (%)")
         ax.set_title(f"scripted skills, {rows[0]['trials']} trials each")
-        ax.legend(loc="lower right", fontsize="small")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
 
-    write_bytes(path, png(draw, figsize=(1.5 + 1.2 * len(groups), 3.4), dpi=120))
+    write_bytes(path, png(draw, figsize=(2.5 + 1.2 * len(groups), 3.4), dpi=120))
 
 
 def main() -> None:
