@@ -42,13 +42,18 @@ class Arm:
     open_half: float
     """Half the distance (m) between the finger pads' centres with the hand open (measured
     at the home pose): what a scene must leave free beside a thing the hand lets go of."""
+    release_gap: float = 0.0
+    """How far (m) above its support a carried box is let go. The Panda's is 4 mm; a
+    Robotiq hand opening over a gap pushed the box off its support now and then (on
+    development seeds, UR5e stack moves 9 of 12 at 4 mm, 12 of 12 at none), so the other
+    arms put the box down first."""
     as_recorded: bool = False
     """Whether the hand's observation is robosuite's own (the Panda: its datasets and skills
     predate the other arms)."""
 
 
 ARMS: dict[str, Arm] = {
-    "Panda": Arm("Panda", "PandaGripper", 0.043, as_recorded=True),
+    "Panda": Arm("Panda", "PandaGripper", 0.043, release_gap=0.004, as_recorded=True),
     "UR5e": Arm("UR5e", "Robotiq85Gripper", 0.055),
     "Kinova3": Arm("Kinova3", "Robotiq85Gripper", 0.055),
     "IIWA": Arm("IIWA", "Robotiq140Gripper", 0.065),

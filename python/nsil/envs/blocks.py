@@ -117,8 +117,9 @@ class BlocksEnv(Env):
         return np.zeros(3)
 
     def release_height(self, name: str, target: str) -> float:
-        """The height of ``name``'s centre when the gripper lets go over ``target``."""
-        return float(self.top(target)[2] + self.half(name)[2] + 0.004)
+        """The height of ``name``'s centre when the gripper lets go over ``target`` (the
+        arm's :attr:`~nsil.envs.arms.Arm.release_gap` above it)."""
+        return float(self.top(target)[2] + self.half(name)[2] + self.arm.release_gap)
 
     def _support(self, name: str, pos: NDArray[Any]) -> str | None:
         bottom = pos[2] - self.half(name)[2]
