@@ -295,6 +295,37 @@ def test_segmenting_nothing_is_an_error() -> None:
         segment([])
     with pytest.raises(SegmentationError):
         segment([np.zeros((0, 7))])
+    with pytest.raises(SegmentationError, match="decide must be from 1 to 1, not 2"):
+        segment([np.zeros((5, 7))], decide=2)
+
+
+def _phases(*lengths: int) -> np.ndarray:  # type: ignore[type-arg]
+    """Actions in phases of the given lengths: along x, then z, then still, closing the
+    gripper in the last phase."""
+    parts = []
+    for k, n in enumerate(lengths):
+        a = np.zeros((n, 7))
+        a[:, 6] = 1.0 if k == len(lengths) - 1 else -1.0
+        if k < 2:
+            a[:, k * 2] = 0.8
+        parts.append(a)
+    return np.concatenate(parts)
+
+
+def test_the_demonstrations_that_decide_the_steps_keep_them() -> None:
+    # Three demonstrations cross, descend and close; four new ones skip the crossing. All
+    # seven together drop the crossing (fewer than half show it). With decide=3 the first
+    # three alone decide the steps and their held values, exactly as they do alone, and
+    # the new ones are cut at those steps, their crossing empty.
+    old = [_phases(10, 8, 6), _phases(12, 9, 6), _phases(11, 7, 6)]
+    new = [_phases(0, n, 6) for n in (8, 9, 7, 8)]
+    alone = segment(old)
+    assert len(alone.steps) == 3 and len(segment([*old, *new]).steps) == 2
+    kept = segment([*old, *new], decide=3)
+    assert [s.pattern for s in kept.steps] == [s.pattern for s in alone.steps]
+    assert [s.held for s in kept.steps] == [s.held for s in alone.steps]
+    assert kept.bounds[:3] == alone.bounds
+    assert all(b[0][1] == b[0][0] for b in kept.bounds[3:])
 
 
 def test_oracle_keeps_the_changed_objects_relative_to_the_hand() -> None:

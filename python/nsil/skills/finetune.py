@@ -45,9 +45,12 @@ def finetune_skills(
 ) -> SkillLibrary:
     """A copy of ``library`` whose steps ``steps`` (per label, 1-based) were trained
     ``iterations`` more steps on ``episodes`` (the demonstrations the library was trained
-    on and the new ones). The episodes must segment into the library's steps with the same
-    views; otherwise, or for a step that has no policy (it holds every dimension), a
-    :class:`~nsil.errors.DatasetError` or :class:`~nsil.errors.InputError` says which."""
+    on and the new ones). Those it was trained on (found by the seeds it recorded) decide
+    the steps, as they did in training, and every episode is read through the trained
+    steps' views; without recorded seeds all of them decide, and they must then segment
+    into the library's steps. Otherwise, or for a step that has no policy (it holds every
+    dimension), a :class:`~nsil.errors.DatasetError` or :class:`~nsil.errors.InputError`
+    says which."""
     from nsil.skills.augment import rotated
 
     where = str(source) if source is not None else None
@@ -63,6 +66,7 @@ def finetune_skills(
             if have[k - 1].policy is None:
                 raise InputError(f"{label} step {k} holds every dimension: it has no policy")
     chosen = training_sets(episodes, learned, list(steps), source, library.actions)
+    trained_on = set((library.training_seeds or {}).get("demonstrations") or [])
     # The new demonstrations' seeds join the recorded ones: no evaluation may draw from them.
     seeds = dict(library.training_seeds or {})
     seeds["demonstrations"] = sorted(set(seeds.get("demonstrations") or [])
@@ -70,11 +74,15 @@ def finetune_skills(
     out = SkillLibrary(dict(library.skills), library.actions, seeds)
     for label, wanted in steps.items():
         old = library.skills[label]
-        eps = chosen[label]
+        # The demonstrations the skill was trained on (by their recorded seeds) decide its
+        # steps again, exactly as in training; the new ones are cut at those steps.
+        before = [ep for ep in chosen[label] if ep.get("seed") in trained_on]
+        eps = before + [ep for ep in chosen[label] if ep.get("seed") not in trained_on]
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
         try:
             _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions,
-                                see_all=any(st.sees_all for st in old.steps), kept=old.steps)
+                                see_all=any(st.sees_all for st in old.steps), kept=old.steps,
+                                decide=len(before) or None)
         except ValueError as e:
             raise DatasetError(f"{e}: they are not demonstrations of the same skill",
                                path=where) from None

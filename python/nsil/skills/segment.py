@@ -258,6 +258,7 @@ def segment(
     at_extreme: float = 0.8,
     level_share: float = 0.6,
     motion_share: float = 0.2,
+    decide: int | None = None,
 ) -> Segmentation:
     """Splits demonstrations (one ``(T, D)`` action array each) of one operator into steps.
 
@@ -274,6 +275,13 @@ def segment(
     ``motion_share``: a rate dimension moves the arm when its typical size is at least this
     share of the largest one's; in the same demonstrations x had 0.33-0.65 of y's and z's,
     the rotation dimensions (the orientation hold's corrections) 0.01-0.10.
+
+    ``decide``: only the first ``decide`` demonstrations decide the segmentation (which
+    dimensions are levels, rates and motion, the steps and their held values); the others
+    are only cut at those steps. Fine-tuning needs it: the demonstrations a skill was
+    trained on give back its steps exactly, and a few new ones recorded elsewhere cannot
+    change them (two showings on Hanoi 7x5 among five 3x3 demonstrations put a step that 3
+    of the 5 show below half, and dropped it).
     """
     if not actions:
         raise SegmentationError("no demonstrations to segment")
@@ -283,7 +291,10 @@ def segment(
     dims = arrays[0].shape[1]
     if any(a.shape[1] != dims for a in arrays):
         raise SegmentationError("demonstrations differ in action dimension")
-    allv = np.concatenate(arrays)
+    if decide is not None and not 1 <= decide <= len(arrays):
+        raise SegmentationError(f"decide must be from 1 to {len(arrays)}, not {decide}")
+    deciding = arrays[:decide] if decide is not None else arrays
+    allv = np.concatenate(deciding)
     peak = np.max(np.abs(allv), axis=0) + 1e-12
     saturated = np.mean(np.abs(allv) >= at_extreme * peak, axis=0)
     level = [d for d in range(dims) if saturated[d] >= level_share]
@@ -315,15 +326,19 @@ def segment(
         return out
 
     runs = [_runs(patterns(a), min_steps) for a in arrays]
-    sequences = Counter(tuple(r[0] for r in rs) for rs in runs)
+    own = runs[: len(deciding)]
+    sequences = Counter(tuple(r[0] for r in rs) for rs in own)
     common = list(max(sequences.items(), key=lambda kv: (kv[1], -len(kv[0])))[0])
-    bounds = [_align(rs, common, float(min_steps)) for rs in runs]
-    common, bounds, dropped = _shown_by_most(runs, common, bounds, float(min_steps))
+    bounds = [_align(rs, common, float(min_steps)) for rs in own]
+    common, bounds, dropped = _shown_by_most(own, common, bounds, float(min_steps))
+    bounds += [_align(rs, common, float(min_steps)) for rs in runs[len(deciding) :]]
     consistent = sum(1 for rs in runs if [r[0] for r in rs] == common) / len(runs)
     spread_ref = np.ptp(allv, axis=0) + 1e-12
     steps = []
     for k, p in enumerate(common):
-        values = np.concatenate([a[b[k][0] : b[k][1]] for a, b in zip(arrays, bounds, strict=True)])
+        values = np.concatenate(
+            [a[b[k][0] : b[k][1]] for a, b in zip(deciding, bounds, strict=False)]
+        )
         spread = np.percentile(values, 90, axis=0) - np.percentile(values, 10, axis=0)
         quiet = spread < held_spread * spread_ref
         # A group is held or free as a whole: its dimensions are one motion (x and y of a
