@@ -8,6 +8,8 @@ import logging
 import os
 from typing import Any
 
+from nsil.envs.arms import DEFAULT as DEFAULT_ARM
+
 
 def _errors_only(record: logging.LogRecord) -> bool:
     return record.levelno >= logging.ERROR
@@ -38,7 +40,7 @@ def prepare() -> None:
             h.setLevel(logging.ERROR)
 
 
-def make_scene(spec: Any, control_freq: int = 20, robot: str = "Panda") -> Any:
+def make_scene(spec: Any, control_freq: int = 20, robot: str = DEFAULT_ARM) -> Any:
     """A :class:`~nsil.envs.scene.BoxScene` of ``spec`` with arm ``robot`` (one of
     :data:`nsil.envs.arms.ARMS`) under its BASIC controller (robosuite's configuration
     for that arm)."""

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from nsil.envs.arms import DEFAULT as DEFAULT_ARM
 from nsil.envs.robosuite_setup import prepare
 from nsil.rotations import UPRIGHT, about_z, from_matrix, from_mujoco, to_mujoco
 
@@ -135,7 +136,7 @@ class BoxScene(ManipulationEnv):  # type: ignore[misc]
     table with the given boxes. Object placement is left to the caller (:meth:`place`), so
     a reset can put the scene into any configuration."""
 
-    def __init__(self, spec: SceneSpec, robot: str = "Panda", **kwargs: Any) -> None:
+    def __init__(self, spec: SceneSpec, robot: str = DEFAULT_ARM, **kwargs: Any) -> None:
         self.spec = spec
         self.objects: dict[str, BoxObject] = {}
         self.box = {b.name: b for b in spec.boxes}

@@ -69,8 +69,7 @@ def finetune_skills(
     trained_on = set((library.training_seeds or {}).get("demonstrations") or [])
     # The new demonstrations' seeds join the recorded ones: no evaluation may draw from them.
     seeds = dict(library.training_seeds or {})
-    seeds["demonstrations"] = sorted(set(seeds.get("demonstrations") or [])
-                                     | set(shown_seeds(chosen)))
+    seeds["demonstrations"] = sorted(trained_on | set(shown_seeds(chosen)))
     out = SkillLibrary(dict(library.skills), library.actions, seeds)
     for label, wanted in steps.items():
         old = library.skills[label]
