@@ -143,6 +143,8 @@ def main() -> None:
     ap.add_argument("--out", default="bench-results", help="folder for JSON and the plot")
     args = ap.parse_args()
     if args.combine:
+        if missing := [f for f in args.combine if not (Path(f) / "demonstrators.json").is_file()]:
+            ap.error(f"no demonstrators.json in {', '.join(missing)}")
         rows = [
             r
             for f in args.combine
