@@ -109,6 +109,11 @@ def plot(rows: list[dict[str, Any]], title: str) -> bytes:
 
     shown = [r for r in rows if r["kind"] == "tasks"]
     methods = list(dict.fromkeys(r.get("method", "zero-shot") for r in shown))
+    # Methods may pool different trainings (a comparison run on one of them): say how many.
+    pooled = {m: len({t for r in shown if r.get("method", "zero-shot") == m
+                      for t in r.get("trainings", [])}) for m in methods}
+    names = {m: f"{m} ({n} training{'s' if n != 1 else ''})" if n else m
+             for m, n in pooled.items()}
     sizes = list(dict.fromkeys(r["size"] for r in shown))
     width = 0.8 / len(methods)
 
@@ -124,21 +129,21 @@ def plot(rows: list[dict[str, Any]], title: str) -> bytes:
                     rate = [100 * r["rate"] for r in got]
                     err = [[100 * (r["rate"] - r["interval"][0]) for r in got],
                            [100 * (r["interval"][1] - r["rate"]) for r in got]]
-                    ax.bar(x, rate, width, yerr=err, capsize=3, color=colour, label=method)
+                    ax.bar(x, rate, width, yerr=err, capsize=3, color=colour, label=names[method])
                     for xi, r in zip(x, got, strict=True):
                         ax.text(xi, 100 * r["interval"][1] + 1.5, f"{r['solved']}/{r['of']}",
                                 ha="center", fontsize=6)
                 else:
                     ax.bar(x, [100 * r["advancement"] for r in got], width, color=colour,
-                           label=method)
+                           label=names[method])
             ax.set_xticks(np.arange(len(sizes)), sizes)
             ax.set_xlim(-0.6, max(len(sizes), 3) - 0.4)  # bars of one width for any sizes
-            ax.set_ylim(0, 110)
+            ax.set_ylim(0, 110 if what[0] == "t" else 120)
             ax.set_ylabel(f"{what} (%)" + (", 95 % Wilson interval" if what[0] == "t" else ""))
             ax.set_xlabel("disks x pegs")
         axes[0].set_title(title, fontsize=9)
         axes[1].set_title("share of the first plan's operators achieved", fontsize=9)
-        axes[1].legend(loc="lower right", fontsize=7)
+        axes[1].legend(loc="upper center", fontsize=7, ncol=len(methods))  # above the bars
 
     return png(draw, 1, 2, figsize=(10, 3.8))
 
@@ -215,9 +220,8 @@ def main() -> None:
                       "method": t.get("method") or r.get("method") or "zero-shot"}
                  for r, f in zip(runs, args.combine, strict=True) for t in r["tasks"]]
         keep = ("label", "method", "skills", "eval_seed", "seeds", "seconds")
-        trainings = len({t["training"] for t in tasks})
         save(out, {"runs": [{k: r.get(k) for k in keep} for r in runs], "sizes": sizes},
-             tasks, sizes, f"Hanoi, skills learned on 3x3; {trainings} training(s) pooled")
+             tasks, sizes, "Hanoi, skills learned on 3x3; trainings pooled per method")
         return
     for need in ("domain", "skills", "eval_seed"):
         if getattr(args, need) is None:
