@@ -11,7 +11,7 @@ import pytest
 from nsil.datasets import Dataset
 from nsil.demos import demonstrate
 from nsil.envs import make
-from nsil.envs.arms import ARMS, Arm, hand
+from nsil.envs.arms import ARMS, Arm, hand, transfer
 from nsil.errors import OptionError
 
 
@@ -78,3 +78,28 @@ def test_cli_records_demonstrations_on_another_arm(tmp_path: Path) -> None:
     # One dataset, one setup: the Panda's demonstrations do not join the Kinova3's.
     assert main(["demos", "stack", "--set", "cubes=2", "-n", "1", "-o", str(data)]) == 2
     assert len(Dataset(data)) == 1
+
+
+def test_skills_record_the_arms_they_were_trained_on(tmp_path: Path) -> None:
+    from nsil.evaluate import Evaluation, Seeds
+    from nsil.skills.library import SkillLibrary, trained_on
+
+    eps = [{"env": "stack", "env_config": {"robot": "UR5e"}}, {"env": "stack", "env_config": {}}]
+    assert trained_on(eps) == {"env": "stack", "robots": ["Panda", "UR5e"]}
+    assert trained_on(eps[:1], {"env": "stack", "robots": ["Kinova3"]}) == {
+        "env": "stack", "robots": ["Kinova3", "UR5e"]}
+    assert trained_on([{"env": "forklift", "env_config": {}}]) == {"env": "forklift"}
+    assert trained_on([{"env": "stack"}, {"env": "hanoi"}]) is None
+    on_panda = {"env": "stack", "robots": ["Panda"]}
+    SkillLibrary({}, trained_on=on_panda).save(tmp_path / "skills")
+    assert SkillLibrary.load(tmp_path / "skills").trained_on == on_panda
+    assert transfer(on_panda, "UR5e") == "skills trained on Panda, acting on UR5e"
+    assert transfer(on_panda, "Panda") == transfer(None, "UR5e") == transfer(on_panda, None) == ""
+    # An evaluation keeps it and its table says when the skills act on another arm.
+    ev = Evaluation("stack", {"robot": "UR5e"}, Seeds.derive(5), {}, trained_on=on_panda)
+    ev.save(tmp_path / "eval")
+    back = Evaluation.load(tmp_path / "eval")
+    assert back.trained_on == on_panda
+    assert "skills trained on Panda, acting on UR5e" in back.table().splitlines()[0]
+    assert "trained on" not in Evaluation("stack", {"robot": "Panda"}, Seeds.derive(5), {},
+                                          trained_on=on_panda).table()

@@ -60,6 +60,7 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
         shown = sorted({int(ep["seed"]) for ep in Dataset(data.path) if ep["success"]})
         seeds = {"policy": tiny.seed, "termination": 0, "demonstrations": shown}
         assert lib.training_seeds == seeds
+        assert lib.trained_on == {"env": "nut-assembly", "robots": ["Panda"]}
         assert json.loads((tmp_path / "skills" / "skills.json").read_text())[
             "training_seeds"] == seeds
         move = lib.skills["MOVE"]
@@ -70,6 +71,7 @@ def test_plan_and_act_runs_learned_steps_and_checks_effects(
         assert all((st.policy is None) == (not st.free) for st in move.steps)
         # Saved step by step and loaded back: the same layout, terminations and actions.
         again = SkillLibrary.load(tmp_path / "skills")
+        assert again.trained_on == lib.trained_on
 
         def layout(skill: Any) -> list[Any]:
             return [
@@ -221,6 +223,7 @@ def _check_finetune(
     for old, new in zip(lib.skills["MOVE"].steps[1:], tuned.skills["MOVE"].steps[1:], strict=True):
         assert new.policy is old.policy
     assert tuned.skills["MOVE"].info["finetuned"]["steps"] == [1]
+    assert tuned.trained_on == lib.trained_on
     # The demonstrations it was tuned on join the seeds no evaluation may draw from.
     recorded = set((tuned.training_seeds or {})["demonstrations"])
     assert recorded >= {ep["seed"] for ep in Dataset(data)} | set(

@@ -328,7 +328,7 @@ class Dataset:
 
     def episode(self, name: str | int) -> dict[str, Any]:
         """One episode as plain data: ``obs`` (key -> array), ``actions``, the attributes, its
-        ``name`` and the dataset's ``env``,
+        ``name``, the dataset's ``env`` and ``env_config``,
         and the snapshots as PNG bytes."""
         if isinstance(name, int):
             names = self.names()
@@ -347,6 +347,7 @@ class Dataset:
             raise DatasetError(str(e), path=str(folder / "zarr.json")) from None
         out["name"] = name
         out["env"] = self.env  # whose action layout the actions follow
+        out["env_config"] = dict(self.env_config)  # the scene it was recorded in (its arm)
         complete = out.pop(COMPLETE, None) is True
         out["obs"] = self._observations(folder, complete)
         for k in ("actions", "start_png", "end_png", "start_state", "end_state"):

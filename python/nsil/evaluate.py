@@ -217,6 +217,15 @@ class Evaluation:
     seeds: Seeds
     training_seeds: dict[str, list[int]]
     episodes: list[EpisodeResult] = field(default_factory=list)
+    trained_on: dict[str, Any] | None = None
+    """Where the skills' demonstrations were recorded (:attr:`SkillLibrary.trained_on`):
+    skills of another arm than ``env_options``' are a transfer, and the table says so."""
+
+    def transfer(self) -> str:
+        """:func:`nsil.envs.arms.transfer` of these skills to this scene's arm."""
+        from nsil.envs.arms import transfer
+
+        return transfer(self.trained_on, self.env_options.get("robot"))
 
     def kinds(self) -> list[str]:
         return sorted({e.kind for e in self.episodes}, key=["tower", "random"].index)
@@ -250,6 +259,8 @@ class Evaluation:
             f"{self.env}: evaluation seed {s.evaluation} (layout {s.layout}, task {s.task}, "
             f"noise {s.noise})"
         )
+        if self.transfer():
+            head += f"; {self.transfer()}"
         return "\n".join([head, _table(self.rows()), _causes_text(self.causes())])
 
     def to_json(self) -> dict[str, Any]:
@@ -260,6 +271,7 @@ class Evaluation:
             "env_options": self.env_options,
             "seeds": asdict(self.seeds),
             "training_seeds": self.training_seeds,
+            "trained_on": self.trained_on,
             "summary": self.rows(),
             "failure_causes": dict(self.causes().most_common()),
             "episodes": [asdict(e) for e in self.episodes],
@@ -314,6 +326,7 @@ def _evaluation(value: Any) -> Evaluation:
             }
         ),
         {k: shape.integers(v, f"training_seeds.{k}") for k, v in used.items()},
+        trained_on=_trained_on(doc.get("trained_on")),
     )
     for k, e in enumerate(shape.array(shape.field(doc, "episodes", "the results"), "episodes")):
         e = dict(shape.obj(e, f"episode {k}"))
@@ -321,6 +334,18 @@ def _evaluation(value: Any) -> Evaluation:
         e["cause"] = Cause(**shape.obj(cause, f"episode {k}'s cause")) if cause else None
         result.episodes.append(EpisodeResult(**e))
     return result
+
+
+def _trained_on(value: Any) -> dict[str, Any] | None:
+    from nsil import _json_shape as shape
+
+    if value is None:  # results from before it was recorded, or a baseline's
+        return None
+    saved = shape.obj(value, "trained_on")
+    robots = shape.array(saved.get("robots", []), "trained_on.robots")
+    return {"env": shape.text(shape.field(saved, "env", "trained_on"), "trained_on.env"),
+            **({"robots": [shape.text(r, "trained_on.robots") for r in robots]}
+               if robots else {})}
 
 
 def _row(name: str, what: str, k: int, n: int) -> dict[str, Any]:
@@ -738,7 +763,7 @@ def evaluate(
 
     return _evaluate(env_name, graph, acting, used, episodes=episodes, seed=seed, tasks=tasks,
                      env_options=env_options, progress=progress, journal=journal,
-                     operator_pictures=operator_pictures)
+                     operator_pictures=operator_pictures, trained_on=library.trained_on)
 
 
 def _check_request(tasks: str, episodes: int) -> None:
@@ -806,6 +831,7 @@ def _evaluate(
     progress: Progress | None,
     journal: str | os.PathLike[str] | None,
     operator_pictures: str | os.PathLike[str] | None = None,
+    trained_on: dict[str, Any] | None = None,
 ) -> Evaluation:
     """The episodes of :func:`evaluate`, each acted by what ``acting(env, states)`` makes
     (the callers have checked ``tasks`` and ``episodes``)."""
@@ -821,7 +847,7 @@ def _evaluate(
     kinds = TASKS[tasks]
     tower = tower_task(env_name, full) if "tower" in kinds else None
     plan = _tasks(kinds, episodes, graph, states, tower, np.random.default_rng(seeds.task))
-    result = Evaluation(env_name, full, seeds, used)
+    result = Evaluation(env_name, full, seeds, used, trained_on=trained_on)
     log = Path(journal) if journal is not None else None
     if log is not None:
         result.episodes = _resumed(log, result, plan)

@@ -15,6 +15,16 @@ from typing import Any
 __all__ = ["add_parsers"]
 
 
+def say_transfer(library: Any, env: str, options: dict[str, Any]) -> None:
+    """One line where skills trained on one arm are about to act on another."""
+    from nsil.envs.arms import transfer
+    from nsil.envs.options import robot_of
+
+    note = transfer(library.trained_on, robot_of(env, options))
+    if note:
+        print(f"note: {note} (a zero-shot transfer)")
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.cli.args import set_threads
@@ -164,11 +174,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.task not in graph:
         raise InputError(f"--task must be a node of {args.graph}, not {args.task!r}")
     options = from_pairs(args.env, args.set)
+    library = SkillLibrary.load(args.skills)
+    say_transfer(library, args.env, options)
     env = envs.make(args.env, seed=args.seed, **options)
     runner = Executor(
         env,
         LearnedDomain.load(args.domain),
-        SkillLibrary.load(args.skills),
+        library,
         graph,
         matcher=matcher(args.matcher),
         pictures=Path(args.graph).parent,
@@ -288,6 +300,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     graph = Graph.load(args.graph)
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
+    say_transfer(library, args.env, options)
     total = args.episodes * len(TASKS[args.tasks])
     bar = progress_bar(total)
     task = bar.add_task(f"{args.env} {args.tasks}", total=total, rate="", info="")

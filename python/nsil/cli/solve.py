@@ -87,6 +87,7 @@ def _cmd_ground(args: argparse.Namespace) -> int:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from nsil.asp.model import LearnedDomain
     from nsil.cli.args import set_threads
+    from nsil.cli.skills import say_transfer
     from nsil.envs.goals import entities, named_configs, parse_config
     from nsil.envs.options import from_pairs, with_defaults
     from nsil.errors import InputError
@@ -104,6 +105,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     options = from_pairs(args.env, args.set)
     learned = LearnedDomain.load(args.domain)
     library = SkillLibrary.load(args.skills)
+    say_transfer(library, args.env, options)
     grounding = Grounding.load(args.grounding or Path(args.domain) / GROUNDING_FILE)
     full = with_defaults(args.env, options)
     named = set(named_configs(args.env, full)) | set(KEYWORDS)

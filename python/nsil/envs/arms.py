@@ -30,7 +30,7 @@ from nsil.options import Option
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-__all__ = ["ARMS", "DEFAULT", "ROBOT", "Arm", "hand", "home_hemisphere"]
+__all__ = ["ARMS", "DEFAULT", "ROBOT", "Arm", "hand", "home_hemisphere", "transfer"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,16 @@ ROBOT = Option(
     choices=tuple(ARMS),
 )
 """The ``robot`` option of every robosuite environment."""
+
+
+def transfer(trained_on: dict[str, Any] | None, acting: str | None) -> str:
+    """"skills trained on A, acting on B" where skills whose demonstrations were recorded
+    on arms A (a library's ``trained_on``) act on another arm B; "" where they act on their
+    own arm or either is not known."""
+    robots = list((trained_on or {}).get("robots") or [])
+    if not robots or acting is None or robots == [acting]:
+        return ""
+    return f"skills trained on {', '.join(robots)}, acting on {acting}"
 
 
 def hand(

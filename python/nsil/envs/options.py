@@ -17,7 +17,7 @@ from nsil.envs.arms import ROBOT
 from nsil.errors import OptionError
 from nsil.options import Option, check_all, key_values
 
-__all__ = ["COMMON", "OPTIONS", "check", "from_pairs"]
+__all__ = ["COMMON", "OPTIONS", "check", "from_pairs", "robot_of"]
 
 
 def _options(*options: Option) -> dict[str, Option]:
@@ -106,6 +106,15 @@ def with_defaults(env: str, values: Mapping[str, Any]) -> dict[str, Any]:
     seed aside (it varies per run): the scene they build, in full."""
     defaults = {k: o.default for k, o in OPTIONS.get(env, {}).items()}
     return {k: v for k, v in (defaults | dict(values)).items() if k != "seed"}
+
+
+def robot_of(env: str, values: Mapping[str, Any]) -> str | None:
+    """The arm a scene of ``env`` with options ``values`` has (its default where they
+    name none); None for an environment with no arm (the warehouse)."""
+    if ROBOT.name not in OPTIONS.get(env, {}):
+        return None
+    robot = values.get(ROBOT.name, ROBOT.default)
+    return robot if isinstance(robot, str) else None
 
 
 def scene_options(env: str, values: Mapping[str, Any] | None, seeds: str) -> dict[str, Any]:

@@ -23,6 +23,7 @@ from nsil.skills.library import (
     schema_for,
     shown_seeds,
     step_progress,
+    trained_on,
     training_sets,
 )
 from nsil.skills.steps import step_data
@@ -66,17 +67,19 @@ def finetune_skills(
             if have[k - 1].policy is None:
                 raise InputError(f"{label} step {k} holds every dimension: it has no policy")
     chosen = training_sets(episodes, learned, list(steps), source, library.actions)
-    trained_on = set((library.training_seeds or {}).get("demonstrations") or [])
+    recorded = set((library.training_seeds or {}).get("demonstrations") or [])
     # The new demonstrations' seeds join the recorded ones: no evaluation may draw from them.
     seeds = dict(library.training_seeds or {})
-    seeds["demonstrations"] = sorted(trained_on | set(shown_seeds(chosen)))
-    out = SkillLibrary(dict(library.skills), library.actions, seeds)
+    seeds["demonstrations"] = sorted(recorded | set(shown_seeds(chosen)))
+    shown = [ep for eps in chosen.values() for ep in eps]
+    recorded_on = trained_on(shown, library.trained_on)
+    out = SkillLibrary(dict(library.skills), library.actions, seeds, recorded_on)
     for label, wanted in steps.items():
         old = library.skills[label]
         # The demonstrations the skill was trained on (by their recorded seeds) decide its
         # steps again, exactly as in training; the new ones are cut at those steps.
-        before = [ep for ep in chosen[label] if ep.get("seed") in trained_on]
-        eps = before + [ep for ep in chosen[label] if ep.get("seed") not in trained_on]
+        before = [ep for ep in chosen[label] if ep.get("seed") in recorded]
+        eps = before + [ep for ep in chosen[label] if ep.get("seed") not in recorded]
         keys = [(k, int(v.shape[-1])) for k, v in eps[0]["obs"].items()]
         try:
             _, data = step_data(schema_for(learned, label), eps, keys, layout=library.actions,

@@ -111,6 +111,10 @@ class SkillLibrary:
     """The seeds its training used (``policy``, ``termination``, and ``demonstrations``:
     the recorded demonstrations' seeds), so an evaluation can refuse to reuse them; None for
     a library saved before they were recorded."""
+    trained_on: dict[str, Any] | None = None
+    """Where its demonstrations were recorded (:func:`trained_on`): ``env`` and, for a
+    scene with an arm, ``robots``; None for a library saved before it was recorded. An
+    evaluation on another arm says so (a transfer)."""
 
     @property
     def action_dim(self) -> int:
@@ -128,6 +132,8 @@ class SkillLibrary:
         }
         if self.training_seeds is not None:
             meta["training_seeds"] = self.training_seeds
+        if self.trained_on is not None:
+            meta["trained_on"] = self.trained_on
         for label, skill in self.skills.items():
             steps = []
             for st in skill.steps:
@@ -172,6 +178,7 @@ class SkillLibrary:
         try:
             actions, saved = _read_index(meta)
             seeds = _read_seeds(meta)
+            where = _read_trained_on(meta)
         except shape.Shape as e:
             raise CheckpointError(str(e), path=str(index)) from None
         skills = {}
@@ -194,7 +201,7 @@ class SkillLibrary:
                             path=str(d / "policy.pt"),
                         )
             skills[label] = TrainedSkill(label, [st for st, _ in steps], demos, info)
-        return SkillLibrary(skills, actions, seeds)
+        return SkillLibrary(skills, actions, seeds, where)
 
 
 _Saved = dict[str, tuple[list[tuple[TrainedStep, bool]], int, dict[str, Any]]]
@@ -253,6 +260,42 @@ def _read_seeds(meta: Any) -> dict[str, Any] | None:
         out["demonstrations"] = shape.integers(
             saved["demonstrations"], "training_seeds.demonstrations"
         )
+    return out
+
+
+def _read_trained_on(meta: Any) -> dict[str, Any] | None:
+    """``skills.json``'s ``trained_on`` (None where an older file has none)."""
+    if not isinstance(meta, dict) or meta.get("trained_on") is None:
+        return None
+    saved = shape.obj(meta["trained_on"], "trained_on")
+    out: dict[str, Any] = {"env": shape.text(shape.field(saved, "env", "trained_on"),
+                                             "trained_on.env")}
+    if "robots" in saved:
+        robots = shape.array(saved["robots"], "trained_on.robots")
+        out["robots"] = [shape.text(r, f"trained_on.robots[{i}]") for i, r in enumerate(robots)]
+    return out
+
+
+def trained_on(
+    episodes: Sequence[dict[str, Any]], before: dict[str, Any] | None = None
+) -> dict[str, Any] | None:
+    """Where ``episodes`` (read from datasets: each names its ``env`` and ``env_config``)
+    were recorded, joined with ``before`` (what a library already recorded): the
+    environment and, for scenes with an arm, every arm among them. None where they name no
+    environment."""
+    from nsil.envs.options import robot_of
+
+    envs = {ep["env"] for ep in episodes if isinstance(ep.get("env"), str)}
+    if before is not None:
+        envs.add(before["env"])
+    if len(envs) != 1:  # none named, or several (actions_of refuses a mix)
+        return None
+    env = envs.pop()
+    robots = {robot_of(env, ep.get("env_config") or {}) for ep in episodes if "env" in ep}
+    robots |= set((before or {}).get("robots", []))
+    out: dict[str, Any] = {"env": env}
+    if robots - {None}:
+        out["robots"] = sorted(r for r in robots if r is not None)
     return out
 
 
@@ -483,7 +526,8 @@ def _kept_skills(
         raise OutputError(f"{folder}: its skills act in another action layout "
                           f"({', '.join(old.actions.names)}); train into another folder")
     others = {k: v for k, v in old.skills.items() if k not in chosen}
-    return SkillLibrary(others, old.actions, training_seeds=old.training_seeds)
+    return SkillLibrary(others, old.actions, training_seeds=old.training_seeds,
+                        trained_on=old.trained_on)
 
 
 def schema_for(learned: LearnedDomain, label: str) -> Schema:
@@ -537,10 +581,13 @@ def train_skills(
     seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown_seeds(chosen)}
     library = SkillLibrary({}, layout, training_seeds=seeds)
     kept = _kept_skills(folder, chosen, layout)
+    shown = [ep for eps in chosen.values() for ep in eps]
+    library.trained_on = trained_on(shown)
     if kept is not None:  # skills of other labels already in the folder stay in it
         library.skills.update(kept.skills)
         old = list((kept.training_seeds or {}).get("demonstrations", []))
         seeds["demonstrations"] = sorted({*shown_seeds(chosen), *old})
+        library.trained_on = trained_on(shown, kept.trained_on)
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
         # What every episode observed: recordings from before the workspace frames were
