@@ -46,7 +46,8 @@ class Plan:
 
     actions: tuple[Action, ...]
     search: str
-    """Which search found it: ``"ehc+agd"`` (hill-climbing with FF's added-goal deletion),
+    """Which search found it: ``"agenda"`` (hill-climbing along FF's goal agenda, goal
+    stage by goal stage), ``"ehc+agd"`` (hill-climbing with FF's added-goal deletion),
     ``"ehc"`` (plain hill-climbing), ``"gbfs"`` (best-first), ``"bfs"`` (breadth-first,
     shortest) or ``"astar"`` (optimal); for the portfolio, the winner."""
     expanded: int

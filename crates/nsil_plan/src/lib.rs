@@ -8,6 +8,7 @@
 //! - [`ground`]: reachability-based grounding into a [`task::Task`], statics compiled away.
 //! - [`heuristic`]: h_FF with helpful actions, h_add; admissible h_max and LM-cut.
 //! - [`search`]: enforced hill-climbing, greedy best-first search and A* over packed states.
+//! - [`agenda`]: FF's goal agenda (goals in stages, by orderings found with [`mutex`]es).
 //! - [`validate`]: an independent plan checker on the lifted model.
 //! - [`planner`]: all of it behind [`plan`].
 //! - [`limit`]: the deadline and cancel flag every stage asks as it goes.
@@ -22,11 +23,13 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod agenda;
 pub mod benchmarks;
 pub mod error;
 pub mod ground;
 pub mod heuristic;
 pub mod limit;
+pub mod mutex;
 pub mod parse;
 pub mod pddl;
 pub mod planner;

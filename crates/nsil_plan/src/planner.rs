@@ -1,7 +1,13 @@
-//! The planner's front door: parse, ground, search. The default strategy is FF's, in three
-//! stages, each run only if the one before got stuck: enforced hill-climbing with helpful
-//! actions and added-goal deletion; the same without added-goal deletion; complete greedy
-//! best-first search.
+//! The planner's front door: parse, ground, search. The default strategy is FF's, in four
+//! stages, each run only if the one before got stuck: enforced hill-climbing along FF's goal
+//! agenda ([`crate::agenda`], where the goals have an order); enforced hill-climbing with
+//! helpful actions and added-goal deletion on the whole goal; the same without added-goal
+//! deletion; complete greedy best-first search.
+//!
+//! Why the agenda: blocksworld's towers must be built bottom up, and hill-climbing on the
+//! whole goal wanders on plateaus (40 blocks: 85,000 to 825,000 evaluations and 5-53 s over
+//! four seeds); stage by stage it needs a few hundred (0.2 s). On Hanoi it gets stuck at
+//! once (a few dozen evaluations) and the stages after it find the plan as before.
 //!
 //! Why two hill-climbing stages: added-goal deletion is what carries FF through tasks with
 //! goals that must be built in order (blocksworld: without it a 20-block task sat on one
@@ -19,6 +25,7 @@
 
 use std::time::{Duration, Instant};
 
+use crate::agenda;
 use crate::error::PddlError;
 use crate::ground::{ground, GroundError};
 use crate::limit::Limit;
@@ -33,10 +40,11 @@ use crate::validate::Step;
 /// Which search to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SearchMode {
-    /// FF: enforced hill-climbing (with, then without added-goal deletion), and greedy
-    /// best-first search from scratch if it fails.
+    /// FF: enforced hill-climbing along the goal agenda ([`crate::agenda`]; where the goals
+    /// have an order), then on the whole goal (with, then without added-goal deletion), and
+    /// greedy best-first search from scratch if both fail.
     Ff,
-    /// Enforced hill-climbing only, both variants (incomplete).
+    /// Enforced hill-climbing on the whole goal only, both variants (incomplete; no agenda).
     Ehc,
     /// Greedy best-first search only.
     Gbfs,
@@ -107,7 +115,8 @@ impl Default for Options {
 pub struct Plan {
     /// The steps in order.
     pub steps: Vec<Step>,
-    /// Which search found it: `"ehc+agd"` (hill-climbing with added-goal deletion),
+    /// Which search found it: `"agenda"` (hill-climbing along the goal agenda),
+    /// `"ehc+agd"` (hill-climbing with added-goal deletion),
     /// `"ehc"` (plain hill-climbing), `"gbfs"`, `"astar"` (optimal) or `"bfs"` (blind
     /// breadth-first, shortest).
     pub search: &'static str,
@@ -316,6 +325,16 @@ pub(crate) fn heuristic_search(
     if matches!(mode, SearchMode::Ff | SearchMode::Ehc) {
         if engine.is_goal(&engine.initial()) {
             return Ok(Concluded::Plan(Vec::new(), "ehc"));
+        }
+        // FF's goal agenda first (not for `Ehc`, which is hill-climbing on the whole goal).
+        let stages = match mode {
+            SearchMode::Ff => agenda::stages(engine.task, engine.limit()).map_err(timeout)?,
+            _ => Vec::new(),
+        };
+        if stages.len() > 1 {
+            if let Some(p) = agenda::search(engine, &stages).map_err(timeout)? {
+                return Ok(Concluded::Plan(p, "agenda"));
+            }
         }
         if let Some(p) = ehc::search(engine, true).map_err(timeout)? {
             return Ok(Concluded::Plan(p, "ehc+agd"));

@@ -44,9 +44,33 @@ fn all_modes() -> Vec<Options> {
 fn added_goal_deletion_solves_blocksworld_without_a_long_plateau() {
     // Without added-goal deletion, hill-climbing on this task sat in one breadth-first
     // plateau for more than a minute; with it, it evaluates a few thousand states.
-    let p = solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(20, 1), &ff());
+    let ehc = Options {
+        search: SearchMode::Ehc,
+        ..Options::default()
+    };
+    let p = solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(20, 1), &ehc);
     assert_eq!(p.search, "ehc+agd");
     assert!(p.stats.evaluated < 100_000, "{:?}", p.stats);
+    // Along the goal agenda (towers bottom up), FF's search needs far fewer.
+    let q = solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(20, 1), &ff());
+    assert_eq!(q.search, "agenda");
+    assert!(
+        q.stats.evaluated * 5 < p.stats.evaluated,
+        "{:?} {:?}",
+        q.stats,
+        p.stats
+    );
+}
+
+#[test]
+fn the_agenda_solves_every_blocksworld_40_task_tried() {
+    // Hill-climbing on the whole goal took 85,000 to 825,000 evaluations on seeds 0-3 and
+    // over two minutes on seed 4; the agenda's stages take hundreds.
+    for seed in 0..10 {
+        let p = solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(40, seed), &ff());
+        assert_eq!(p.search, "agenda", "seed {seed}");
+        assert!(p.stats.evaluated < 5_000, "seed {seed}: {:?}", p.stats);
+    }
 }
 
 #[test]
@@ -70,7 +94,7 @@ fn the_portfolio_takes_the_search_that_needs_less_work() {
         &blocksworld_problem(20, 1),
         &Options::default(),
     );
-    assert_eq!(p.search, "ehc+agd");
+    assert_eq!(p.search, "agenda");
     assert_eq!(
         p.steps,
         solve(BLOCKSWORLD_DOMAIN, &blocksworld_problem(20, 1), &ff()).steps
@@ -114,9 +138,14 @@ fn hanoi_plans_are_valid_and_optimal_with_ehc() {
     for n in 1..=7 {
         let p = solve(HANOI_DOMAIN, &hanoi_problem(n), &ff());
         assert_eq!(p.steps.len(), (1 << n) - 1, "hanoi {n}");
-        // From 3 discs on, every useful move undoes a goal for a while: added-goal deletion
-        // prunes the whole first plateau and plain hill-climbing finds the plan.
-        let expected = if n >= 3 { "ehc" } else { "ehc+agd" };
+        // From 3 discs on, every useful move undoes a goal for a while: the agenda's first
+        // stage gets stuck, added-goal deletion prunes the whole first plateau, and plain
+        // hill-climbing finds the plan; two discs are one stage each.
+        let expected = match n {
+            1 => "ehc+agd",
+            2 => "agenda",
+            _ => "ehc",
+        };
         assert_eq!(p.search, expected, "hanoi {n}");
     }
     for o in all_modes() {

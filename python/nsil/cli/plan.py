@@ -47,7 +47,8 @@ def add_parsers(sub: Any) -> None:
     pl.add_argument("--search", choices=["portfolio", "ff", "ehc", "gbfs", "bfs", "optimal"],
                     default="portfolio",
                     help="portfolio: ff and bfs raced, the one needing less work wins "
-                         "(default); ff: hill-climbing then best-first; ehc; gbfs; bfs: "
+                         "(default); ff: hill-climbing along the goal agenda, then on the whole "
+                         "goal, then best-first; ehc: hill-climbing on the whole goal; gbfs; bfs: "
                          "breadth-first, shortest plans; optimal: A* for a shortest plan")
     pl.add_argument("--heuristic", choices=["ff", "add", "max", "lmcut"],
                     help="default ff; for --search optimal lmcut (or max)")

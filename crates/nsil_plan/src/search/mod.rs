@@ -147,6 +147,8 @@ pub struct Engine<'t> {
     /// Kept up to date with [`Engine::work`], for a portfolio's referee.
     published: Option<Arc<AtomicU64>>,
     evaluation_work: u64,
+    /// Work done before this engine's own (by the engine a [`Engine::part`] came from).
+    base_work: u64,
 }
 
 impl<'t> Engine<'t> {
@@ -193,13 +195,33 @@ impl<'t> Engine<'t> {
             limit: limit.clone(),
             published: None,
             evaluation_work: evaluation_work(task),
+            base_work: 0,
         })
+    }
+
+    /// An engine for `part`, a task with this one's facts and operators and another start
+    /// or goal (a stage of [`crate::agenda`]): the same heuristic, threads and limit, its
+    /// work counted on from this engine's and published where this engine publishes.
+    pub(crate) fn part<'p>(&self, part: &'p Task) -> Result<Engine<'p>, Timeout> {
+        let mut e =
+            Engine::with_threads(part, self.heuristic, &self.limit, self.workers.len() + 1)?;
+        e.published = self.published.clone();
+        e.base_work = self.work();
+        Ok(e)
+    }
+
+    /// Counts the work of `part` (made by [`Engine::part`]) as this engine's.
+    pub(crate) fn absorb(&mut self, part: &Engine<'_>) {
+        self.stats.expanded += part.stats.expanded;
+        self.stats.evaluated += part.stats.evaluated;
+        self.stats.generated += part.stats.generated;
+        self.publish();
     }
 
     /// The work done so far: evaluations times [`evaluation_work`] plus expansions.
     /// Deterministic for a given task and search.
     pub fn work(&self) -> u64 {
-        self.stats.evaluated * self.evaluation_work + self.stats.expanded
+        self.base_work + self.stats.evaluated * self.evaluation_work + self.stats.expanded
     }
 
     /// Keeps `to` up to date with [`Engine::work`] (at every evaluation or batch).
