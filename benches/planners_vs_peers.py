@@ -58,8 +58,18 @@ ONE_CORE = "0"
 """The core the single-threaded runs are pinned to."""
 
 
+def same_nsil() -> dict[str, str]:
+    """The environment for an ``nsil plan`` process that imports the nsil this script
+    imported (a relative PYTHONPATH would not hold in the work folder, and another installed
+    copy would be timed instead)."""
+    here = str(Path(nsil.__file__).resolve().parent.parent)
+    path = os.environ.get("PYTHONPATH", "")
+    return {**os.environ, "PYTHONPATH": here + (os.pathsep + path if path else "")}
+
+
 def run_subprocess(
-    cmd: list[str], cwd: Path, limit: float, pin: bool = True
+    cmd: list[str], cwd: Path, limit: float, pin: bool = True,
+    env: dict[str, str] | None = None,
 ) -> tuple[float | None, str]:
     """Runs ``cmd`` in its own process group (pinned to :data:`ONE_CORE` unless ``pin`` is
     off) and kills the whole group at the limit (Fast Downward's driver starts the search as
@@ -71,7 +81,7 @@ def run_subprocess(
         cmd = [taskset, "-c", ONE_CORE, *cmd]
     t = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True, env=env)
     try:
         code = proc.wait(timeout=limit)
     except subprocess.TimeoutExpired:
@@ -114,7 +124,7 @@ def nsil_planner(pin: bool, search: str = "portfolio") -> Planner:
         plan_file.unlink(missing_ok=True)
         cmd = [sys.executable, "-m", "nsil", "plan", str(domain), str(problem), "-q",
                "-o", str(plan_file), "--timeout", str(limit), "--search", search]
-        dt, note = run_subprocess(cmd, work, limit, pin=pin)
+        dt, note = run_subprocess(cmd, work, limit, pin=pin, env=same_nsil())
         return checked(domain, problem, dt, read_plan(plan_file), note)
 
     return run
@@ -190,15 +200,18 @@ def main() -> None:
     ap.add_argument("--hanoi", default="3-16", help="disc counts, e.g. 3-16 or 10,12")
     ap.add_argument("--blocksworld", default="10,20,30,40", help="block counts")
     ap.add_argument("--gripper", default="10,20,50", help="ball counts")
+    ap.add_argument("--seeds", default="1",
+                    help="blocksworld instances per block count, by seed (e.g. 0-9)")
     ap.add_argument("--limit", type=float, default=60.0, help="seconds per planner and task")
     ap.add_argument("--planners", default=",".join(PLANNERS), help="comma-separated subset")
     ap.add_argument("--repeats", type=int, default=3, help="runs per planner and task (median)")
     ap.add_argument("--json", help="also write all results to this JSON file")
     args = ap.parse_args()
     planners = [p for p in args.planners.split(",") if p]
-    tasks = [("hanoi", n) for n in parse_range(args.hanoi)]
-    tasks += [("blocksworld", n) for n in parse_range(args.blocksworld)]
-    tasks += [("gripper", n) for n in parse_range(args.gripper)]
+    seeds = parse_range(args.seeds)
+    tasks = [("hanoi", n, 1) for n in parse_range(args.hanoi)]
+    tasks += [("blocksworld", n, s) for n in parse_range(args.blocksworld) for s in seeds]
+    tasks += [("gripper", n, 1) for n in parse_range(args.gripper)]
     failed: set[tuple[str, str]] = set()
     rows: list[dict[str, object]] = []
     header = f"{'task':<16}" + "".join(f"{p:>22}" for p in planners)
@@ -206,15 +219,19 @@ def main() -> None:
     print("-" * len(header))
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        for family, n in tasks:
-            domain_text, problem_text = _core.benchmark_task(family, n, seed=1)
-            domain, problem = work / f"{family}-domain.pddl", work / f"{family}-{n}.pddl"
+        for family, n, seed in tasks:
+            domain_text, problem_text = _core.benchmark_task(family, n, seed=seed)
+            name = f"{family}-{n}" + (f"-s{seed}" if len(seeds) > 1 and family == "blocksworld"
+                                      else "")
+            domain, problem = work / f"{family}-domain.pddl", work / f"{name}.pddl"
             domain.write_text(domain_text)
             problem.write_text(problem_text)
-            row: dict[str, object] = {"task": f"{family}-{n}"}
+            row: dict[str, object] = {"task": name, "seed": seed}
             cells = []
             for p in planners:
-                if (p, family) in failed:
+                # A failure stops a planner on a family's bigger instances, not on the
+                # other seeds of the same size.
+                if (p, family) in failed and not (family == "blocksworld" and len(seeds) > 1):
                     res = Result(None, None, "skipped")
                 else:
                     res = repeated(PLANNERS[p], args.repeats)(domain, problem, work, args.limit)
@@ -237,6 +254,17 @@ def main() -> None:
                 if isinstance(a, dict) and isinstance(b, dict) and a["seconds"] and b["seconds"]:
                     ratios.append(f"{row['task']} {b['seconds'] / a['seconds']:.1f}x")
             print(f"  vs {p}: " + (", ".join(ratios) or "no common solved task"))
+    if len(seeds) > 1:
+        print(f"\nblocksworld over seeds {args.seeds}: median / slowest seconds "
+              "(a failure counts as the limit)")
+        for n in parse_range(args.blocksworld):
+            mine = [r for r in rows if str(r["task"]).startswith(f"blocksworld-{n}-")]
+            cells = []
+            for p in planners:
+                times = [r[p]["seconds"] if isinstance(r.get(p), dict) and r[p]["seconds"]
+                         else args.limit for r in mine]
+                cells.append(f"{p} {statistics.median(times):.2f} / {max(times):.2f}")
+            print(f"  blocksworld-{n}: " + "; ".join(cells))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
 
