@@ -138,12 +138,12 @@ def plot(rows: list[dict[str, Any]], title: str) -> bytes:
                            label=names[method])
             ax.set_xticks(np.arange(len(sizes)), sizes)
             ax.set_xlim(-0.6, max(len(sizes), 3) - 0.4)  # bars of one width for any sizes
-            ax.set_ylim(0, 110 if what[0] == "t" else 120)
+            ax.set_ylim(0, 110 if what[0] == "t" else 125)
             ax.set_ylabel(f"{what} (%)" + (", 95 % Wilson interval" if what[0] == "t" else ""))
             ax.set_xlabel("disks x pegs")
         axes[0].set_title(title, fontsize=9)
         axes[1].set_title("share of the first plan's operators achieved", fontsize=9)
-        axes[1].legend(loc="upper center", fontsize=7, ncol=len(methods))  # above the bars
+        axes[1].legend(loc="upper center", fontsize=7, ncol=min(len(methods), 2))  # above the bars
 
     return png(draw, 1, 2, figsize=(10, 3.8))
 
