@@ -42,9 +42,7 @@ def _child(program: str, threads: int, first: bool, out: Any) -> None:
         import clingo
 
         mode = ["--opt-mode=ignore", "--models=1"] if first else ["--opt-mode=opt"]
-        import os
-        extra = os.environ.get("NSIL_CLINGO_EXTRA", "").split()
-        ctl = clingo.Control(["--warn=none", f"--parallel-mode={max(1, threads)}", *mode, *([] if first else extra)])
+        ctl = clingo.Control(["--warn=none", f"--parallel-mode={max(1, threads)}", *mode])
         ctl.add("base", [], program)
         ctl.ground([("base", [])])
 
