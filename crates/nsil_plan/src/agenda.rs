@@ -20,11 +20,21 @@ use crate::search::{ehc, Engine, Timeout};
 use crate::state;
 use crate::task::{FactId, Task};
 
+/// The most facts a task may have for its agenda: the mutexes take a bit per pair of facts
+/// (20,000 facts: 50 MB).
+pub const MAX_FACTS: usize = 20_000;
+
+/// The most work (goal pairs times facts and operators) the orderings may take: about a
+/// second. A bigger task is searched on its whole goal at once.
+pub const MAX_WORK: usize = 500_000_000;
+
 /// The goal agenda of `task`: its goals in stages, each to be achieved after the ones before
-/// (a single stage where no ordering was found). `Err` once `limit` expires.
+/// (a single stage where no ordering was found, or where the task is too big for the
+/// orderings: [`MAX_FACTS`], [`MAX_WORK`]). `Err` once `limit` expires.
 pub fn stages(task: &Task, limit: &Limit) -> Result<Vec<Vec<FactId>>, Timeout> {
     let goals = &task.goal;
-    if goals.len() < 2 {
+    let work = goals.len() * goals.len() * (task.facts.len() + task.ops.len());
+    if goals.len() < 2 || task.facts.len() > MAX_FACTS || work > MAX_WORK {
         return Ok(vec![goals.clone()]);
     }
     let mutexes = Mutexes::of(task, limit).ok_or(Timeout)?;
