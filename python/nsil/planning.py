@@ -1,8 +1,9 @@
 """Classical planning with the Rust FF-style planner.
 
 :func:`plan` parses a PDDL domain and problem (paths or PDDL text), grounds them and searches
-as FF does: enforced hill-climbing over helpful actions, then complete greedy best-first search
-if hill-climbing gets stuck. :func:`validate` checks any plan independently of the search.
+as FF does: enforced hill-climbing over helpful actions (first along the goal agenda, the
+goals in the order they must be achieved), then complete greedy best-first search if
+hill-climbing gets stuck. :func:`validate` checks any plan independently of the search.
 
 Paths or text: a ``str`` is PDDL (or plan) text when its first non-whitespace character is
 ``(`` or ``;`` (a comment) and no file of that name exists; any other ``str``, and every
@@ -179,8 +180,9 @@ def plan(
 
     ``search`` is ``"portfolio"`` (the default: ``"ff"`` and ``"bfs"`` raced on two
     threads, the one needing less work wins; the same plan every run), ``"ff"``
-    (hill-climbing, then best-first if it gets stuck: complete), ``"ehc"`` (hill-climbing
-    only), ``"gbfs"`` (best-first only), ``"bfs"`` (blind breadth-first: a shortest plan,
+    (hill-climbing along the goal agenda, then on the whole goal, then best-first if it gets
+    stuck: complete), ``"ehc"`` (hill-climbing on the whole goal only), ``"gbfs"``
+    (best-first only), ``"bfs"`` (blind breadth-first: a shortest plan,
     fast where few states are reachable, up to 4 GiB of them) or ``"optimal"`` (A*: a
     shortest plan, affordable on small tasks only). ``heuristic`` is ``"ff"`` (relaxed plans,
     with helpful actions; the default) or ``"add"``, and for optimal search one that never
