@@ -259,8 +259,8 @@ class Evaluation:
             f"{self.env}: evaluation seed {s.evaluation} (layout {s.layout}, task {s.task}, "
             f"noise {s.noise})"
         )
-        if self.transfer():
-            head += f"; {self.transfer()}"
+        if note := self.transfer():
+            head += f"; {note}"
         return "\n".join([head, _table(self.rows()), _causes_text(self.causes())])
 
     def to_json(self) -> dict[str, Any]:
@@ -307,6 +307,7 @@ def _evaluation(value: Any) -> Evaluation:
     """An :class:`Evaluation` from its ``to_json`` form (raises ``Shape`` or, for fields
     the dataclasses do not know, ``TypeError``)."""
     from nsil import _json_shape as shape
+    from nsil.envs.arms import read_trained_on
 
     doc = shape.obj(value, "the results")
     if doc.get("format") != FORMAT:
@@ -326,7 +327,7 @@ def _evaluation(value: Any) -> Evaluation:
             }
         ),
         {k: shape.integers(v, f"training_seeds.{k}") for k, v in used.items()},
-        trained_on=_trained_on(doc.get("trained_on")),
+        trained_on=read_trained_on(doc.get("trained_on")),
     )
     for k, e in enumerate(shape.array(shape.field(doc, "episodes", "the results"), "episodes")):
         e = dict(shape.obj(e, f"episode {k}"))
@@ -334,18 +335,6 @@ def _evaluation(value: Any) -> Evaluation:
         e["cause"] = Cause(**shape.obj(cause, f"episode {k}'s cause")) if cause else None
         result.episodes.append(EpisodeResult(**e))
     return result
-
-
-def _trained_on(value: Any) -> dict[str, Any] | None:
-    from nsil import _json_shape as shape
-
-    if value is None:  # results from before it was recorded, or a baseline's
-        return None
-    saved = shape.obj(value, "trained_on")
-    robots = shape.array(saved.get("robots", []), "trained_on.robots")
-    return {"env": shape.text(shape.field(saved, "env", "trained_on"), "trained_on.env"),
-            **({"robots": [shape.text(r, "trained_on.robots") for r in robots]}
-               if robots else {})}
 
 
 def _row(name: str, what: str, k: int, n: int) -> dict[str, Any]:

@@ -228,24 +228,25 @@ pub(crate) fn search(
 ) -> Result<Option<Vec<u32>>, Timeout> {
     let task = engine.task;
     let mut cur = engine.initial();
-    let mut goal: Vec<FactId> = Vec::new();
     let mut plan = Vec::new();
+    // One copy of the task for every stage: its start and goal change, nothing else.
+    let mut sub = Task {
+        facts: task.facts.clone(),
+        complement: task.complement.clone(),
+        ops: task.ops.clone(),
+        op_names: Vec::new(),
+        init: Vec::new(),
+        goal: Vec::new(),
+    };
     for stage in stages {
-        goal.extend_from_slice(stage);
-        goal.sort_unstable();
-        if state::covers(&cur, &state::from_facts(task.words(), &goal)) {
+        sub.goal.extend_from_slice(stage);
+        sub.goal.sort_unstable();
+        if state::covers(&cur, &state::from_facts(task.words(), &sub.goal)) {
             continue;
         }
-        let sub = Task {
-            facts: task.facts.clone(),
-            complement: task.complement.clone(),
-            ops: task.ops.clone(),
-            op_names: Vec::new(),
-            init: (0..task.facts.len() as FactId)
-                .filter(|&f| state::has(&cur, f))
-                .collect(),
-            goal: goal.clone(),
-        };
+        sub.init = (0..task.facts.len() as FactId)
+            .filter(|&f| state::has(&cur, f))
+            .collect();
         let found = {
             let mut part = engine.part(&sub)?;
             let found = match ehc::search(&mut part, true)? {

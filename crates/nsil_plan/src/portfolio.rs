@@ -71,14 +71,6 @@ struct Lane {
     stop: Arc<AtomicBool>,
 }
 
-fn add(a: Stats, b: Stats) -> Stats {
-    Stats {
-        expanded: a.expanded + b.expanded,
-        evaluated: a.evaluated + b.evaluated,
-        generated: a.generated + b.generated,
-    }
-}
-
 /// Races FF's stages (with `heuristic`) against breadth-first search (keeping at most
 /// `max_states` states) on `task`; the conclusion and the work of both.
 pub(crate) fn race(
@@ -164,7 +156,8 @@ pub(crate) fn race(
     });
     let [ff, breadth] = done.into_inner().expect("no member panics holding it");
     let (ff, breadth) = (ff.expect("finished"), breadth.expect("finished"));
-    let both = add(ff.1, breadth.1);
+    let mut both = ff.1;
+    both += breadth.1;
     let ff_first = match (&ff.0, &breadth.0) {
         (End::Concluded(_, a), End::Concluded(_, b)) => a <= b,
         (End::Concluded(..), _) => true,

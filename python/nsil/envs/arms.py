@@ -30,7 +30,9 @@ from nsil.options import Option
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-__all__ = ["ARMS", "DEFAULT", "ROBOT", "Arm", "hand", "home_hemisphere", "transfer"]
+__all__ = [
+    "ARMS", "DEFAULT", "ROBOT", "Arm", "hand", "home_hemisphere", "read_trained_on", "transfer",
+]
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,24 @@ ROBOT = Option(
     choices=tuple(ARMS),
 )
 """The ``robot`` option of every robosuite environment."""
+
+
+def read_trained_on(value: Any) -> dict[str, Any] | None:
+    """A saved ``trained_on`` record (a skill library's or an evaluation's: ``env`` and, for
+    a scene with an arm, ``robots``) checked; None for none (files from before it was
+    recorded). A bad one raises :class:`nsil._json_shape.Shape`."""
+    from nsil import _json_shape as shape
+
+    if value is None:
+        return None
+    saved = shape.obj(value, "trained_on")
+    out: dict[str, Any] = {
+        "env": shape.text(shape.field(saved, "env", "trained_on"), "trained_on.env")
+    }
+    robots = shape.array(saved.get("robots", []), "trained_on.robots")
+    if robots:
+        out["robots"] = [shape.text(r, f"trained_on.robots[{i}]") for i, r in enumerate(robots)]
+    return out
 
 
 def transfer(trained_on: dict[str, Any] | None, acting: str | None) -> str:

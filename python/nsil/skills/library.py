@@ -26,6 +26,7 @@ from nsil._atomic import write_text
 from nsil._json_shape import Shape
 from nsil.actions import PANDA, ActionLayout
 from nsil.asp.model import LearnedDomain, Schema
+from nsil.envs.arms import read_trained_on
 from nsil.errors import CheckpointError, DatasetError, InputTypeError, OptionError
 from nsil.skills.attitude import Attitude
 from nsil.skills.oracle import AXES, View, scene_objects
@@ -178,7 +179,7 @@ class SkillLibrary:
         try:
             actions, saved = _read_index(meta)
             seeds = _read_seeds(meta)
-            where = _read_trained_on(meta)
+            where = read_trained_on(meta.get("trained_on") if isinstance(meta, dict) else None)
         except shape.Shape as e:
             raise CheckpointError(str(e), path=str(index)) from None
         skills = {}
@@ -260,19 +261,6 @@ def _read_seeds(meta: Any) -> dict[str, Any] | None:
         out["demonstrations"] = shape.integers(
             saved["demonstrations"], "training_seeds.demonstrations"
         )
-    return out
-
-
-def _read_trained_on(meta: Any) -> dict[str, Any] | None:
-    """``skills.json``'s ``trained_on`` (None where an older file has none)."""
-    if not isinstance(meta, dict) or meta.get("trained_on") is None:
-        return None
-    saved = shape.obj(meta["trained_on"], "trained_on")
-    out: dict[str, Any] = {"env": shape.text(shape.field(saved, "env", "trained_on"),
-                                             "trained_on.env")}
-    if "robots" in saved:
-        robots = shape.array(saved["robots"], "trained_on.robots")
-        out["robots"] = [shape.text(r, f"trained_on.robots[{i}]") for i, r in enumerate(robots)]
     return out
 
 
@@ -581,13 +569,12 @@ def train_skills(
     seeds = {"policy": pcfg.seed, "termination": tcfg.seed, "demonstrations": shown_seeds(chosen)}
     library = SkillLibrary({}, layout, training_seeds=seeds)
     kept = _kept_skills(folder, chosen, layout)
-    shown = [ep for eps in chosen.values() for ep in eps]
-    library.trained_on = trained_on(shown)
+    library.trained_on = trained_on([ep for eps in chosen.values() for ep in eps],
+                                    kept.trained_on if kept is not None else None)
     if kept is not None:  # skills of other labels already in the folder stay in it
         library.skills.update(kept.skills)
         old = list((kept.training_seeds or {}).get("demonstrations", []))
         seeds["demonstrations"] = sorted({*shown_seeds(chosen), *old})
-        library.trained_on = trained_on(shown, kept.trained_on)
     for label, eps in chosen.items():
         schema = schema_for(learned, label)
         # What every episode observed: recordings from before the workspace frames were

@@ -86,6 +86,14 @@ pub struct Stats {
     pub generated: u64,
 }
 
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, other: Stats) {
+        self.expanded += other.expanded;
+        self.evaluated += other.evaluated;
+        self.generated += other.generated;
+    }
+}
+
 /// Outcome of a complete search ([`gbfs`] or [`astar`]).
 pub enum Outcome {
     /// A plan (operator indices); optimal from [`astar`].
@@ -212,9 +220,7 @@ impl<'t> Engine<'t> {
 
     /// Counts the work of `part` (made by [`Engine::part`]) as this engine's.
     pub(crate) fn absorb(&mut self, part: &Engine<'_>) {
-        self.stats.expanded += part.stats.expanded;
-        self.stats.evaluated += part.stats.evaluated;
-        self.stats.generated += part.stats.generated;
+        self.stats += part.stats;
         self.publish();
     }
 
