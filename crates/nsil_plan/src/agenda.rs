@@ -249,12 +249,13 @@ pub(crate) fn search(
             .collect();
         let found = {
             let mut part = engine.part(&sub)?;
-            let found = match ehc::search(&mut part, true)? {
-                Some(p) => Some(p),
-                None => ehc::search(&mut part, false)?,
+            let found = match ehc::search(&mut part, true) {
+                Ok(None) => ehc::search(&mut part, false),
+                other => other,
             };
+            // The stage's work counts even when the limit stopped it (a timeout reports it).
             engine.absorb(&part);
-            found
+            found?
         };
         let Some(steps) = found else {
             return Ok(None);
