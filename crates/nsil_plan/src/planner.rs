@@ -327,13 +327,8 @@ pub(crate) fn heuristic_search(
             return Ok(Concluded::Plan(Vec::new(), "ehc"));
         }
         // FF's goal agenda first (not for `Ehc`, which is hill-climbing on the whole goal).
-        // The initial state is evaluated first, as FF does: a dead end needs no agenda, and
-        // a limit that expires while the orderings are computed finds the work reported.
-        let start = engine.initial();
         let stages = match mode {
-            SearchMode::Ff if engine.evaluate(&start, None).map_err(timeout)?.is_some() => {
-                agenda::stages(engine.task, engine.limit()).map_err(timeout)?
-            }
+            SearchMode::Ff => agenda::stages(engine.task, engine.limit()).map_err(timeout)?,
             _ => Vec::new(),
         };
         if stages.len() > 1 {
