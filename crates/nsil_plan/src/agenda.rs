@@ -28,23 +28,40 @@ pub const MAX_FACTS: usize = 20_000;
 /// second. A bigger task is searched on its whole goal at once.
 pub const MAX_WORK: usize = 500_000_000;
 
+/// The share of the time left that the orderings may take.
+pub const ANALYSIS_SHARE: f64 = 0.5;
+
 /// The goal agenda of `task`: its goals in stages, each to be achieved after the ones before
 /// (a single stage where no ordering was found, or where the task is too big for the
-/// orderings: [`MAX_FACTS`], [`MAX_WORK`]). `Err` once `limit` expires.
+/// orderings: [`MAX_FACTS`], [`MAX_WORK`]).
+///
+/// The orderings only speed the search up, so they get at most [`ANALYSIS_SHARE`] of the
+/// time `limit` leaves: once that has passed the goal is one stage, and the search has the
+/// rest of the time. `Err` once `limit` itself expires.
 pub fn stages(task: &Task, limit: &Limit) -> Result<Vec<Vec<FactId>>, Timeout> {
     let goals = &task.goal;
     let work = goals.len() * goals.len() * (task.facts.len() + task.ops.len());
     if goals.len() < 2 || task.facts.len() > MAX_FACTS || work > MAX_WORK {
         return Ok(vec![goals.clone()]);
     }
-    let mutexes = Mutexes::of(task, limit).ok_or(Timeout)?;
+    let analysis = limit.share(ANALYSIS_SHARE);
+    let gave_up = || {
+        if limit.expired() {
+            Err(Timeout)
+        } else {
+            Ok(vec![goals.clone()])
+        }
+    };
+    let Some(mutexes) = Mutexes::of(task, &analysis) else {
+        return gave_up();
+    };
     // before[i]: the goals ordered before goal i.
     let mut before: Vec<Vec<usize>> = vec![Vec::new(); goals.len()];
     let mut reach = Reach::new(task);
     for (i, &a) in goals.iter().enumerate() {
         for (j, &b) in goals.iter().enumerate() {
-            if limit.expired() {
-                return Err(Timeout);
+            if analysis.expired() {
+                return gave_up();
             }
             if j != i && !reach.reaches(task, &mutexes, a, b) {
                 before[i].push(j);

@@ -63,6 +63,19 @@ impl Limit {
         self.cancelled() || self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
+    /// The same limit, expiring already once `fraction` of the time left has passed: for an
+    /// optional step (the goal agenda's analysis) that must leave the search the rest.
+    /// Without a deadline it is the same limit.
+    pub fn share(&self, fraction: f64) -> Self {
+        let mut l = self.clone();
+        if let Some(d) = self.deadline {
+            let now = Instant::now();
+            let left = d.saturating_duration_since(now);
+            l.deadline = Some(now + left.mul_f64(fraction.clamp(0.0, 1.0)));
+        }
+        l
+    }
+
     /// A [`Ticker`] over this limit.
     pub fn ticker(&self) -> Ticker<'_> {
         Ticker {
@@ -117,6 +130,23 @@ mod tests {
         assert!(!l.expired());
         flag.store(true, Ordering::Relaxed);
         assert!(l.expired() && l.cancelled());
+    }
+
+    #[test]
+    fn a_share_ends_before_the_limit_and_keeps_its_flags() {
+        let flag = Arc::new(AtomicBool::new(false));
+        let l =
+            Limit::after(Instant::now(), Some(Duration::from_secs(100))).with_cancel(flag.clone());
+        let s = l.share(0.5);
+        let (d, ds) = (l.deadline().unwrap(), s.deadline().unwrap());
+        assert!(ds < d && d - ds > Duration::from_secs(49), "{d:?} {ds:?}");
+        assert!(!s.expired());
+        flag.store(true, Ordering::Relaxed);
+        assert!(s.expired());
+        assert!(Limit::none().share(0.5).deadline().is_none());
+        assert!(Limit::after(Instant::now(), Some(Duration::ZERO))
+            .share(0.5)
+            .expired());
     }
 
     #[test]
