@@ -42,6 +42,12 @@ def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Pat
     cells = [h for h in heard if h["event"] == "cell"]
     assert [(c["method"], c["state"]) for c in cells] == [
         ("ns", "start"), ("ns", "done"), ("il", "start"), ("il", "done")]
+    # Each training reports on its policies as it goes (the CLI prints a line per 1000
+    # iterations), named for what trains.
+    trains = [h for h in heard if h["event"] == "train"]
+    assert {h["method"] for h in trains} == {"ns", "il"}
+    assert {h["what"] for h in trains if h["method"] == "il"} == {"whole-task policy"}
+    assert all(str(h["what"]).startswith("MOVE step") for h in trains if h["method"] == "ns")
     cell = json.loads((cell_folder(tmp_path, "il", 1, 1) / "cell.json").read_text())
     assert cell["training_s"] > 0 and len(cell["seeds"]) == 3
     assert plot(table, "stack").startswith(b"\x89PNG")
@@ -67,6 +73,19 @@ def test_a_grid_trains_and_evaluates_each_method_on_the_same_tasks(tmp_path: Pat
     with pytest.raises(InputError, match="another comparison"):
         run_grid(Grid("stack", 4243, ("il",), (1,), 1, 1, "tower", {"cubes": 2}), tmp_path)
     _on_ray(tmp_path, table)
+
+
+def test_a_training_line_every_thousand_iterations_with_its_rate() -> None:
+    from nsil.cli.progress import training_line
+
+    ev = {"what": "MOVE step 2", "iteration": 2000, "of": 5000, "seconds": 100.0}
+    assert training_line(ev) == "MOVE step 2: iteration 2000/5000, 20.0 it/s, ETA 2.5 min"
+    assert training_line({**ev, "iteration": 1990}) is None
+    assert training_line({**ev, "iteration": 5000, "seconds": 250.0}) == (
+        "MOVE step 2: iteration 5000/5000, 20.0 it/s, ETA 0.0 min")
+    # H-IL's high level reports no total and no clock.
+    assert training_line({"what": "high level", "iteration": 1000}) == (
+        "high level: iteration 1000")
 
 
 def test_a_grid_that_cannot_run_is_refused_first(

@@ -216,7 +216,8 @@ def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos
         t0 = time.monotonic()
         library = train_skills(list(Dataset(data.path)), learned, policy_config=pcfg,
                                termination_config=tcfg, folder=folder / "skills",
-                               rotations=grid.rotations)
+                               rotations=grid.rotations,
+                               progress=_training(progress, method, "step policies"))
         spent["training_s"] = time.monotonic() - t0
         t0 = time.monotonic()
         result = evaluate(grid.env, learned, library, graph, episodes=grid.episodes,
@@ -232,7 +233,8 @@ def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos
         if method == "il":
             from nsil.baselines.il import train_il
 
-            agent = train_il(episodes, config=pcfg, folder=folder / "il")
+            agent = train_il(episodes, config=pcfg, folder=folder / "il",
+                             progress=_training(progress, method, "whole-task policy"))
         else:
             from nsil.baselines.high_level import HighLevelConfig
             from nsil.baselines.hil import train_hil
@@ -240,7 +242,8 @@ def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos
             agent = train_hil(episodes, dense=method == "hil-dense", policy_config=pcfg,
                               termination_config=tcfg, rotations=grid.rotations,
                               high_config=HighLevelConfig(seed=policy_seed),
-                              folder=folder / "hil")
+                              folder=folder / "hil",
+                              progress=_training(progress, method, "high level"))
         spent["training_s"] = time.monotonic() - t0
         t0 = time.monotonic()
         result = evaluate_baseline(grid.env, agent, graph, episodes=grid.episodes,
@@ -250,6 +253,25 @@ def _run_cell(grid: Grid, env: Any, graph: Any, learned: Any, method: str, demos
     write_text(folder / "cell.json", json.dumps(
         {"method": method, "demos": demos, "seeds": list(seeds), **spent}, indent=1) + "\n")
     result.save(folder / "evaluation")
+
+
+def _training(progress: Progress | None, method: str, what: str) -> Progress | None:
+    """A training's events as the grid reports them: ``{"event": "train", "what": ...}``
+    per iteration (``what`` names the policy: a skill's step, IL's policy, H-IL's high
+    level), ``{"event": "step", ...}`` as each step policy starts; every one with the
+    method."""
+    if progress is None:
+        return None
+    report = progress
+
+    def relay(ev: dict[str, Any]) -> None:
+        if ev.get("event") == "step":
+            report({**ev, "method": method})
+            return
+        name = f"{ev['label']} step {ev['step']}" if "label" in ev and "step" in ev else what
+        report({**ev, "event": "train", "what": name, "method": method})
+
+    return relay
 
 
 def _record_skills(env: Any, data: Any, demos: int, seed: int, noise: Any) -> None:

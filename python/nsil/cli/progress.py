@@ -6,7 +6,10 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["progress_bar"]
+__all__ = ["progress_bar", "training_line"]
+
+EVERY = 1000
+"""Iterations between two of :func:`training_line`'s lines."""
 
 
 def progress_bar(total: int | None) -> Any:
@@ -30,3 +33,20 @@ def progress_bar(total: int | None) -> Any:
         columns.append(TimeRemainingColumn())
     columns.append(TextColumn("{task.fields[info]}"))
     return Progress(*columns, transient=False)
+
+
+def training_line(ev: dict[str, Any]) -> str | None:
+    """One line for a training event of a long run written to a log (the comparison grid):
+    what trains, its iteration, rate and time left, every :data:`EVERY` iterations and at
+    the last; ``None`` for the events in between."""
+    it, of = ev.get("iteration", 0), ev.get("of")
+    if it % EVERY and it != of:
+        return None
+    line = f"{ev.get('what', 'training')}: iteration {it}" + (f"/{of}" if of else "")
+    seconds = ev.get("seconds")
+    if seconds and it:
+        rate = it / seconds
+        line += f", {rate:.1f} it/s"
+        if of:
+            line += f", ETA {(of - it) / rate / 60:.1f} min"
+    return line

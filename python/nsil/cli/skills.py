@@ -236,6 +236,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 options, args.train_seed, iterations=args.iterations, miss=args.miss)
     grid.check()
     out = Path(args.output)
+    from nsil.cli.progress import training_line
     from nsil.errors import OutputError
 
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not (
@@ -251,6 +252,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 print(f"{what}: training and evaluating", flush=True)
             else:
                 print(f"{what}: done in {ev['seconds'] / 60:.1f} min", flush=True)
+        elif ev["event"] == "step":
+            print(f"  {ev['method']}: training {ev['label']} step {ev['step']}/{ev['of']}",
+                  flush=True)
+        elif ev["event"] == "train":
+            line = training_line(ev)
+            if line:
+                print(f"  {ev['method']} {line}", flush=True)
         elif ev["event"] == "episode":
             ran = ev["done"] - ev["resumed"]
             rate = ev["seconds"] / max(1, ran)
