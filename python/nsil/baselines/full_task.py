@@ -76,19 +76,22 @@ def task_configs(
     options: Mapping[str, Any] | None = None,
 ) -> tuple[Config, Config]:
     """A task's start and goal: the environment's tower task (``"tower"``; ``options``:
-    the scene's, e.g. its disks and pegs) or two different configurations drawn from those
-    reachable from the initial one (``"random"``, as the evaluation draws its tasks)."""
+    the scene's, e.g. its disks and pegs) or, as the evaluation draws its tasks
+    (``"random"``), a start among the configurations reachable from the initial one that
+    lead somewhere else, and a goal among those it leads to (stack's moves cannot be undone:
+    not every configuration reaches every other)."""
     if kind == "tower":
         from nsil.envs.goals import tower_task
 
         return tower_task(env.name, options)
     if kind != "random":
         raise ValueError(f"kind must be tower or random, not {kind!r}")
-    states = reachable(env, env.initial_config())
-    if len(states) < 2:
-        raise ValueError(f"{env.name}: one configuration only, no random task")
-    a, b = rng.choice(len(states), size=2, replace=False)
-    return states[int(a)], states[int(b)]
+    onward = {c: reachable(env, c)[1:] for c in reachable(env, env.initial_config())}
+    starts = [c for c, there in onward.items() if there]
+    if not starts:
+        raise ValueError(f"{env.name}: no configuration leads to another, no random task")
+    start = starts[int(rng.integers(len(starts)))]
+    return start, onward[start][int(rng.integers(len(onward[start])))]
 
 
 def demonstrate_task(
