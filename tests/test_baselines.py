@@ -53,7 +53,7 @@ def test_a_full_task_demonstration_chains_a_shortest_plan(tmp_path: Path) -> Non
         assert kinds == ["tower", "random"]
         # Stack's moves cannot be undone: every random task's goal is one its start leads
         # to (a grid's IL cell once drew one it does not).
-        for kind, start, goal, _ in tasks(env, 40, seed=6, options=options):
+        for _, start, goal, _ in tasks(env, 40, seed=6, options=options):
             assert start != goal and shortest_skills(env, start, goal)
         # IL: one policy over whole tasks, on absolute observations, trained and acted.
         torch.set_num_threads(1)
