@@ -21,6 +21,8 @@ def test_each_arm_acts_is_read_the_same_way_and_moves_a_cube(robot: str) -> None
     try:
         first = env.reset(env.initial_config())
         start = env.detect()
+        # The arm's own gripper (the IIWA's is not robosuite's default for it).
+        assert type(env.scene.robots[0].gripper["right"]).__name__ == ARMS[robot].gripper
         # The same observation layout on every arm: two finger numbers, the hand pointing
         # down on the Panda's side of the quaternion, open at the start.
         assert [(k, len(first[k])) for k, _ in env.obs_keys] == env.obs_keys

@@ -369,6 +369,27 @@ def test_kitchen_skills_cook_the_bread_only_by_waiting() -> None:
         env.close()
 
 
+def test_the_stove_switch_clicks_once_per_press() -> None:
+    from nsil.envs.kitchen import PRESSED, RELEASED
+
+    env = make("kitchen", seed=0)
+    try:
+        env.reset(env.initial_config())
+        joint = env.scene.objects["button"].joints[0]
+
+        def at(travel: float) -> bool:
+            env.scene.sim.data.set_joint_qpos(joint, travel)
+            env.after_step()
+            return bool(env.stove_on)
+
+        # Pressed past the switch point: on; a hand trembling there flips nothing more.
+        assert [at(PRESSED - 0.001), at(PRESSED + 0.001), at(PRESSED - 0.002)] == [True] * 3
+        # Let go (above the release point), then pressed again: off.
+        assert [at(RELEASED + 0.001), at(PRESSED - 0.001)] == [True, False]
+    finally:
+        env.close()
+
+
 def test_cli_records_demonstrations_and_builds_their_graph(tmp_path: Path) -> None:
     from nsil.cli import main
 

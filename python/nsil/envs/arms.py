@@ -3,19 +3,19 @@ share.
 
 Every arm runs robosuite's BASIC composite controller, so an action keeps its meaning on
 each: OSC_POSE deltas of the hand (6) and the gripper (1, closing when positive). What
-differs is the gripper: the Panda's has two slide joints, the Robotiq grippers of the UR5e,
-Kinova3 (85 mm) and IIWA (140 mm) six hinge joints. The observation's ``gripper_qpos`` is
+differs is the gripper: the Panda's has two slide joints, the Robotiq 85 mm grippers of the
+UR5e, Kinova3 and IIWA six hinge joints. The observation's ``gripper_qpos`` is
 therefore not the raw joints but two numbers that open the way the Panda's two finger
 joints do: plus and minus half the distance between the finger pads' centres, measured in
 the simulation. The Panda keeps its raw joints (within 4 mm of that measure), so that what
 was recorded and trained on it reads as before.
 
 The hand's position is the point midway between the finger pads: robosuite's grip site
-lies 1 cm (the Robotiq 85) to 3 cm (the Robotiq 140) above it, where the Panda's is within
-4 mm, and the demonstrators and the learned steps aim the hand at what it grasps. The
-hand's quaternion is put on one side too (:func:`home_hemisphere`): robosuite reports
-the UR5e's and the Kinova3's home orientation with the opposite sign of the Panda's. The
-Panda's hand reads as recorded, for the same reason as its fingers.
+lies 1 cm above it on the Robotiq 85, where the Panda's is within 4 mm, and the
+demonstrators and the learned steps aim the hand at what it grasps. The hand's quaternion
+is put on one side too (:func:`home_hemisphere`): robosuite reports the UR5e's and the
+Kinova3's home orientation with the opposite sign of the Panda's. The Panda's hand reads
+as recorded, for the same reason as its fingers.
 
 Nothing here imports robosuite: the option is checked before a scene loads.
 """
@@ -37,10 +37,11 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Arm:
-    """One arm: robosuite's robot name and its default gripper (as robosuite fits it)."""
+    """One arm: robosuite's robot name and the gripper nsil fits it with."""
 
     robot: str
     gripper: str
+    """robosuite's gripper name (its ``gripper_types``)."""
     open_half: float
     """Half the distance (m) between the finger pads' centres with the hand open (measured
     at the home pose): what a scene must leave free beside a thing the hand lets go of."""
@@ -58,9 +59,13 @@ ARMS: dict[str, Arm] = {
     "Panda": Arm("Panda", "PandaGripper", 0.043, release_gap=0.004, as_recorded=True),
     "UR5e": Arm("UR5e", "Robotiq85Gripper", 0.055),
     "Kinova3": Arm("Kinova3", "Robotiq85Gripper", 0.055),
-    "IIWA": Arm("IIWA", "Robotiq140Gripper", 0.065),
+    "IIWA": Arm("IIWA", "Robotiq85Gripper", 0.055),
 }
-"""The arms nsil's robosuite scenes take, by the name ``robot=`` gives. Jaco is left out:
+"""The arms nsil's robosuite scenes take, by the name ``robot=`` gives, each with
+robosuite's default gripper but the IIWA: its default, the 140 mm Robotiq, has fingers so
+long that aimed at Hanoi's top disk they closed on the tower below it too (the Panda's
+Hanoi skills carried whole towers with it), and its scripted Hanoi 3x3 MOVE succeeded 5 of
+10 times on development seed 7 (11 of 20 on seed 24), 10 of 10 with the 85. Jaco is left out:
 its three-fingered hand's pads do not close to a gap that a two-finger grasp reads. So is
 the Sawyer for now: its Rethink gripper, commanded open, stayed at 1.1 cm from its pads'
 centres to each side in these scenes, and the scripted demonstrator moved no cube with it

@@ -36,6 +36,11 @@ SERVING_HALF = (0.07, 0.07, 0.005)
 BUTTON_HALF = (0.02, 0.02, 0.012)
 PRESSED = -0.007
 """Button travel (m) at which the switch flips."""
+RELEASED = -0.003
+"""Button travel (m) the button must come back above before the switch flips again, as a
+real push switch clicks once per press: a hand resting on the button near :data:`PRESSED`
+(the IIWA's closed fingertips reach a centimetre below its pads) would otherwise flip the
+stove back and forth with every tremble."""
 RAW = (0.93, 0.8, 0.55, 1.0)
 DONE = (0.45, 0.25, 0.1, 1.0)
 BURNER_OFF = (0.25, 0.25, 0.25, 1.0)
@@ -116,10 +121,12 @@ class KitchenEnv(BlocksEnv):
 
     # --- the stove and the cook timer -----------------------------------------------------
     def after_step(self) -> None:
-        pressed = self.scene.joint_position("button") < PRESSED
-        if pressed and not self._was_pressed:
+        travel = self.scene.joint_position("button")
+        if travel < PRESSED and not self._was_pressed:
             self._set_stove(not self.stove_on)
-        self._was_pressed = pressed
+            self._was_pressed = True
+        elif travel > RELEASED:
+            self._was_pressed = False
         config = self._places()
         if (
             self.stove_on

@@ -42,16 +42,18 @@ def prepare() -> None:
 
 def make_scene(spec: Any, control_freq: int = 20, robot: str = DEFAULT_ARM) -> Any:
     """A :class:`~nsil.envs.scene.BoxScene` of ``spec`` with arm ``robot`` (one of
-    :data:`nsil.envs.arms.ARMS`) under its BASIC controller (robosuite's configuration
-    for that arm)."""
+    :data:`nsil.envs.arms.ARMS`) and that arm's gripper, under its BASIC controller
+    (robosuite's configuration for that arm)."""
     prepare()
     from robosuite.controllers import load_composite_controller_config
 
+    from nsil.envs.arms import ARMS
     from nsil.envs.scene import BoxScene
 
     return BoxScene(
         spec,
         robot=robot,
+        gripper_types=ARMS[robot].gripper,
         controller_configs=load_composite_controller_config(controller="BASIC", robot=robot),
         has_renderer=False,
         has_offscreen_renderer=False,
