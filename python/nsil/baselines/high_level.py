@@ -132,7 +132,7 @@ class HighLevel:
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
             if progress is not None and (it + 1) % 100 == 0:
-                progress({"event": "train", "iteration": it + 1, "loss": float(loss)})
+                progress({"event": "train", "iteration": it + 1, "loss": float(loss.detach())})
         net.model.eval()
         return net
 
